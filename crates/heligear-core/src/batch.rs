@@ -41,6 +41,7 @@ use crate::params::GearPair;
 use crate::simulate::{
     check_state, Amplitudes, InitialState, MeshOrderBasis, Simulation, SolverSettings, Summary,
 };
+use crate::stats::RecordStats;
 use std::f64::consts::PI;
 
 /// Lanes of the wide kernel that sweeps use (cases integrated together on
@@ -136,8 +137,9 @@ pub fn simulate_batch(
 /// Summaries of a batch of compatible cases (amplitudes and contact shares,
 /// no time series), each bit-identical to
 /// [`simulate_summary_from`](crate::simulate::simulate_summary_from) and to
-/// the measures of the full simulation. Memory per case: the five
-/// acceleration channels over the recorded window only.
+/// the measures of the full simulation. Memory per case: online measures
+/// with one mesh period of the folded record per channel (10 kB at 256
+/// steps per period) and the Poincaré section; no samples.
 pub fn summarize_batch(
     cases: &[BatchCase<'_>],
 ) -> Result<Vec<Result<Summary, SimulationError>>, IncompatibleBatch> {
@@ -702,24 +704,17 @@ fn empty_simulation() -> Simulation {
     }
 }
 
-/// Keeps the five acceleration channels of the recorded window (lane-minor,
-/// one entry per sample), their running sums and extremes, and the contact
-/// counts.
+/// Keeps the online measures of the five acceleration channels
+/// ([`RecordStats`]: sums, extremes and one mesh period of the fold per
+/// channel and lane), the contact counts and the Poincaré section; no
+/// sample is kept.
 ///
-/// The measures are those of [`Simulation::amplitudes`] bit for bit: the
-/// mean is the same left-to-right sum (started, as `Iterator::sum` is, from
-/// `-0.0`); the peak `max |a - mean|` is `max(|a_max - mean|, |mean - a_min|)`,
-/// exact because rounded subtraction is monotonic; the variance, the fold
-/// over periods and the mesh-order sums are the same passes in the same
-/// order, run for all lanes and channels at once.
+/// The measures are those of [`Simulation::amplitudes`] bit for bit: that
+/// replays the stored record through the same [`RecordStats`], and every
+/// `(channel, lane)` entry sees the same operations in the same order.
 pub(crate) struct SummaryRecorder<const L: usize> {
-    samples: Vec<[Lane<L>; 5]>,
-    sum: [Lane<L>; 5],
-    max: [Lane<L>; 5],
-    min: [Lane<L>; 5],
-    /// Mean, sum of squared deviations, the record folded over its periods
-    /// and the mesh-order basis, once the record is complete.
-    moments: Option<Moments<L>>,
+    stats: RecordStats<5, L>,
+    basis: MeshOrderBasis,
     half_backlash: Lane<L>,
     apart: [usize; L],
     back: [usize; L],
@@ -728,30 +723,19 @@ pub(crate) struct SummaryRecorder<const L: usize> {
     poincare: [Vec<[f64; 10]>; L],
 }
 
-struct Moments<const L: usize> {
-    mean: [Lane<L>; 5],
-    squares: [Lane<L>; 5],
-    folds: Vec<[Lane<L>; 5]>,
-    basis: MeshOrderBasis,
-}
-
 impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
     type Output = Summary;
 
     fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self {
+        let spp = solver.steps_per_mesh_period;
         SummaryRecorder {
-            samples: Vec::with_capacity(
-                solver.steps_per_mesh_period * solver.recorded_mesh_periods,
-            ),
-            sum: [[-0.0; L]; 5],
-            max: [[f64::NEG_INFINITY; L]; 5],
-            min: [[f64::INFINITY; L]; 5],
-            moments: None,
+            stats: RecordStats::new(spp),
+            basis: MeshOrderBasis::new(spp, solver.recorded_mesh_periods),
             half_backlash: std::array::from_fn(|l| models[l].pair().half_backlash),
             apart: [0; L],
             back: [0; L],
             recorded_mesh_periods: solver.recorded_mesh_periods,
-            steps_per_mesh_period: solver.steps_per_mesh_period,
+            steps_per_mesh_period: spp,
             poincare: std::array::from_fn(|_| Vec::with_capacity(solver.recorded_mesh_periods)),
         }
     }
@@ -772,15 +756,7 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         mesh: &StageMesh<L>,
         _error: &Lane<L>,
     ) {
-        self.samples.push(*acceleration);
-        for c in 0..5 {
-            for l in 0..L {
-                let v = acceleration[c][l];
-                self.sum[c][l] += v;
-                self.max[c][l] = self.max[c][l].max(v);
-                self.min[c][l] = self.min[c][l].min(v);
-            }
-        }
+        self.stats.push(acceleration);
         for l in 0..L {
             let (d, b) = (mesh.deflection[l], self.half_backlash[l]);
             self.apart[l] += (d.abs() <= b) as usize;
@@ -789,60 +765,11 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
     }
 
     fn finish(&mut self, l: usize, models: &[GearPairModel; L], final_state: [f64; 10]) -> Summary {
-        let n = self.samples.len();
-        let nf = n as f64;
-        let spp = self.steps_per_mesh_period;
-        let recorded = self.recorded_mesh_periods;
-        let Moments {
-            mean,
-            squares,
-            folds,
-            basis,
-        } = self.moments.get_or_insert_with(|| {
-            let mut mean = [[0.0; L]; 5];
-            for c in 0..5 {
-                for k in 0..L {
-                    mean[c][k] = self.sum[c][k] / nf;
-                }
-            }
-            let mut squares = [[-0.0; L]; 5];
-            for s in &self.samples {
-                for c in 0..5 {
-                    for k in 0..L {
-                        let d = s[c][k] - mean[c][k];
-                        squares[c][k] += d * d;
-                    }
-                }
-            }
-            // Folded in period order from -0.0, lane by lane, as `fold_periods`.
-            let mut folds = vec![[[-0.0; L]; 5]; spp];
-            for period in self.samples.chunks_exact(spp) {
-                for (f, s) in folds.iter_mut().zip(period) {
-                    for c in 0..5 {
-                        for k in 0..L {
-                            f[c][k] += s[c][k];
-                        }
-                    }
-                }
-            }
-            Moments {
-                mean,
-                squares,
-                folds,
-                basis: MeshOrderBasis::new(spp, recorded),
-            }
-        });
-        let (mean, squares) = (*mean, *squares);
-        let amplitudes: [Amplitudes; 5] = std::array::from_fn(|c| {
-            let m = mean[c][l];
-            let fold: Vec<f64> = folds.iter().map(|f| f[c][l]).collect();
-            Amplitudes {
-                mean: m,
-                rms: (squares[c][l] / nf).sqrt(),
-                peak: (self.max[c][l] - m).abs().max((m - self.min[c][l]).abs()),
-                mesh_orders: basis.amplitudes(&fold),
-            }
-        });
+        let nf = self.stats.len() as f64;
+        let whole = self.stats.len() == self.steps_per_mesh_period * self.recorded_mesh_periods;
+        let basis = whole.then_some(&self.basis);
+        let amplitudes: [Amplitudes; 5] =
+            std::array::from_fn(|c| self.stats.amplitudes(c, l, basis));
         Summary {
             mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
             steps_per_mesh_period: self.steps_per_mesh_period,

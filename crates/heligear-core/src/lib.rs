@@ -51,6 +51,7 @@ pub mod model;
 pub mod params;
 pub mod simulate;
 pub mod spectrum;
+mod stats;
 pub mod sweep;
 
 pub use config::{Case, Config, Study};

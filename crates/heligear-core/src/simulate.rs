@@ -5,6 +5,7 @@ use crate::error::SimulationError;
 use crate::model::State;
 use crate::params::GearPair;
 use crate::spectrum::Spectrum;
+use crate::stats::RecordStats;
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -196,9 +197,10 @@ impl Summary {
 
 /// Simulates one case from static equilibrium and keeps only its summary.
 ///
-/// Memory: the five acceleration channels over the recorded window (40 bytes
-/// per recorded step), nothing per transient step; the spectra are taken
-/// over the recorded window only.
+/// Memory: online measures of the recorded window (one mesh period of the
+/// folded record per channel) and the Poincaré section, one state per
+/// recorded period; no samples are kept, so memory does not grow with the
+/// number of steps.
 pub fn simulate_summary(
     pair: &GearPair,
     solver: &SolverSettings,
@@ -231,37 +233,17 @@ fn one_lane<R: Recorder<1>>(
 }
 
 /// Amplitude measures of a record of `recorded` mesh periods of `spp`
-/// samples each (mean, RMS and peak in record order; mesh orders from
-/// [`MeshOrderBasis`]).
+/// samples each: the record replayed through the online measures of
+/// [`crate::stats`] that the summary path runs during the integration, so
+/// both give the same bits. Mesh orders from [`MeshOrderBasis`] when the
+/// record holds exactly `recorded` whole periods.
 pub(crate) fn amplitudes_of(a: &[f64], spp: usize, recorded: usize) -> Amplitudes {
-    let nf = a.len() as f64;
-    let mean = a.iter().sum::<f64>() / nf;
-    let var = a.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / nf;
-    let peak = a.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max);
-    let mesh_orders = if spp * recorded == a.len() {
-        MeshOrderBasis::new(spp, recorded).amplitudes(&fold_periods(a, spp))
-    } else {
-        [0.0; 3]
-    };
-    Amplitudes {
-        mean,
-        rms: var.sqrt(),
-        peak,
-        mesh_orders,
+    let mut stats = RecordStats::<1, 1>::new(spp);
+    for &v in a {
+        stats.push(&[[v]]);
     }
-}
-
-/// The record folded over its mesh periods: `fold[j] = sum_p a[p spp + j]`,
-/// summed in period order from `-0.0` (the batched recorder sums its lanes
-/// in the same order, so both give the same bits).
-pub(crate) fn fold_periods(a: &[f64], spp: usize) -> Vec<f64> {
-    let mut fold = vec![-0.0; spp];
-    for period in a.chunks_exact(spp) {
-        for (f, v) in fold.iter_mut().zip(period) {
-            *f += v;
-        }
-    }
-    fold
+    let basis = (spp >= 1 && spp * recorded == a.len()).then(|| MeshOrderBasis::new(spp, recorded));
+    stats.amplitudes(0, 0, basis.as_ref())
 }
 
 /// Single-sided spectral amplitudes at mesh orders 1, 2, 3 of a record of
@@ -270,7 +252,7 @@ pub(crate) fn fold_periods(a: &[f64], spp: usize) -> Vec<f64> {
 /// Mesh order `k` is DFT bin `k * recorded` of the `n = spp * recorded`
 /// samples, and its kernel `exp(-2 pi i k m / spp)` repeats every period, so
 /// `X = sum_j fold[j] exp(-2 pi i k j / spp)` with the record folded over its
-/// periods ([`fold_periods`]): `n + 3 spp` multiply-adds instead of five
+/// periods (`fold[j] = sum_p a[p spp + j]`, kept by [`crate::stats`]): `n + 3 spp` multiply-adds instead of five
 /// full FFTs. Mathematically the same bins as
 /// [`amplitude_spectrum`](crate::spectrum::amplitude_spectrum); in floating point they differ from rustfft's by
 /// rounding only (the fold adds `recorded` terms and the sum `spp`, so the

@@ -87,8 +87,9 @@ where
 }
 
 /// [`for_each_case`] keeping only the [`Summary`] of each case: memory per
-/// case in flight is the five acceleration channels of the recorded window,
-/// whatever the transient length, and nothing is kept once `done` returns.
+/// case in flight is one mesh period of the folded record per channel and
+/// the Poincaré section, whatever the number of steps, and nothing is kept
+/// once `done` returns.
 /// `summary_metrics` of each summary equals `metrics` of the full simulation
 /// bit for bit.
 pub fn for_each_case_summary<F>(
