@@ -187,7 +187,26 @@ fn load(args: &ConfigArgs) -> Result<Config, BadInput> {
     Ok(config)
 }
 
+/// A full sweep allocates the records of each case in flight (2.9 MB per
+/// baseline case) and frees them once the case files are written. glibc
+/// hands such blocks back to the kernel on free, so every case touches
+/// fresh pages again, and the page faults cost more than the integration of
+/// the record. Keeping freed memory in the heap lets the next case reuse it.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn keep_freed_memory() {
+    // SAFETY: mallopt only sets allocator parameters; it is called before
+    // any thread starts. A refused value (return 0) leaves the default.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn keep_freed_memory() {}
+
 fn main() -> ExitCode {
+    keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => run_and_plot(&args, false),

@@ -991,15 +991,16 @@ fn write_case(
         }
         fs::create_dir(&tmp)?;
         // Each file is built in memory with a shortest round-trip float
-        // formatter (ryu) and written in one call: formatting dominates the
-        // cost of the case files. The rename below makes the folder appear
-        // whole; no fsync, since a killed process loses nothing the kernel
-        // has accepted.
+        // formatter (zmij: the digits and layout of ryu, about twice as
+        // fast) and written in one call: formatting dominates the cost of
+        // the case files. The rename below makes the folder appear whole; no
+        // fsync, since a killed process loses nothing the kernel has
+        // accepted.
         let mut b = Vec::with_capacity(1 << 20);
         b.extend_from_slice(b"time_s,pinion_y_m_s2,gear_y_m_s2,pinion_z_m_s2,gear_z_m_s2,torsional_m_s2,mesh_force_n,mesh_deflection_m,transmission_error_m,pinion_angular_acceleration_rad_s2,gear_angular_acceleration_rad_s2\n");
         let n = sim.time.len();
         let keep = (ts_periods.min(sim.recorded_mesh_periods) * sim.steps_per_mesh_period).min(n);
-        let mut f = ryu::Buffer::new();
+        let mut f = zmij::Buffer::new();
         let mut put = |b: &mut Vec<u8>, v: f64, sep: u8| {
             b.extend_from_slice(f.format(v).as_bytes());
             b.push(sep);
@@ -1017,7 +1018,11 @@ fn write_case(
         }
         fs::write(tmp.join("timeseries.csv"), &b)?;
         b.clear();
-        let spectra: Vec<_> = Channel::ALL.iter().map(|&c| sim.spectrum(c)).collect();
+        // Only the written bins are formed (the transform is whole).
+        let spectra: Vec<_> = Channel::ALL
+            .iter()
+            .map(|&c| sim.spectrum_to_order(c, max_order as f64))
+            .collect();
         b.extend_from_slice(b"frequency_hz,mesh_order");
         for c in Channel::ALL {
             b.extend_from_slice(format!(",{}_g", c.name()).as_bytes());

@@ -1011,11 +1011,15 @@ mod tests {
             let one = simulate_summary_from(&c.pair, &c.solver, *init).unwrap();
             assert_eq!(&one, s, "{}", c.name);
             assert_eq!(bits(&one.final_state), bits(&full.final_state));
-            for ch in crate::Channel::ALL {
-                assert_eq!(
-                    s.amplitudes(ch).mean.to_bits(),
-                    full.amplitudes(ch).mean.to_bits()
-                );
+            let all = full.all_amplitudes();
+            for (k, ch) in crate::Channel::ALL.into_iter().enumerate() {
+                let (x, y, z) = (s.amplitudes(ch), full.amplitudes(ch), all[k]);
+                for (a, b) in [(x, y), (y, z)] {
+                    assert_eq!(a.mean.to_bits(), b.mean.to_bits());
+                    assert_eq!(a.rms.to_bits(), b.rms.to_bits());
+                    assert_eq!(a.peak.to_bits(), b.peak.to_bits());
+                    assert_eq!(bits(&a.mesh_orders), bits(&b.mesh_orders));
+                }
             }
         }
         // The lanes really differ: the separating and back-side cases.

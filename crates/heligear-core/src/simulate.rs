@@ -4,7 +4,7 @@ use crate::batch::{run_lanes, BatchCase, FullRecorder, Recorder, SummaryRecorder
 use crate::error::SimulationError;
 use crate::model::State;
 use crate::params::GearPair;
-use crate::spectrum::Spectrum;
+use crate::spectrum::{amplitude_spectrum_bins, Spectrum};
 use crate::stats::RecordStats;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -242,8 +242,11 @@ pub(crate) fn amplitudes_of(a: &[f64], spp: usize, recorded: usize) -> Amplitude
     for &v in a {
         stats.push(&[[v]]);
     }
-    let basis = (spp >= 1 && spp * recorded == a.len()).then(|| MeshOrderBasis::new(spp, recorded));
-    stats.amplitudes(0, 0, basis.as_ref())
+    stats.amplitudes(0, 0, whole_periods_basis(a.len(), spp, recorded).as_ref())
+}
+
+fn whole_periods_basis(n: usize, spp: usize, recorded: usize) -> Option<MeshOrderBasis> {
+    (spp >= 1 && spp * recorded == n).then(|| MeshOrderBasis::new(spp, recorded))
 }
 
 /// Single-sided spectral amplitudes at mesh orders 1, 2, 3 of a record of
@@ -309,38 +312,6 @@ impl MeshOrderBasis {
     }
 }
 
-thread_local! {
-    /// One FFT planner per thread: it keeps the plan (and twiddles) of each
-    /// size, so that the spectra of a sweep are planned once per thread.
-    static PLANNER: std::cell::RefCell<rustfft::FftPlanner<f64>> =
-        std::cell::RefCell::new(rustfft::FftPlanner::new());
-}
-
-/// [`amplitude_spectrum`](crate::spectrum::amplitude_spectrum) with the thread's cached plan: the same algorithm
-/// for the same size, so the same bits.
-fn cached_amplitude_spectrum(signal: &[f64]) -> Vec<f64> {
-    use rustfft::num_complex::Complex;
-    let n = signal.len();
-    if n == 0 {
-        return Vec::new();
-    }
-    let mut buf: Vec<Complex<f64>> = signal.iter().map(|&v| Complex::new(v, 0.0)).collect();
-    PLANNER
-        .with(|p| p.borrow_mut().plan_fft_forward(n))
-        .process(&mut buf);
-    let scale = 1.0 / n as f64;
-    (0..=n / 2)
-        .map(|k| {
-            let m = buf[k].norm() * scale;
-            if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
-                m
-            } else {
-                2.0 * m
-            }
-        })
-        .collect()
-}
-
 pub(crate) fn check_state(
     y: &State,
     period: usize,
@@ -383,10 +354,36 @@ impl Simulation {
         amplitudes_of(a, self.steps_per_mesh_period, self.recorded_mesh_periods)
     }
 
+    /// [`amplitudes`](Self::amplitudes) of the five channels in
+    /// [`Channel::ALL`] order, in one pass over the record (the same bits).
+    pub fn all_amplitudes(&self) -> [Amplitudes; 5] {
+        let n = self.acceleration.iter().map(Vec::len).min().unwrap_or(0);
+        if self.acceleration.iter().any(|a| a.len() != n) {
+            return Channel::ALL.map(|c| self.amplitudes(c));
+        }
+        let mut stats = RecordStats::<5, 1>::new(self.steps_per_mesh_period);
+        for i in 0..n {
+            stats.push(&std::array::from_fn(|c| [self.acceleration[c][i]]));
+        }
+        let basis = whole_periods_basis(n, self.steps_per_mesh_period, self.recorded_mesh_periods);
+        std::array::from_fn(|c| stats.amplitudes(c, 0, basis.as_ref()))
+    }
+
     /// Single-sided amplitude spectrum of a channel from 0 Hz to Nyquist,
     /// in m/s^2. Mesh order `k` lies exactly on bin `k * recorded_mesh_periods`.
     pub fn spectrum(&self, channel: Channel) -> Spectrum {
-        let amp = cached_amplitude_spectrum(self.channel(channel));
+        self.spectrum_to_order(channel, f64::INFINITY)
+    }
+
+    /// [`spectrum`](Self::spectrum) from 0 Hz up to mesh order `max_order`
+    /// (or Nyquist, whichever is lower), the same bits for the bins it has.
+    pub fn spectrum_to_order(&self, channel: Channel, max_order: f64) -> Spectrum {
+        let bins = if max_order.is_finite() && max_order >= 0.0 {
+            (max_order * self.recorded_mesh_periods as f64).floor() as usize + 1
+        } else {
+            usize::MAX
+        };
+        let amp = amplitude_spectrum_bins(self.channel(channel), bins);
         let df = self.mesh_frequency_hz / self.recorded_mesh_periods as f64;
         Spectrum {
             frequency_hz: (0..amp.len()).map(|k| k as f64 * df).collect(),

@@ -1,6 +1,6 @@
-//! Single-sided amplitude spectra (rustfft).
+//! Single-sided amplitude spectra (a real-input FFT: realfft on rustfft).
 
-use rustfft::{num_complex::Complex, FftPlanner};
+use realfft::RealFftPlanner;
 use serde::Serialize;
 
 /// A single-sided amplitude spectrum.
@@ -12,21 +12,43 @@ pub struct Spectrum {
     pub amplitude: Vec<f64>,
 }
 
+thread_local! {
+    /// One FFT planner per thread: it keeps the plan (and twiddles) of each
+    /// size, so that the spectra of a sweep are planned once per thread.
+    /// The plan of a size does not depend on the thread, so neither do the
+    /// bits of a spectrum.
+    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
+        std::cell::RefCell::new(RealFftPlanner::new());
+}
+
 /// Single-sided amplitude spectrum of a real record of `N` samples: bins
 /// `0..=N/2`, `|X_0|/N` at 0 Hz, `2|X_k|/N` elsewhere (and `|X_{N/2}|/N` at
 /// Nyquist for even `N`), so that a sinusoid of amplitude `A` on an exact bin
 /// reads `A`.
 pub fn amplitude_spectrum(signal: &[f64]) -> Vec<f64> {
+    amplitude_spectrum_bins(signal, usize::MAX)
+}
+
+/// The first `bins` bins of [`amplitude_spectrum`] (all of them when `bins`
+/// exceeds `N/2 + 1`), the same bits: the whole transform is taken, and only
+/// the amplitudes asked for are formed.
+pub fn amplitude_spectrum_bins(signal: &[f64], bins: usize) -> Vec<f64> {
     let n = signal.len();
     if n == 0 {
         return Vec::new();
     }
-    let mut buf: Vec<Complex<f64>> = signal.iter().map(|&v| Complex::new(v, 0.0)).collect();
-    FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n));
+    let mut input = signal.to_vec();
+    let mut output = fft.make_output_vec();
+    fft.process(&mut input, &mut output)
+        .expect("buffers made by the plan have its lengths");
     let scale = 1.0 / n as f64;
-    (0..=n / 2)
-        .map(|k| {
-            let m = buf[k].norm() * scale;
+    output
+        .iter()
+        .take(bins)
+        .enumerate()
+        .map(|(k, x)| {
+            let m = x.norm() * scale;
             if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                 m
             } else {
@@ -58,5 +80,25 @@ mod tests {
         assert!((a[5] - 2.0).abs() < 1e-12);
         assert!((a[12] - 0.5).abs() < 1e-12);
         assert!(a[7] < 1e-12);
+        assert_eq!(amplitude_spectrum_bins(&s, 13), a[..13]);
+        assert_eq!(amplitude_spectrum_bins(&s, 1000), a);
+    }
+
+    #[test]
+    fn odd_lengths_and_the_nyquist_bin() {
+        // 45 samples: bins 0..=22, no Nyquist bin; 10 samples of (-1)^n: the
+        // Nyquist bin reads 1.
+        let s: Vec<f64> = (0..45)
+            .map(|i| 1.5 * (std::f64::consts::TAU * 4.0 * i as f64 / 45.0).cos())
+            .collect();
+        let a = amplitude_spectrum(&s);
+        assert_eq!(a.len(), 23);
+        assert!((a[4] - 1.5).abs() < 1e-12);
+        let alt: Vec<f64> = (0..10)
+            .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let b = amplitude_spectrum(&alt);
+        assert_eq!(b.len(), 6);
+        assert!((b[5] - 1.0).abs() < 1e-12 && b[0] < 1e-12);
     }
 }

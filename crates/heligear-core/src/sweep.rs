@@ -27,8 +27,9 @@ pub fn metric_names() -> Vec<String> {
 /// Metric values of a finished case, in the order of [`metric_names`]
 /// (accelerations in g).
 pub fn metrics(sim: &Simulation) -> Vec<f64> {
+    let all = sim.all_amplitudes();
     metric_values(
-        |c| sim.amplitudes(c),
+        |c| all[c as usize],
         sim.separation_fraction,
         sim.backside_fraction,
     )

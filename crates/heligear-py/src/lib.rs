@@ -560,10 +560,10 @@ struct Finished {
 impl Finished {
     fn new(case: &Case, sim: Simulation) -> Self {
         let spectra = Channel::ALL.iter().map(|&c| sim.spectrum(c)).collect();
-        let amplitudes = Channel::ALL
+        let amplitudes = sim
+            .all_amplitudes()
             .iter()
-            .map(|&c| {
-                let a = sim.amplitudes(c);
+            .map(|a| {
                 [
                     a.mean,
                     a.rms,

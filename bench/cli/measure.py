@@ -1,0 +1,117 @@
+"""Whole-process measurements of `heligear sweep`: what the case files cost,
+start-up, 1 against 2 threads, and the peak memory of a large summary-only
+sweep.
+
+Every figure is the median of `--runs` wall-clock runs; full and
+summary-only runs alternate so that a change in the machine's load touches
+both. Peak memory is the largest resident set of the child processes
+(`getrusage`). Prints a markdown table and writes `cli.json` into `--work`.
+"""
+
+import argparse
+import json
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+
+
+def run(cmd):
+    t = time.perf_counter()
+    p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    dt = time.perf_counter() - t
+    if p.returncode != 0:
+        sys.exit(f"failed ({p.returncode}): {' '.join(cmd)}\n{p.stderr}")
+    return dt
+
+
+def sweep(args, out, extra):
+    return [args.heligear, "sweep", args.config, "--out", out, "--force", *extra]
+
+
+def grid(scales, speeds):
+    return [
+        "--set", "sweep.pitch_error.scale=[" + ",".join(str(s) for s in scales) + "]",
+        "--set", "sweep.operating.speed_rpm=[" + ",".join(str(s) for s in speeds) + "]",
+    ]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--heligear", required=True)
+    ap.add_argument("--config", default="configs/baseline.toml")
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--runs", type=int, default=9)
+    ap.add_argument("--memory-cases", type=int, default=10_000)
+    args = ap.parse_args()
+    os.makedirs(args.work, exist_ok=True)
+    out = os.path.join(args.work, "cli-out")
+    results = {}
+    rows = []
+
+    # 64 cases: 4 error scales x 16 speeds (1000 to 2500 rpm), as the
+    # throughput benchmark.
+    sweep64 = grid([1, 3, 5, 7], [1000 + 100 * i for i in range(16)])
+    studies = [("the config's sweep", []), ("64-case sweep", sweep64)]
+    for name, extra in studies:
+        for jobs in (1, 2):
+            full, summ = [], []
+            for _ in range(args.runs):
+                full.append(run(sweep(args, out, [*extra, "-j", str(jobs)])))
+                summ.append(run(sweep(args, out, [*extra, "-j", str(jobs), "--summary-only"])))
+            f, s = statistics.median(full), statistics.median(summ)
+            share = (f - s) / f
+            key = f"{name}, -j {jobs}"
+            results[key] = {"full_s": f, "summary_only_s": s, "case_files_share": share}
+            rows.append((f"{key}: full run / summary-only run", f"{f * 1e3:.1f} ms / {s * 1e3:.1f} ms"))
+            rows.append((f"{key}: case files' share of the full run", f"{100 * share:.1f} %"))
+
+    # Start-up and the sweep's own CSVs: the 64-case grid with no transient
+    # and one recorded period (0.4 % of the integration), summary-only,
+    # against the real 64-case summary-only run.
+    tiny = [*sweep64, "--set", "solver.transient_mesh_periods=0",
+            "--set", "solver.recorded_mesh_periods=1", "--summary-only"]
+    for jobs in (1, 2):
+        t0 = statistics.median(run(sweep(args, out, [*tiny, "-j", str(jobs)])) for _ in range(args.runs))
+        full_s = results[f"64-case sweep, -j {jobs}"]["summary_only_s"]
+        results[f"start-up and summary files, -j {jobs}"] = {"s": t0, "share": t0 / full_s}
+        rows.append((f"start-up and summary CSVs, 64 cases, -j {jobs}",
+                     f"{t0 * 1e3:.1f} ms = {100 * t0 / full_s:.1f} % of the summary-only run"))
+
+    one = results["64-case sweep, -j 1"]["summary_only_s"]
+    two = results["64-case sweep, -j 2"]["summary_only_s"]
+    results["threads"] = {"cases_per_s_1": 64 / one, "cases_per_s_2": 64 / two, "ratio": one / two}
+    rows.append(("64-case summary-only sweep, cases/s on 1 / 2 threads",
+                 f"{64 / one:.0f} / {64 / two:.0f} (ratio {one / two:.2f})"))
+
+    # Peak memory of a large summary-only sweep (the process, whole run).
+    if args.memory_cases > 0:
+        n_scales = 100
+        n_speeds = (args.memory_cases + n_scales - 1) // n_scales
+        scales = [round(0.1 * i, 1) for i in range(n_scales)]
+        speeds = [1000 + i for i in range(n_speeds)]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        t = run(sweep(args, out, [*grid(scales, speeds), "--summary-only"]))
+        peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        cases = n_scales * n_speeds
+        if peak_kb <= before:
+            note = f"at most {before / 1024:.0f} MB (an earlier run's peak was larger)"
+        else:
+            note = f"{peak_kb / 1024:.0f} MB"
+        results["memory"] = {"cases": cases, "peak_rss_kb": peak_kb, "wall_s": t}
+        rows.append((f"peak memory, {cases}-case summary-only sweep ({t:.1f} s)", note))
+
+    shutil.rmtree(out, ignore_errors=True)
+    with open(os.path.join(args.work, "cli.json"), "w") as fh:
+        json.dump(results, fh, indent=2)
+    print(f"heligear sweep, whole process, median of {args.runs} runs ({args.config})")
+    print("| measure | value |\n|---|---|")
+    for k, v in rows:
+        print(f"| {k} | {v} |")
+
+
+if __name__ == "__main__":
+    main()
