@@ -172,7 +172,7 @@ impl Stream {
         for row in rows.values() {
             text.push_str(row);
         }
-        atomic_write(&self.finished, text.as_bytes())?;
+        durable_write(&self.finished, text.as_bytes())?;
         let _ = fs::remove_file(&self.partial);
         Ok(rows)
     }
@@ -264,17 +264,8 @@ pub fn run_observed(
     }
     fs::create_dir_all(&dir)
         .with_context(|| format!("creating output folder {}", dir.display()))?;
-    write_run_json(
-        &dir,
-        &config,
-        &study,
-        &hash,
-        false,
-        done_rows.len(),
-        jobs.len(),
-        None,
-        args,
-    )?;
+    let mut run_json = RunJson::new(&dir, &config, &study, &hash, jobs.len(), args);
+    run_json.write(false, done_rows.len(), None)?;
     let summary = Stream::open(&dir, "summary", header, done_rows)?;
     let analysis = Stream::open(&dir, "analysis", analysis_header, done_analysis)?;
     let states = match &chains {
@@ -426,17 +417,7 @@ pub fn run_observed(
 
     let done = summary.len();
     if let Some(e) = io_error.into_inner().unwrap() {
-        let _ = write_run_json(
-            &dir,
-            &config,
-            &study,
-            &hash,
-            false,
-            done,
-            jobs.len(),
-            None,
-            args,
-        );
+        let _ = run_json.write(false, done, None);
         return Err(e.context(format!(
             "the sweep stopped after {done} of {} cases; the finished ones are kept in {} (resume with: {})",
             jobs.len(),
@@ -445,17 +426,7 @@ pub fn run_observed(
         )));
     }
     if done < jobs.len() {
-        write_run_json(
-            &dir,
-            &config,
-            &study,
-            &hash,
-            false,
-            done,
-            jobs.len(),
-            None,
-            args,
-        )?;
+        run_json.write(false, done, None)?;
         eprintln!(
             "interrupted: {done} of {} cases finished and kept in {}; resume with: {}",
             jobs.len(),
@@ -479,18 +450,9 @@ pub fn run_observed(
     analysis.finish().with_context(unfinished)?;
     let rows = summary.finish().with_context(unfinished)?;
     let wall = started.elapsed().as_secs_f64();
-    write_run_json(
-        &dir,
-        &config,
-        &study,
-        &hash,
-        true,
-        rows.len(),
-        jobs.len(),
-        Some(wall),
-        args,
-    )
-    .with_context(unfinished)?;
+    run_json
+        .write(true, rows.len(), Some(wall))
+        .with_context(unfinished)?;
     print_summary(&study, &rows, &dir, wall, chains.is_some())?;
     let header_fields = if chains.is_some() {
         summary_header_with_branch(&study.sweep_paths)
@@ -917,46 +879,85 @@ pub fn study_hash(study: &Study) -> String {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn write_run_json(
-    dir: &Path,
-    config: &Config,
-    study: &Study,
-    hash: &str,
-    finished: bool,
-    done: usize,
-    total: usize,
-    wall: Option<f64>,
-    args: &RunArgs,
-) -> Result<()> {
-    let base = &study.cases[0];
-    let config_json = serde_json::to_value(config.table()).unwrap_or(serde_json::Value::Null);
-    let v = serde_json::json!({
-        "heligear_version": heligear_core::VERSION,
-        "config_source": study.source_name,
-        "config_hash": hash,
-        "config": config_json,
-        "sweep_paths": study.sweep_paths,
-        "cases_total": total,
-        "continuation": study.continuation,
-        "cases_finished": done,
-        "finished": finished,
-        "summary_only": args.summary_only,
-        "threads": args.jobs.unwrap_or_else(rayon::current_num_threads),
-        "wall_time_s": wall,
-        "parameters": heligear_core::derived::parameter_report(base),
-        "cases": study.cases.iter().map(|c| serde_json::json!({"name": c.name, "values": c.values, "step_note": c.step_note})).collect::<Vec<_>>(),
-    });
-    let text = serde_json::to_string_pretty(&v)?;
-    atomic_write(&dir.join("run.json"), text.as_bytes())
+/// `run.json`: what was run (the config, its hash, the derived parameters
+/// of the base case, the cases) and how far it got. The fixed part is built
+/// once per run; each write fills in the progress.
+struct RunJson {
+    path: PathBuf,
+    value: serde_json::Value,
+}
+
+impl RunJson {
+    fn new(
+        dir: &Path,
+        config: &Config,
+        study: &Study,
+        hash: &str,
+        total: usize,
+        args: &RunArgs,
+    ) -> Self {
+        let base = &study.cases[0];
+        let config_json = serde_json::to_value(config.table()).unwrap_or(serde_json::Value::Null);
+        let value = serde_json::json!({
+            "heligear_version": heligear_core::VERSION,
+            "config_source": study.source_name,
+            "config_hash": hash,
+            "config": config_json,
+            "sweep_paths": study.sweep_paths,
+            "cases_total": total,
+            "continuation": study.continuation,
+            "cases_finished": 0,
+            "finished": false,
+            "summary_only": args.summary_only,
+            "threads": args.jobs.unwrap_or_else(rayon::current_num_threads),
+            "wall_time_s": null,
+            "parameters": heligear_core::derived::parameter_report(base),
+            "cases": study.cases.iter().map(|c| serde_json::json!({"name": c.name, "values": c.values, "step_note": c.step_note})).collect::<Vec<_>>(),
+        });
+        RunJson {
+            path: dir.join("run.json"),
+            value,
+        }
+    }
+
+    /// Writes the progress; a finished run's file is flushed to the disk.
+    fn write(&mut self, finished: bool, done: usize, wall: Option<f64>) -> Result<()> {
+        self.value["finished"] = finished.into();
+        self.value["cases_finished"] = done.into();
+        self.value["wall_time_s"] = wall.into();
+        let text = serde_json::to_string_pretty(&self.value)?;
+        if finished {
+            durable_write(&self.path, text.as_bytes())
+        } else {
+            atomic_write(&self.path, text.as_bytes())
+        }
+    }
 }
 
 /// Writes a file under a temporary name, syncs it and renames it into place.
+/// Writes `bytes` to `path` through a temporary file and a rename, so that
+/// `path` holds either its old or its new content, never a part, whatever
+/// happens to the process. Not flushed to the disk (see [`durable_write`]):
+/// a killed process loses nothing the kernel has accepted.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_via_temporary(path, bytes, false)
+}
+
+/// [`atomic_write`], flushed to the disk (fsync) before the rename: for the
+/// finished summary files and run.json, which should survive a power cut
+/// as well. Each flush costs about 0.3 ms on the project's machines.
+pub fn durable_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_via_temporary(path, bytes, true)
+}
+
+fn write_via_temporary(path: &Path, bytes: &[u8], durable: bool) -> Result<()> {
     let tmp = tmp_name(path);
     let result = (|| -> std::io::Result<()> {
         let mut f = File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
+        if durable {
+            f.sync_all()?;
+        }
         fs::rename(&tmp, path)
     })();
     if let Err(e) = result {

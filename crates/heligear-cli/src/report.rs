@@ -553,7 +553,7 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
     let json = serde_json::json!({"measured_g": measured, "channel": a.channel.name(), "measure": a.measure, "estimate": est});
     if let Some(dir) = &a.run.out {
         fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        output::atomic_write(
+        output::durable_write(
             &dir.join("estimate.json"),
             serde_json::to_string_pretty(&json)?.as_bytes(),
         )?;

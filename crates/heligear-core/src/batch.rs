@@ -42,7 +42,6 @@ use crate::simulate::{
     check_state, Amplitudes, InitialState, MeshOrderBasis, Simulation, SolverSettings, Summary,
 };
 use crate::stats::RecordStats;
-use std::f64::consts::PI;
 
 /// Lanes of the wide kernel that sweeps use (cases integrated together on
 /// one core). Four `f64` lanes fill two 128-bit or one 256-bit vector.
@@ -276,12 +275,12 @@ impl<const L: usize> Kernel<L> {
                 error_rate: lane(&|m| m.tabulated(j).error_rate),
             })
             .collect();
+        let tables: Vec<Vec<f64>> = models
+            .iter()
+            .map(|m| m.error_acceleration_table())
+            .collect();
         let error_acceleration = (0..spp)
-            .map(|p| {
-                lane(&|m| {
-                    m.error_acceleration_at_phase(2.0 * PI * (2 * p) as f64 / (2 * spp) as f64)
-                })
-            })
+            .map(|p| std::array::from_fn(|l| tables[l][p]))
             .collect();
         Kernel {
             coef,
@@ -821,10 +820,7 @@ mod tests {
         sim.mesh_frequency_hz = pair.mesh_frequency_hz();
         sim.steps_per_mesh_period = spp;
         sim.recorded_mesh_periods = solver.recorded_mesh_periods;
-        let grid = 2 * spp;
-        let error_acc: Vec<f64> = (0..spp)
-            .map(|p| model.error_acceleration_at_phase(2.0 * PI * (2 * p) as f64 / grid as f64))
-            .collect();
+        let error_acc = model.error_acceleration_table();
         let b = pair.half_backlash;
         let (mut apart, mut back) = (0usize, 0usize);
         for period in 0..solver.recorded_mesh_periods {

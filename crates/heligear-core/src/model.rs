@@ -68,6 +68,38 @@ pub(crate) struct ModelConsts {
     pub(crate) mean_force: f64,
 }
 
+type Circle = std::rc::Rc<(Vec<f64>, Vec<f64>)>;
+
+thread_local! {
+    /// The last angle table built on this thread: the lanes of a batch and
+    /// the cases of a sweep share their grid.
+    static CIRCLE: std::cell::RefCell<Option<(usize, Circle)>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// `cos` and `sin` of `2 pi m / n` for `m = 0..n` (the same bits whichever
+/// thread computes them).
+fn unit_circle(n: usize) -> Circle {
+    CIRCLE.with(|c| {
+        let mut c = c.borrow_mut();
+        match &*c {
+            Some((size, table)) if *size == n => table.clone(),
+            _ => {
+                let table: Circle = std::rc::Rc::new(
+                    (0..n)
+                        .map(|m| {
+                            let (s, c) = (2.0 * PI * m as f64 / n as f64).sin_cos();
+                            (c, s)
+                        })
+                        .unzip(),
+                );
+                *c = Some((n, table.clone()));
+                table
+            }
+        }
+    })
+}
+
 /// The dimensional gear-pair model, ready to integrate: inverse masses and
 /// direction cosines precomputed, and the excitation tabulated on the RK4
 /// half-step grid of one mesh period.
@@ -114,14 +146,87 @@ impl GearPairModel {
             step: pair.mesh_period() / steps_per_period as f64,
             table: Vec::new(),
         };
-        let grid = 2 * steps_per_period;
-        // The table is indexed by the half step j within a period; the phase is
-        // computed from the integer index so that every period sees the same
-        // bits (no drift from accumulating t).
-        model.table = (0..=grid)
-            .map(|j| model.excitation_at_phase(2.0 * PI * (j % grid) as f64 / grid as f64))
-            .collect();
+        model.table = model.grid_table();
         model
+    }
+
+    /// The excitation on the half-step grid of one period, `2 steps + 1`
+    /// points (the last equal to the first).
+    ///
+    /// Every period sees the same bits, as the table is indexed by the
+    /// integer half step, not by an accumulated time. Harmonic `n` at point
+    /// `j` reads `cos` and `sin` of `2 pi ((n j) mod grid) / grid` from one
+    /// table of the grid's angles, so each angle is reduced exactly and
+    /// there is no trigonometric call per harmonic and point; phase offsets
+    /// enter through `sin(a + phi) = sin a cos phi + cos a sin phi`. The
+    /// values agree with [`excitation_at_phase`](Self::excitation_at_phase)
+    /// to a few units in the last place (the test
+    /// `grid_table_agrees_with_the_direct_evaluation`).
+    fn grid_table(&self) -> Vec<Excitation> {
+        let grid = 2 * self.steps_per_period;
+        let circle = unit_circle(grid);
+        let (cos, sin) = (&circle.0, &circle.1);
+        let e = &self.pair.pitch_error;
+        let k = &self.pair.mesh_stiffness;
+        let w = self.mesh_frequency;
+        let (cp, sp) = (e.phase.cos(), e.phase.sin());
+        let harmonics: Vec<(f64, f64, f64, f64)> = e
+            .higher_harmonics
+            .iter()
+            .enumerate()
+            .map(|(i, &(a, phi))| ((i + 2) as f64, a, phi.cos(), phi.sin()))
+            .collect();
+        (0..=grid)
+            .map(|j| {
+                let j = j % grid;
+                let at = |n: usize| {
+                    let m = (n * j) % grid;
+                    (cos[m], sin[m])
+                };
+                let mut stiffness = k.mean;
+                for (i, (a, c)) in k.cos.iter().zip(&k.sin).enumerate() {
+                    let (cn, sn) = at(i + 1);
+                    stiffness += a * cn + c * sn;
+                }
+                let (c1, s1) = at(1);
+                let mut error = e.mean + e.amplitude * (s1 * cp + c1 * sp);
+                let mut error_rate = e.amplitude * w * (c1 * cp - s1 * sp);
+                for (h, &(n, a, cphi, sphi)) in harmonics.iter().enumerate() {
+                    let (cn, sn) = at(h + 2);
+                    error += a * (sn * cphi + cn * sphi);
+                    error_rate += a * n * w * (cn * cphi - sn * sphi);
+                }
+                Excitation {
+                    stiffness,
+                    error,
+                    error_rate,
+                }
+            })
+            .collect()
+    }
+
+    /// `e''` at the full steps `p = 0..steps` of a period (grid point `2 p`),
+    /// from the same angle table as [`tabulated`](Self::tabulated), m/s^2.
+    pub(crate) fn error_acceleration_table(&self) -> Vec<f64> {
+        let grid = 2 * self.steps_per_period;
+        let circle = unit_circle(grid);
+        let (cos, sin) = (&circle.0, &circle.1);
+        let e = &self.pair.pitch_error;
+        let w2 = self.mesh_frequency * self.mesh_frequency;
+        let (cp, sp) = (e.phase.cos(), e.phase.sin());
+        (0..self.steps_per_period)
+            .map(|p| {
+                let j = 2 * p;
+                let mut acc = -e.amplitude * w2 * (sin[j] * cp + cos[j] * sp);
+                for (i, &(a, phi)) in e.higher_harmonics.iter().enumerate() {
+                    let n = i + 2;
+                    let m = (n * j) % grid;
+                    let nf = n as f64;
+                    acc -= a * nf * nf * w2 * (sin[m] * phi.cos() + cos[m] * phi.sin());
+                }
+                acc
+            })
+            .collect()
     }
 
     /// Derived constants of the right-hand side.
@@ -385,5 +490,52 @@ mod tests {
         assert_eq!(backlash(-b, b), 0.0);
         assert_eq!(backlash(3.0, 0.0), 3.0);
         assert!(backlash(f64::NAN, b).is_nan());
+    }
+
+    #[test]
+    fn grid_table_agrees_with_the_direct_evaluation() {
+        // The baseline pair with a phase and two higher error harmonics, at
+        // 256 and 37 steps per period (an odd grid). The direct evaluation
+        // rounds the angle n * phase before its sin/cos (error up to
+        // n * 2 pi * 2^-53 in the angle); the table reduces n j mod grid
+        // exactly. Bound: 1e-14 of each quantity's scale, about 50 ulp,
+        // against differences of a few ulp.
+        let text = include_str!("../../../configs/baseline-lumped.toml");
+        let study = crate::Config::from_toml_str(text, "baseline-lumped.toml")
+            .unwrap()
+            .study()
+            .unwrap();
+        let mut pair = study.cases[3].pair.clone();
+        pair.pitch_error.phase = 0.7;
+        pair.pitch_error.higher_harmonics = vec![(2e-6, 0.3), (1e-6, -1.1)];
+        let e = &pair.pitch_error;
+        let error_scale = e.amplitude + 3e-6;
+        let k_scale = pair.mesh_stiffness.upper_bound();
+        for spp in [256, 37] {
+            let model = super::GearPairModel::new(&pair, spp);
+            let w = pair.mesh_frequency();
+            let grid = 2 * spp;
+            for j in 0..=grid {
+                let phase = 2.0 * std::f64::consts::PI * (j % grid) as f64 / grid as f64;
+                let (a, b) = (model.tabulated(j), model.excitation_at_phase(phase));
+                assert!(
+                    (a.stiffness - b.stiffness).abs() <= 1e-14 * k_scale,
+                    "k at {j}"
+                );
+                assert!((a.error - b.error).abs() <= 1e-14 * error_scale, "e at {j}");
+                assert!(
+                    (a.error_rate - b.error_rate).abs() <= 1e-14 * 4.0 * w * error_scale,
+                    "e' at {j}"
+                );
+            }
+            for (p, acc) in model.error_acceleration_table().iter().enumerate() {
+                let phase = 2.0 * std::f64::consts::PI * (2 * p) as f64 / grid as f64;
+                let direct = model.error_acceleration_at_phase(phase);
+                assert!(
+                    (acc - direct).abs() <= 1e-14 * 9.0 * w * w * error_scale,
+                    "e'' at {p}"
+                );
+            }
+        }
     }
 }
