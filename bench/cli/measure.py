@@ -5,13 +5,12 @@ sweep.
 Every figure is the median of `--runs` wall-clock runs; full and
 summary-only runs alternate so that a change in the machine's load touches
 both. Peak memory is the largest resident set of the child processes
-(`getrusage`). Prints a markdown table and writes `cli.json` into `--work`.
+(`wait4`). Prints a markdown table and writes `cli.json` into `--work`.
 """
 
 import argparse
 import json
 import os
-import resource
 import shutil
 import statistics
 import subprocess
@@ -19,13 +18,18 @@ import sys
 import time
 
 
-def run(cmd):
+def run(cmd, with_memory=False):
+    """Wall-clock seconds of one run (and its peak resident set, kB)."""
     t = time.perf_counter()
-    p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(p.pid, 0)
     dt = time.perf_counter() - t
+    err = p.stderr.read().decode(errors="replace")
+    p.stderr.close()
+    p.returncode = os.waitstatus_to_exitcode(status)
     if p.returncode != 0:
-        sys.exit(f"failed ({p.returncode}): {' '.join(cmd)}\n{p.stderr}")
-    return dt
+        sys.exit(f"failed ({p.returncode}): {' '.join(cmd)}\n{err}")
+    return (dt, usage.ru_maxrss) if with_memory else dt
 
 
 def sweep(args, out, extra):
@@ -93,16 +97,11 @@ def main():
         n_speeds = (args.memory_cases + n_scales - 1) // n_scales
         scales = [round(0.1 * i, 1) for i in range(n_scales)]
         speeds = [1000 + i for i in range(n_speeds)]
-        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-        t = run(sweep(args, out, [*grid(scales, speeds), "--summary-only"]))
-        peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        t, peak_kb = run(sweep(args, out, [*grid(scales, speeds), "--summary-only"]), with_memory=True)
         cases = n_scales * n_speeds
-        if peak_kb <= before:
-            note = f"at most {before / 1024:.0f} MB (an earlier run's peak was larger)"
-        else:
-            note = f"{peak_kb / 1024:.0f} MB"
         results["memory"] = {"cases": cases, "peak_rss_kb": peak_kb, "wall_s": t}
-        rows.append((f"peak memory, {cases}-case summary-only sweep ({t:.1f} s)", note))
+        rows.append((f"peak memory, {cases}-case summary-only sweep ({t:.1f} s, 2 threads)",
+                     f"{peak_kb / 1024:.0f} MB ({peak_kb / cases:.1f} kB per case)"))
 
     shutil.rmtree(out, ignore_errors=True)
     with open(os.path.join(args.work, "cli.json"), "w") as fh:

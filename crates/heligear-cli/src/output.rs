@@ -43,6 +43,7 @@ use heligear_core::sweep::{
     for_each_case, for_each_case_summary, metrics, summary_header, summary_metrics, summary_row,
 };
 use heligear_core::{Case, Config, Study};
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
 use std::io::{IsTerminal, Write};
@@ -67,11 +68,12 @@ const INTERRUPTED: u8 = 130;
 
 /// One run of a study: a case, or a case on a continuation branch.
 #[derive(Debug, Clone)]
-pub struct Job {
+pub struct Job<'a> {
     /// Ordering key of its summary row.
     pub key: usize,
-    /// The case (named for its folder).
-    pub case: Case,
+    /// The case (named for its folder): the study's own, or a renamed copy
+    /// for a continuation branch.
+    pub case: Cow<'a, Case>,
     /// The continuation branch, when there is one.
     pub branch: Option<Branch>,
 }
@@ -179,7 +181,7 @@ impl Stream {
 }
 
 /// The jobs of a study in summary order.
-pub fn jobs(study: &Study) -> (Vec<Job>, Option<Vec<Vec<BranchCase>>>) {
+pub fn jobs(study: &Study) -> (Vec<Job<'_>>, Option<Vec<Vec<BranchCase>>>) {
     match continuation::chains(study) {
         Some(chains) => {
             let mut jobs: Vec<Job> = chains
@@ -187,7 +189,7 @@ pub fn jobs(study: &Study) -> (Vec<Job>, Option<Vec<Vec<BranchCase>>>) {
                 .flatten()
                 .map(|r| Job {
                     key: r.key,
-                    case: r.case.clone(),
+                    case: Cow::Owned(r.case.clone()),
                     branch: Some(r.branch),
                 })
                 .collect();
@@ -200,7 +202,7 @@ pub fn jobs(study: &Study) -> (Vec<Job>, Option<Vec<Vec<BranchCase>>>) {
                 .iter()
                 .map(|c| Job {
                     key: c.index,
-                    case: c.clone(),
+                    case: Cow::Borrowed(c),
                     branch: None,
                 })
                 .collect(),
@@ -392,12 +394,20 @@ pub fn run_observed(
             .context("starting the worker threads")?;
         }
         None => {
-            let todo: Vec<Case> = study
-                .cases
-                .iter()
-                .filter(|c| !finished.contains(&c.index))
-                .cloned()
-                .collect();
+            // A fresh run uses the study's cases as they are; a resumed one
+            // copies those still to do.
+            let todo: Cow<[Case]> = if finished.is_empty() {
+                Cow::Borrowed(&study.cases)
+            } else {
+                Cow::Owned(
+                    study
+                        .cases
+                        .iter()
+                        .filter(|c| !finished.contains(&c.index))
+                        .cloned()
+                        .collect(),
+                )
+            };
             let by_key: BTreeMap<usize, &Job> = jobs.iter().map(|j| (j.key, j)).collect();
             if args.summary_only && observer.is_none() {
                 // Memory per case independent of the record's length.
@@ -478,7 +488,7 @@ fn row_for(job: &Job, status: &str, metrics: Option<&[f64]>) -> String {
         Some(branch) => summary_row_with_branch(
             &BranchCase {
                 key: job.key,
-                case: job.case.clone(),
+                case: job.case.clone().into_owned(),
                 branch,
             },
             status,
@@ -863,19 +873,32 @@ fn shell_word(s: &str) -> String {
 /// the output settings that shape the case files (not the folder name).
 /// Stable across runs and platforms.
 pub fn study_hash(study: &Study) -> String {
-    let text = serde_json::to_string(&(
-        &study.cases,
-        &study.continuation,
-        study.output.timeseries_mesh_periods,
-        study.output.spectrum_max_order,
-    ))
-    .unwrap_or_default();
-    let mut h: u64 = 0xcbf29ce484222325;
-    for b in text.as_bytes() {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x100000001b3);
+    /// FNV-1a over the bytes written, so that the JSON of a large study is
+    /// hashed as it is serialised, never held in memory.
+    struct Fnv(u64);
+    impl Write for Fnv {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            for b in buf {
+                self.0 ^= *b as u64;
+                self.0 = self.0.wrapping_mul(0x100000001b3);
+            }
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
     }
-    format!("{h:016x}")
+    let mut h = Fnv(0xcbf29ce484222325);
+    let _ = serde_json::to_writer(
+        &mut h,
+        &(
+            &study.cases,
+            &study.continuation,
+            study.output.timeseries_mesh_periods,
+            study.output.spectrum_max_order,
+        ),
+    );
+    format!("{:016x}", h.0)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -12,6 +12,14 @@ pub struct Spectrum {
     pub amplitude: Vec<f64>,
 }
 
+/// A real-input FFT plan and its buffers, for one size.
+struct Transform {
+    fft: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
+    input: Vec<f64>,
+    output: Vec<realfft::num_complex::Complex<f64>>,
+    scratch: Vec<realfft::num_complex::Complex<f64>>,
+}
+
 thread_local! {
     /// One FFT planner per thread: it keeps the plan (and twiddles) of each
     /// size, so that the spectra of a sweep are planned once per thread.
@@ -19,6 +27,9 @@ thread_local! {
     /// bits of a spectrum.
     static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
         std::cell::RefCell::new(RealFftPlanner::new());
+    /// The buffers of the last size transformed on this thread.
+    static TRANSFORM: std::cell::RefCell<Option<Transform>> =
+        const { std::cell::RefCell::new(None) };
 }
 
 /// Single-sided amplitude spectrum of a real record of `N` samples: bins
@@ -37,25 +48,53 @@ pub fn amplitude_spectrum_bins(signal: &[f64], bins: usize) -> Vec<f64> {
     if n == 0 {
         return Vec::new();
     }
-    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n));
-    let mut input = signal.to_vec();
-    let mut output = fft.make_output_vec();
-    fft.process(&mut input, &mut output)
-        .expect("buffers made by the plan have its lengths");
-    let scale = 1.0 / n as f64;
-    output
-        .iter()
-        .take(bins)
-        .enumerate()
-        .map(|(k, x)| {
-            let m = x.norm() * scale;
-            if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
-                m
-            } else {
-                2.0 * m
-            }
-        })
-        .collect()
+    TRANSFORM.with(|t| {
+        let mut t = t.borrow_mut();
+        if t.as_ref().is_none_or(|t| t.fft.len() != n) {
+            let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n));
+            *t = Some(Transform {
+                input: fft.make_input_vec(),
+                output: fft.make_output_vec(),
+                scratch: fft.make_scratch_vec(),
+                fft,
+            });
+        }
+        let Transform {
+            fft,
+            input,
+            output,
+            scratch,
+        } = t.as_mut().expect("made above");
+        input.copy_from_slice(signal);
+        fft.process_with_scratch(input, output, scratch)
+            .expect("buffers made by the plan have its lengths");
+        let scale = 1.0 / n as f64;
+        output
+            .iter()
+            .take(bins)
+            .enumerate()
+            .map(|(k, x)| {
+                let m = magnitude(x.re, x.im) * scale;
+                if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+                    m
+                } else {
+                    2.0 * m
+                }
+            })
+            .collect()
+    })
+}
+
+/// `|re + i im|`: `sqrt(re^2 + im^2)` (within an ulp of the exact value)
+/// where the squares can neither overflow nor underflow, else `hypot`.
+#[inline]
+fn magnitude(re: f64, im: f64) -> f64 {
+    let big = re.abs().max(im.abs());
+    if big < 1e150 && big > 1e-150 {
+        (re * re + im * im).sqrt()
+    } else {
+        re.hypot(im)
+    }
 }
 
 #[cfg(test)]
@@ -82,6 +121,18 @@ mod tests {
         assert!(a[7] < 1e-12);
         assert_eq!(amplitude_spectrum_bins(&s, 13), a[..13]);
         assert_eq!(amplitude_spectrum_bins(&s, 1000), a);
+    }
+
+    #[test]
+    fn magnitude_is_hypot_to_an_ulp_and_safe_at_the_extremes() {
+        for (re, im) in [(3.0, 4.0), (1e-3, 2e5), (-7.5, 0.0), (1.0, 1e-9)] {
+            let (m, h) = (magnitude(re, im), f64::hypot(re, im));
+            assert!((m - h).abs() <= h * f64::EPSILON, "{re} {im}");
+        }
+        assert_eq!(magnitude(3e200, 4e200), f64::hypot(3e200, 4e200));
+        assert_eq!(magnitude(3e-200, 4e-200), f64::hypot(3e-200, 4e-200));
+        assert_eq!(magnitude(0.0, 0.0), 0.0);
+        assert!(magnitude(f64::NAN, 1.0).is_nan());
     }
 
     #[test]
