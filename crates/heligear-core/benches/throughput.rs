@@ -147,12 +147,20 @@ fn main() {
         t * 1e9 / total,
         64.0 / t
     );
-    let mut rate = [0.0; 2];
-    for threads in [1, 2] {
-        let t = time(reps.min(5), || {
-            for_each_case_summary(&sweep, Some(threads), None, |_, r| drop(black_box(r))).unwrap()
-        });
-        rate[threads - 1] = 64.0 / t;
+    // 1 and 2 threads alternate, so that a change in the machine's load
+    // touches both; the ratio is the median of the pairs' ratios.
+    let run = |threads: usize| {
+        let t = Instant::now();
+        for_each_case_summary(&sweep, Some(threads), None, |_, r| drop(black_box(r))).unwrap();
+        t.elapsed().as_secs_f64()
+    };
+    run(2);
+    let pairs: Vec<(f64, f64)> = (0..reps.max(5)).map(|_| (run(1), run(2))).collect();
+    let ratio = median(pairs.iter().map(|(a, b)| a / b).collect());
+    for (threads, t) in [
+        (1, median(pairs.iter().map(|p| p.0).collect())),
+        (2, median(pairs.iter().map(|p| p.1).collect())),
+    ] {
         println!(
             "| 64-case sweep, batched summary, {threads} thread(s) | {:.1} ns/step/case/core, {:.1} cases/s |",
             t * 1e9 * threads as f64 / total,
@@ -160,8 +168,8 @@ fn main() {
         );
     }
     println!(
-        "| 2-thread / 1-thread cases per second | {:.2} |",
-        rate[1] / rate[0]
+        "| 2-thread / 1-thread cases per second (median of {} alternating pairs) | {ratio:.2} |",
+        pairs.len()
     );
     let t = time(reps.min(5), || {
         for_each_case(&sweep, Some(1), None, |_, r| drop(black_box(r))).unwrap()

@@ -21,7 +21,10 @@
 
 use heligear_core::derived::parameter_report;
 use heligear_core::simulate::{Channel, Simulation};
-use heligear_core::sweep::{for_each_case, metric_names, metrics, summary_header, summary_row};
+use heligear_core::sweep::{
+    for_each_case, for_each_case_summary, metric_names, metrics, summary_header, summary_metrics,
+    summary_row,
+};
 use heligear_core::{Case, Config as CoreConfig, ConfigError as CoreConfigError, SimulationError};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::create_exception;
@@ -605,8 +608,8 @@ struct Run {
 }
 
 /// Validates `config` and runs every case with the GIL released, through
-/// the core's `for_each_case` as the CLI does. `keep` keeps the full
-/// simulations. Ctrl-C (any exception from a signal handler) skips the
+/// the core's `for_each_case` (`keep`: the full simulations are kept) or
+/// `for_each_case_summary` (metrics only), as the CLI does. Ctrl-C (any exception from a signal handler) skips the
 /// cases not started and is raised once those in flight finish.
 fn run_study(py: Python<'_>, config: CoreConfig, jobs: Option<usize>, keep: bool) -> PyResult<Run> {
     let result = py.detach(move || -> Result<Run, RunFailure> {
@@ -627,27 +630,54 @@ fn run_study(py: Python<'_>, config: CoreConfig, jobs: Option<usize>, keep: bool
         let pool = std::thread::scope(|s| {
             let (tx, rx) = mpsc::channel::<()>();
             let worker = s.spawn(|| {
-                let r = for_each_case(&cases, jobs, Some(&stop), |case, result| {
-                    let outcome = match result {
-                        Ok(sim) => {
-                            let m = metrics(&sim);
-                            Outcome {
-                                row: summary_row(case, "ok", Some(&m)),
-                                metrics: Some(m),
-                                result: Ok(keep.then(|| Box::new(Finished::new(case, sim)))),
-                            }
-                        }
-                        Err(e) => Outcome {
-                            row: summary_row(case, &e.to_string(), None),
-                            metrics: None,
-                            result: Err(e),
-                        },
-                    };
+                let store = |case: &Case, outcome: Outcome| {
                     let mut slots = slots.lock().unwrap_or_else(|p| p.into_inner());
                     if let Some(slot) = slots.get_mut(case.index) {
                         *slot = Some(outcome);
                     }
-                });
+                };
+                let failed = |case: &Case, e: SimulationError| Outcome {
+                    row: summary_row(case, &e.to_string(), None),
+                    metrics: None,
+                    result: Err(e),
+                };
+                // Without kept results, the summary path: the same metrics to
+                // the bit, without the time series in memory.
+                let r = if keep {
+                    for_each_case(&cases, jobs, Some(&stop), |case, result| {
+                        store(
+                            case,
+                            match result {
+                                Ok(sim) => {
+                                    let m = metrics(&sim);
+                                    Outcome {
+                                        row: summary_row(case, "ok", Some(&m)),
+                                        metrics: Some(m),
+                                        result: Ok(Some(Box::new(Finished::new(case, sim)))),
+                                    }
+                                }
+                                Err(e) => failed(case, e),
+                            },
+                        )
+                    })
+                } else {
+                    for_each_case_summary(&cases, jobs, Some(&stop), |case, result| {
+                        store(
+                            case,
+                            match result {
+                                Ok(summary) => {
+                                    let m = summary_metrics(&summary);
+                                    Outcome {
+                                        row: summary_row(case, "ok", Some(&m)),
+                                        metrics: Some(m),
+                                        result: Ok(None),
+                                    }
+                                }
+                                Err(e) => failed(case, e),
+                            },
+                        )
+                    })
+                };
                 drop(tx);
                 r
             });

@@ -82,8 +82,12 @@ def test_spectrum_puts_mesh_orders_on_exact_bins(result: heligear.Result) -> Non
     # Bin k * recorded_mesh_periods is mesh order k (625 Hz per order).
     k = result.recorded_mesh_periods
     assert f[k] == pytest.approx(625.0)
-    assert amp[k] == result.amplitudes("torsional")["mesh1"]
-    assert amp[k] / 9.80665 == result.summary["torsional_mesh1_g"]
+    # The FFT bin and the mesh-order sum over the folded record are the same
+    # DFT bin, rounded differently: within 1e-12 (documented bound
+    # (recorded + spp + log2 n) eps, about 1e-13 here).
+    mesh1 = result.amplitudes("torsional")["mesh1"]
+    assert amp[k] == pytest.approx(mesh1, rel=1e-12)
+    assert mesh1 / 9.80665 == result.summary["torsional_mesh1_g"]
     with pytest.raises(ValueError, match="unknown channel 'rotation': expected one of pinion_y"):
         result.spectrum("rotation")
 
