@@ -73,23 +73,30 @@ def main():
             rows.append((f"{key}: full run / summary-only run", f"{f * 1e3:.1f} ms / {s * 1e3:.1f} ms"))
             rows.append((f"{key}: case files' share of the full run", f"{100 * share:.1f} %"))
 
-    # Start-up and the sweep's own CSVs: the 64-case grid with no transient
-    # and one recorded period (0.4 % of the integration), summary-only,
-    # against the real 64-case summary-only run.
-    tiny = [*sweep64, "--set", "solver.transient_mesh_periods=0",
-            "--set", "solver.recorded_mesh_periods=1", "--summary-only"]
-    for jobs in (1, 2):
-        t0 = statistics.median(run(sweep(args, out, [*tiny, "-j", str(jobs)])) for _ in range(args.runs))
-        full_s = results[f"64-case sweep, -j {jobs}"]["summary_only_s"]
-        results[f"start-up and summary files, -j {jobs}"] = {"s": t0, "share": t0 / full_s}
-        rows.append((f"start-up and summary CSVs, 64 cases, -j {jobs}",
-                     f"{t0 * 1e3:.1f} ms = {100 * t0 / full_s:.1f} % of the summary-only run"))
-
-    one = results["64-case sweep, -j 1"]["summary_only_s"]
-    two = results["64-case sweep, -j 2"]["summary_only_s"]
-    results["threads"] = {"cases_per_s_1": 64 / one, "cases_per_s_2": 64 / two, "ratio": one / two}
-    rows.append(("64-case summary-only sweep, cases/s on 1 / 2 threads",
-                 f"{64 / one:.0f} / {64 / two:.0f} (ratio {one / two:.2f})"))
+    # Start-up and the sweep's own CSVs (summary, analysis, final states,
+    # jumps, run.json): each grid again with no transient and one recorded
+    # period (0.3 % of the integration) against the real summary-only run.
+    # An upper bound: the per-case set-up (validation, model tables) counts
+    # as start-up here.
+    sweep1024 = grid([1, 3, 5, 7], [1000 + 5 * i for i in range(256)])
+    tiny = ["--set", "solver.transient_mesh_periods=0", "--set", "solver.recorded_mesh_periods=1",
+            "--summary-only"]
+    for name, extra, n, runs in [("64-case", sweep64, 64, args.runs), ("1024-case", sweep1024, 1024, max(3, args.runs // 2))]:
+        for jobs in (1, 2):
+            j = ["-j", str(jobs)]
+            real, short = [], []
+            for _ in range(runs):
+                real.append(run(sweep(args, out, [*extra, *j, "--summary-only"])))
+                short.append(run(sweep(args, out, [*extra, *j, *tiny])))
+            r, t0 = statistics.median(real), statistics.median(short)
+            results[f"{name} summary-only, -j {jobs}"] = {"s": r, "startup_and_csv_s": t0, "share": t0 / r, "cases_per_s": n / r}
+            rows.append((f"{name} summary-only sweep, -j {jobs}: run / start-up and summary CSVs",
+                         f"{r * 1e3:.1f} ms / {t0 * 1e3:.1f} ms = {100 * t0 / r:.1f} %"))
+        one = results[f"{name} summary-only, -j 1"]["s"]
+        two = results[f"{name} summary-only, -j 2"]["s"]
+        results[f"{name} threads"] = {"cases_per_s_1": n / one, "cases_per_s_2": n / two, "ratio": one / two}
+        rows.append((f"{name} summary-only sweep, cases/s on 1 / 2 threads",
+                     f"{n / one:.0f} / {n / two:.0f} (ratio {one / two:.2f})"))
 
     # Peak memory of a large summary-only sweep (the process, whole run).
     if args.memory_cases > 0:

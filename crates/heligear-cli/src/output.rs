@@ -1089,6 +1089,9 @@ fn write_case(
     Ok(())
 }
 
+/// Rows of the summary table printed at the end of a run, at most.
+const SHOWN_ROWS: usize = 40;
+
 fn print_summary(
     study: &Study,
     rows: &BTreeMap<usize, String>,
@@ -1120,7 +1123,21 @@ fn print_summary(
     }
     head.push_str("  status");
     writeln!(out, "{head}")?;
-    for row in rows.values() {
+    // A long sweep shows its first and last rows and every failed case;
+    // summary.csv has them all.
+    let shown = |i: usize, row: &str| {
+        rows.len() <= SHOWN_ROWS || i < SHOWN_ROWS - 5 || i >= rows.len() - 5 || !row_ok(row)
+    };
+    let mut hidden = 0;
+    for (i, row) in rows.values().enumerate() {
+        if !shown(i, row) {
+            hidden += 1;
+            continue;
+        }
+        if hidden > 0 {
+            writeln!(out, "... {hidden} more rows in summary.csv")?;
+            hidden = 0;
+        }
         let f = split_csv(row.trim_end());
         let mut line = format!("{:<14}", f[0]);
         for k in 0..study.sweep_paths.len() {
@@ -1150,6 +1167,9 @@ fn print_summary(
 
 /// Splits one CSV line (quoted fields allowed).
 pub fn split_csv(line: &str) -> Vec<String> {
+    if !line.contains('"') {
+        return line.split(',').map(str::to_string).collect();
+    }
     let mut out = Vec::new();
     let mut cur = String::new();
     let mut quoted = false;

@@ -155,8 +155,10 @@ fn main() {
         t.elapsed().as_secs_f64()
     };
     run(2);
-    let pairs: Vec<(f64, f64)> = (0..reps.max(5)).map(|_| (run(1), run(2))).collect();
+    let pairs: Vec<(f64, f64)> = (0..(2 * reps).max(9)).map(|_| (run(1), run(2))).collect();
     let ratio = median(pairs.iter().map(|(a, b)| a / b).collect());
+    let fastest = |f: fn(&(f64, f64)) -> f64| pairs.iter().map(f).fold(f64::INFINITY, f64::min);
+    let best_ratio = fastest(|p| p.0) / fastest(|p| p.1);
     for (threads, t) in [
         (1, median(pairs.iter().map(|p| p.0).collect())),
         (2, median(pairs.iter().map(|p| p.1).collect())),
@@ -168,7 +170,7 @@ fn main() {
         );
     }
     println!(
-        "| 2-thread / 1-thread cases per second (median of {} alternating pairs) | {ratio:.2} |",
+        "| 2-thread / 1-thread cases per second (median of {} alternating pairs) | {ratio:.2} (fastest runs: {best_ratio:.2}) |",
         pairs.len()
     );
     let t = time(reps.min(5), || {

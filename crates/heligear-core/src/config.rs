@@ -11,6 +11,7 @@ use crate::geometry::{self, Blank, PairGeometry, StiffnessInputs, ToleranceGear,
 use crate::modal;
 use crate::params::{Body, GearPair, MeshStiffness, PitchError, Support};
 use crate::simulate::SolverSettings;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use toml::{Table, Value};
@@ -316,8 +317,7 @@ impl Config {
         // can make valid what the base's value would not (a step count too
         // few at the base speed but enough at every swept one).
         let width = format!("{}", count.saturating_sub(1)).len().max(3);
-        let mut cases = Vec::with_capacity(count);
-        for index in 0..count {
+        let make_case = |index: usize| -> Result<Case, ConfigError> {
             let mut table = base.clone();
             let mut values = Vec::with_capacity(axes.len());
             let mut rem = index;
@@ -358,7 +358,7 @@ impl Config {
                     _ => e,
                 }
             })?;
-            cases.push(Case {
+            Ok(Case {
                 index,
                 name: format!("case-{index:0width$}"),
                 values,
@@ -367,7 +367,21 @@ impl Config {
                 step_note: r.step_note,
                 geometry: r.geometry,
                 provenance: r.provenance,
-            });
+            })
+        };
+        // Cases are validated and derived in parallel, a block at a time, and
+        // the first failing case in sweep order is the one reported (the
+        // same message as a serial pass, and no more work past its block).
+        let mut cases = Vec::with_capacity(count);
+        let block = 1024;
+        for start in (0..count).step_by(block) {
+            let made: Vec<Result<Case, ConfigError>> = (start..(start + block).min(count))
+                .into_par_iter()
+                .map(make_case)
+                .collect();
+            for case in made {
+                cases.push(case?);
+            }
         }
         Ok(Study {
             source_name: self.source_name.clone(),
