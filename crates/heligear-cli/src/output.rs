@@ -544,19 +544,25 @@ fn check_size(study: &Study, args: &RunArgs) -> Result<()> {
         heligear_core::batch::LANES
     };
     let in_flight = study.cases.len().min(threads * lanes) as f64;
-    let largest_record = study
+    // The summary-only path (not continuation's) keeps no samples: one mesh
+    // period of the folded record per channel and the Poincaré section.
+    let summary_path = args.summary_only && study.continuation.is_none();
+    let largest_case = study
         .cases
         .iter()
-        .map(|c| (c.solver.recorded_mesh_periods * c.solver.steps_per_mesh_period) as f64)
+        .map(|c| {
+            let (spp, recorded) = (
+                c.solver.steps_per_mesh_period as f64,
+                c.solver.recorded_mesh_periods as f64,
+            );
+            if summary_path {
+                spp * 5.0 * 8.0 + recorded * 10.0 * 8.0
+            } else {
+                spp * recorded * RECORD_BYTES_PER_SAMPLE
+            }
+        })
         .fold(0.0, f64::max);
-    // The summary-only path (not continuation's) keeps the five acceleration
-    // channels alone.
-    let per_sample = if args.summary_only && study.continuation.is_none() {
-        5.0 * 8.0
-    } else {
-        RECORD_BYTES_PER_SAMPLE
-    };
-    let memory = in_flight * largest_record * per_sample;
+    let memory = in_flight * largest_case;
     for c in &study.cases {
         let s = &c.solver;
         steps +=
@@ -1015,7 +1021,7 @@ fn write_case(
         }
         fs::create_dir(&tmp)?;
         // Each file is built in memory with a shortest round-trip float
-        // formatter (zmij: the digits and layout of ryu, about twice as
+        // formatter (zmij: the digits of ryu, exponents written e+16, about twice as
         // fast) and written in one call: formatting dominates the cost of
         // the case files. The rename below makes the folder appear whole; no
         // fsync, since a killed process loses nothing the kernel has

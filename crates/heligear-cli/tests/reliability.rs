@@ -561,20 +561,29 @@ fn a_non_empty_folder_is_not_overwritten_without_force() {
 fn a_study_far_beyond_reason_asks_for_force_with_the_estimate_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("big");
-    for (set, fragment) in [
-        // 7 x 1e6 recorded periods x 256 steps: the records alone are
-        // hundreds of GB in memory.
-        (vec!["solver.recorded_mesh_periods=1000000"], "GB of memory"),
+    for (set, summary_only, fragment) in [
+        // 7 x 1e6 recorded periods x 256 steps, full records: hundreds of GB
+        // in memory (a summary-only run keeps no samples, so the memory check
+        // is for the full path).
+        (
+            vec!["solver.recorded_mesh_periods=1000000"],
+            false,
+            "GB of memory",
+        ),
         // 2^20 steps per period over 1e6 periods: beyond 1e12 RK4 steps.
         (
             vec![
                 "solver.recorded_mesh_periods=1000000",
                 "solver.steps_per_mesh_period=1048576",
             ],
+            true,
             "RK4 steps (limit 1e12)",
         ),
     ] {
-        let mut args = strings(&["sweep", "configs/baseline-lumped.toml", "--summary-only"]);
+        let mut args = strings(&["sweep", "configs/baseline-lumped.toml"]);
+        if summary_only {
+            args.push("--summary-only".into());
+        }
         for s in set {
             args.extend(strings(&["--set", s]));
         }
