@@ -208,15 +208,6 @@ fn keep_freed_memory() {}
 fn main() -> ExitCode {
     keep_freed_memory();
     let cli = Cli::parse();
-    // `-j N` bounds every parallel step of a run (validating the cases as
-    // well as integrating them), not only the sweep's workers.
-    if let Command::Simulate(args) | Command::Sweep(args) = &cli.command {
-        if let Some(n) = args.jobs {
-            let _ = rayon::ThreadPoolBuilder::new()
-                .num_threads(n.max(1))
-                .build_global();
-        }
-    }
     let result = match cli.command {
         Command::Simulate(args) => run_and_plot(&args, false),
         Command::Sweep(args) => run_and_plot(&args, true),

@@ -63,6 +63,12 @@ const MAX_MEMORY_BYTES: f64 = 16e9;
 /// mesh force, deflection, transmission error, two angular accelerations.
 const RECORD_BYTES_PER_SAMPLE: f64 = 11.0 * 8.0;
 
+/// Revision of the numbers heligear writes: raised whenever a change moves
+/// any result, even in the last digit, so that a sweep is never resumed with
+/// rows from two revisions. 2: online summary measures and the excitation
+/// table from one angle table.
+const RESULTS_REVISION: u64 = 2;
+
 /// Exit code after Ctrl-C (128 + SIGINT).
 const INTERRUPTED: u8 = 130;
 
@@ -225,9 +231,12 @@ pub fn run_observed(
         t.remove("continuation");
         config = Config::from_table(t, config.source_name());
     }
-    let study = config.study().map_err(BadInput::from)?;
+    let study = config
+        .study_with_threads(args.jobs)
+        .map_err(BadInput::from)?;
     let dir = output_dir(args, &study);
-    check_size(&study, args)?;
+    // The summary path keeps no samples; an observer needs the full records.
+    check_size(&study, args, args.summary_only && observer.is_none())?;
     let hash = study_hash(&study);
     let (jobs, chains) = jobs(&study);
     let header = if chains.is_some() {
@@ -529,7 +538,7 @@ fn output_dir(args: &RunArgs, study: &Study) -> PathBuf {
     PathBuf::from("results").join(stem)
 }
 
-fn check_size(study: &Study, args: &RunArgs) -> Result<()> {
+fn check_size(study: &Study, args: &RunArgs, summary_path: bool) -> Result<()> {
     if args.force {
         return Ok(());
     }
@@ -544,9 +553,10 @@ fn check_size(study: &Study, args: &RunArgs) -> Result<()> {
         heligear_core::batch::LANES
     };
     let in_flight = study.cases.len().min(threads * lanes) as f64;
-    // The summary-only path (not continuation's) keeps no samples: one mesh
-    // period of the folded record per channel and the Poincaré section.
-    let summary_path = args.summary_only && study.continuation.is_none();
+    // The summary path (not continuation's) keeps no samples: one mesh
+    // period of the folded record per channel, the mesh-order basis and the
+    // Poincaré section.
+    let summary_path = summary_path && study.continuation.is_none();
     let largest_case = study
         .cases
         .iter()
@@ -556,7 +566,7 @@ fn check_size(study: &Study, args: &RunArgs) -> Result<()> {
                 c.solver.recorded_mesh_periods as f64,
             );
             if summary_path {
-                spp * 5.0 * 8.0 + recorded * 10.0 * 8.0
+                spp * (5.0 + 6.0) * 8.0 + recorded * 10.0 * 8.0
             } else {
                 spp * recorded * RECORD_BYTES_PER_SAMPLE
             }
@@ -650,6 +660,17 @@ fn check_resumable(dir: &Path, hash: &str, summary_only: bool) -> Result<()> {
             run_json.display()
         ))
     })?;
+    let revision = v
+        .get("results_revision")
+        .and_then(|r| r.as_u64())
+        .unwrap_or(0);
+    if revision != RESULTS_REVISION {
+        return Err(BadInput(format!(
+            "{}: cannot resume: the folder was written by a heligear whose numbers differ in the last digits (results revision {revision}, this one {RESULTS_REVISION}); rerun it without --resume, or use a new --out folder",
+            dir.display()
+        ))
+        .into());
+    }
     let old = v.get("config_hash").and_then(|h| h.as_str()).unwrap_or("");
     if old != hash {
         return Err(BadInput(format!(
@@ -907,7 +928,6 @@ pub fn study_hash(study: &Study) -> String {
     format!("{:016x}", h.0)
 }
 
-#[allow(clippy::too_many_arguments)]
 /// `run.json`: what was run (the config, its hash, the derived parameters
 /// of the base case, the cases) and how far it got. The fixed part is built
 /// once per run; each write fills in the progress.
@@ -929,6 +949,7 @@ impl RunJson {
         let config_json = serde_json::to_value(config.table()).unwrap_or(serde_json::Value::Null);
         let value = serde_json::json!({
             "heligear_version": heligear_core::VERSION,
+            "results_revision": RESULTS_REVISION,
             "config_source": study.source_name,
             "config_hash": hash,
             "config": config_json,
@@ -963,7 +984,6 @@ impl RunJson {
     }
 }
 
-/// Writes a file under a temporary name, syncs it and renames it into place.
 /// Writes `bytes` to `path` through a temporary file and a rename, so that
 /// `path` holds either its old or its new content, never a part, whatever
 /// happens to the process. Not flushed to the disk (see [`durable_write`]):
@@ -972,9 +992,10 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
     write_via_temporary(path, bytes, false)
 }
 
-/// [`atomic_write`], flushed to the disk (fsync) before the rename: for the
-/// finished summary files and run.json, which should survive a power cut
-/// as well. Each flush costs about 0.3 ms on the project's machines.
+/// [`atomic_write`] with the content flushed to the disk (fsync) before the
+/// rename makes it visible: for the finished summary files and run.json, so
+/// that after a crash of the machine a visible file is a complete one. Each
+/// flush costs about 0.3 ms on the project's machines.
 pub fn durable_write(path: &Path, bytes: &[u8]) -> Result<()> {
     write_via_temporary(path, bytes, true)
 }
@@ -1129,10 +1150,14 @@ fn print_summary(
     }
     head.push_str("  status");
     writeln!(out, "{head}")?;
-    // A long sweep shows its first and last rows and every failed case;
-    // summary.csv has them all.
-    let shown = |i: usize, row: &str| {
-        rows.len() <= SHOWN_ROWS || i < SHOWN_ROWS - 5 || i >= rows.len() - 5 || !row_ok(row)
+    // A long sweep shows its first and last rows and its first 40 failed
+    // cases; summary.csv has them all.
+    let mut failed_shown = 0;
+    let mut shown = |i: usize, row: &str| {
+        let edge = rows.len() <= SHOWN_ROWS || i < SHOWN_ROWS - 5 || i >= rows.len() - 5;
+        let failure = !edge && !row_ok(row) && failed_shown < SHOWN_ROWS;
+        failed_shown += usize::from(failure);
+        edge || failure
     };
     let mut hidden = 0;
     for (i, row) in rows.values().enumerate() {

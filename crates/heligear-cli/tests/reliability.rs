@@ -443,6 +443,21 @@ fn resume_with_a_changed_config_or_output_mode_is_refused_and_touches_nothing() 
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("started with --summary-only"), "{err}");
     assert!(tree(&dir) == before, "a refused resume changed the folder");
+    // A folder from a heligear whose numbers differ (an older run.json
+    // without the revision) is not mixed with this one's rows.
+    let run_json = dir.join("run.json");
+    let original = fs::read_to_string(&run_json).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&original).unwrap();
+    v.as_object_mut().unwrap().remove("results_revision");
+    fs::write(&run_json, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let before = tree(&dir);
+    let o = run(&with(args.clone(), &["--resume", &path_str(&dir)]));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("results revision 0, this one"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(tree(&dir) == before, "a refused resume changed the folder");
+    fs::write(&run_json, original).unwrap();
 
     // Not a run folder at all.
     let empty = tmp.path().join("empty");
@@ -596,6 +611,21 @@ fn a_study_far_beyond_reason_asks_for_force_with_the_estimate_and_writes_nothing
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
         assert!(!dir.exists(), "nothing may be written");
     }
+    // `report` keeps the full records even with --summary-only (its plots
+    // need them), so the memory check applies to it.
+    let o = run(&strings(&[
+        "report",
+        "configs/baseline-lumped.toml",
+        "--summary-only",
+        "--set",
+        "solver.recorded_mesh_periods=1000000",
+        "--out",
+        &path_str(&dir),
+    ]));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("GB of memory"), "{err}");
+    assert!(!dir.exists(), "nothing may be written");
 }
 
 // ---------------------------------------------------------------------------

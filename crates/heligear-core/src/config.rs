@@ -28,6 +28,9 @@ pub const AUTO_STEPS_PER_NATURAL_PERIOD: f64 = 16.0;
 /// Most cases a sweep may expand to without being refused.
 pub const MAX_SWEEP_CASES: usize = 1_000_000;
 
+/// Cases from which a sweep is validated in parallel.
+const PARALLEL_VALIDATION: usize = 256;
+
 // Upper bounds of the physical inputs. Each is orders of magnitude beyond any
 // gearbox (the largest marine and mill drives: some 1e5 kg per wheel, 1e7 N m,
 // a few metres across); a value beyond one is a unit mistake or a typo, and
@@ -261,6 +264,12 @@ impl Config {
     /// Validates the config into a study: every case of the sweep resolved.
     /// Nothing is returned unless every case validates.
     pub fn study(&self) -> Result<Study, ConfigError> {
+        self.study_with_threads(None)
+    }
+
+    /// [`study`](Self::study) validating large sweeps on at most `threads`
+    /// threads (all cores when `None`); the result does not depend on it.
+    pub fn study_with_threads(&self, threads: Option<usize>) -> Result<Study, ConfigError> {
         let mut base = self.table.clone();
         let sweep = base.remove("sweep");
         let continuation = base.remove("continuation");
@@ -369,16 +378,31 @@ impl Config {
                 provenance: r.provenance,
             })
         };
-        // Cases are validated and derived in parallel, a block at a time, and
-        // the first failing case in sweep order is the one reported (the
-        // same message as a serial pass, and no more work past its block).
+        // Large sweeps are validated and derived in parallel, a block at a
+        // time, on a pool of this call's own (never rayon's global one, which
+        // a forked child could not use); the first failing case in sweep
+        // order is the one reported, as in a serial pass, and no work is done
+        // past its block.
         let mut cases = Vec::with_capacity(count);
+        let threads = threads
+            .or_else(|| std::thread::available_parallelism().ok().map(Into::into))
+            .unwrap_or(1)
+            .max(1);
+        let pool = if count >= PARALLEL_VALIDATION && threads > 1 {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .ok()
+        } else {
+            None
+        };
         let block = 1024;
         for start in (0..count).step_by(block) {
-            let made: Vec<Result<Case, ConfigError>> = (start..(start + block).min(count))
-                .into_par_iter()
-                .map(make_case)
-                .collect();
+            let range = start..(start + block).min(count);
+            let made: Vec<Result<Case, ConfigError>> = match &pool {
+                Some(pool) => pool.install(|| range.into_par_iter().map(make_case).collect()),
+                None => range.map(make_case).collect(),
+            };
             for case in made {
                 cases.push(case?);
             }

@@ -495,7 +495,8 @@ mod tests {
     #[test]
     fn grid_table_agrees_with_the_direct_evaluation() {
         // The baseline pair with a phase and two higher error harmonics, at
-        // 256 and 37 steps per period (an odd grid). The direct evaluation
+        // 256 and 37 steps per period (a grid of 74 points, not a power of
+        // two). The direct evaluation
         // rounds the angle n * phase before its sin/cos (error up to
         // n * 2 pi * 2^-53 in the angle); the table reduces n j mod grid
         // exactly. Bound: 1e-14 of each quantity's scale, about 50 ulp,

@@ -377,12 +377,11 @@ impl Simulation {
 
     /// [`spectrum`](Self::spectrum) from 0 Hz up to mesh order `max_order`
     /// (or Nyquist, whichever is lower), the same bits for the bins it has.
+    /// A negative or NaN order gives the 0 Hz bin alone.
     pub fn spectrum_to_order(&self, channel: Channel, max_order: f64) -> Spectrum {
-        let bins = if max_order.is_finite() && max_order >= 0.0 {
-            (max_order * self.recorded_mesh_periods as f64).floor() as usize + 1
-        } else {
-            usize::MAX
-        };
+        // `as usize` saturates (infinity to usize::MAX, NaN to 0).
+        let bins = ((max_order.max(0.0) * self.recorded_mesh_periods as f64).floor() as usize)
+            .saturating_add(1);
         let amp = amplitude_spectrum_bins(self.channel(channel), bins);
         let df = self.mesh_frequency_hz / self.recorded_mesh_periods as f64;
         Spectrum {

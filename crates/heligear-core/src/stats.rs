@@ -172,8 +172,10 @@ mod tests {
     #[test]
     fn rms_agrees_with_two_pass() {
         // A periodic signal with an offset far larger than its amplitude
-        // (the hardest case for shifted sums), an impulsive one whose first
-        // sample is its peak, and noise-like values; 64 periods of 256.
+        // (hard for unshifted sums: the shift K = a[0] removes it), an
+        // impulsive one whose first sample is its peak (the hard case for
+        // the shift: (mean - K)^2 / var is about 280), and noise-like values;
+        // 64 periods of 256.
         let spp = 256;
         let n = spp * 64;
         let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -206,8 +208,7 @@ mod tests {
             let got = s.amplitudes(0, 0, None);
             let (mean, rms) = two_pass(a);
             assert_eq!(got.mean, a.iter().sum::<f64>() / n as f64);
-            // (spp + periods) * eps, times the cancellation (mean-K)^2/var + 1:
-            // 1e3^2 / 0.5 = 2e6 for the offset signal.
+            // (spp + periods) * eps, times the cancellation 1 + (mean-K)^2/var.
             let cancel = 1.0 + (mean - a[0]).powi(2) / (rms * rms);
             let bound = 4.0 * (spp + 64) as f64 * f64::EPSILON * cancel;
             assert!(

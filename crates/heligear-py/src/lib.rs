@@ -613,7 +613,9 @@ struct Run {
 /// cases not started and is raised once those in flight finish.
 fn run_study(py: Python<'_>, config: CoreConfig, jobs: Option<usize>, keep: bool) -> PyResult<Run> {
     let result = py.detach(move || -> Result<Run, RunFailure> {
-        let study = config.study().map_err(RunFailure::Config)?;
+        let study = config
+            .study_with_threads(jobs)
+            .map_err(RunFailure::Config)?;
         if study.continuation.is_some() {
             return Err(RunFailure::Unsupported(format!(
                 "{}: continuation sweeps are not available from Python yet; run them with the \
