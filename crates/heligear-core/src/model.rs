@@ -166,16 +166,9 @@ impl GearPairModel {
         let grid = 2 * self.steps_per_period;
         let circle = unit_circle(grid);
         let (cos, sin) = (&circle.0, &circle.1);
-        let e = &self.pair.pitch_error;
         let k = &self.pair.mesh_stiffness;
         let w = self.mesh_frequency;
-        let (cp, sp) = (e.phase.cos(), e.phase.sin());
-        let harmonics: Vec<(f64, f64, f64, f64)> = e
-            .higher_harmonics
-            .iter()
-            .enumerate()
-            .map(|(i, &(a, phi))| ((i + 2) as f64, a, phi.cos(), phi.sin()))
-            .collect();
+        let terms = self.error_terms();
         (0..=grid)
             .map(|j| {
                 let j = j % grid;
@@ -188,13 +181,12 @@ impl GearPairModel {
                     let (cn, sn) = at(i + 1);
                     stiffness += a * cn + c * sn;
                 }
-                let (c1, s1) = at(1);
-                let mut error = e.mean + e.amplitude * (s1 * cp + c1 * sp);
-                let mut error_rate = e.amplitude * w * (c1 * cp - s1 * sp);
-                for (h, &(n, a, cphi, sphi)) in harmonics.iter().enumerate() {
-                    let (cn, sn) = at(h + 2);
+                let mut error = self.pair.pitch_error.mean;
+                let mut error_rate = -0.0;
+                for &(n, a, cphi, sphi) in &terms {
+                    let (cn, sn) = at(n);
                     error += a * (sn * cphi + cn * sphi);
-                    error_rate += a * n * w * (cn * cphi - sn * sphi);
+                    error_rate += a * n as f64 * w * (cn * cphi - sn * sphi);
                 }
                 Excitation {
                     stiffness,
@@ -211,21 +203,33 @@ impl GearPairModel {
         let grid = 2 * self.steps_per_period;
         let circle = unit_circle(grid);
         let (cos, sin) = (&circle.0, &circle.1);
-        let e = &self.pair.pitch_error;
         let w2 = self.mesh_frequency * self.mesh_frequency;
-        let (cp, sp) = (e.phase.cos(), e.phase.sin());
+        let terms = self.error_terms();
         (0..self.steps_per_period)
             .map(|p| {
-                let j = 2 * p;
-                let mut acc = -e.amplitude * w2 * (sin[j] * cp + cos[j] * sp);
-                for (i, &(a, phi)) in e.higher_harmonics.iter().enumerate() {
-                    let n = i + 2;
-                    let m = (n * j) % grid;
+                let mut acc = -0.0;
+                for &(n, a, cphi, sphi) in &terms {
+                    let m = (n * 2 * p) % grid;
                     let nf = n as f64;
-                    acc -= a * nf * nf * w2 * (sin[m] * phi.cos() + cos[m] * phi.sin());
+                    acc -= a * nf * nf * w2 * (sin[m] * cphi + cos[m] * sphi);
                 }
                 acc
             })
+            .collect()
+    }
+
+    /// The pitch-error sinusoids `a sin(n Omega t + phi)`: the fundamental
+    /// (`n = 1`) and the higher harmonics, as `(n, a, cos phi, sin phi)`.
+    fn error_terms(&self) -> Vec<(usize, f64, f64, f64)> {
+        let e = &self.pair.pitch_error;
+        std::iter::once((1, e.amplitude, e.phase))
+            .chain(
+                e.higher_harmonics
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &(a, phi))| (i + 2, a, phi)),
+            )
+            .map(|(n, a, phi)| (n, a, phi.cos(), phi.sin()))
             .collect()
     }
 

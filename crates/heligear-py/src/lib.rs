@@ -601,6 +601,9 @@ enum RunFailure {
     Interrupted(PyErr),
 }
 
+/// A case's metrics and, when kept, its full result; or why it failed.
+type Measured = Result<(Vec<f64>, Option<Box<Finished>>), SimulationError>;
+
 struct Run {
     sweep_paths: Vec<String>,
     cases: Vec<Case>,
@@ -632,52 +635,37 @@ fn run_study(py: Python<'_>, config: CoreConfig, jobs: Option<usize>, keep: bool
         let pool = std::thread::scope(|s| {
             let (tx, rx) = mpsc::channel::<()>();
             let worker = s.spawn(|| {
-                let store = |case: &Case, outcome: Outcome| {
+                // One finished case into its slot, in case order.
+                let record = |case: &Case, result: Measured| {
+                    let outcome = match result {
+                        Ok((m, kept)) => Outcome {
+                            row: summary_row(case, "ok", Some(&m)),
+                            metrics: Some(m),
+                            result: Ok(kept),
+                        },
+                        Err(e) => Outcome {
+                            row: summary_row(case, &e.to_string(), None),
+                            metrics: None,
+                            result: Err(e),
+                        },
+                    };
                     let mut slots = slots.lock().unwrap_or_else(|p| p.into_inner());
                     if let Some(slot) = slots.get_mut(case.index) {
                         *slot = Some(outcome);
                     }
                 };
-                let failed = |case: &Case, e: SimulationError| Outcome {
-                    row: summary_row(case, &e.to_string(), None),
-                    metrics: None,
-                    result: Err(e),
-                };
                 // Without kept results, the summary path: the same metrics to
                 // the bit, without the time series in memory.
                 let r = if keep {
                     for_each_case(&cases, jobs, Some(&stop), |case, result| {
-                        store(
-                            case,
-                            match result {
-                                Ok(sim) => {
-                                    let m = metrics(&sim);
-                                    Outcome {
-                                        row: summary_row(case, "ok", Some(&m)),
-                                        metrics: Some(m),
-                                        result: Ok(Some(Box::new(Finished::new(case, sim)))),
-                                    }
-                                }
-                                Err(e) => failed(case, e),
-                            },
-                        )
+                        let result = result
+                            .map(|sim| (metrics(&sim), Some(Box::new(Finished::new(case, sim)))));
+                        record(case, result)
                     })
                 } else {
                     for_each_case_summary(&cases, jobs, Some(&stop), |case, result| {
-                        store(
-                            case,
-                            match result {
-                                Ok(summary) => {
-                                    let m = summary_metrics(&summary);
-                                    Outcome {
-                                        row: summary_row(case, "ok", Some(&m)),
-                                        metrics: Some(m),
-                                        result: Ok(None),
-                                    }
-                                }
-                                Err(e) => failed(case, e),
-                            },
-                        )
+                        let result = result.map(|summary| (summary_metrics(&summary), None));
+                        record(case, result)
                     })
                 };
                 drop(tx);
