@@ -3,15 +3,17 @@
 // written as plain text (`[sweep]`, `<channel>`), not as rustdoc markup.
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
-mod nonlinear;
-mod output;
+mod files;
 mod plot;
 mod report;
+mod run;
+mod sink;
 mod table;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
-use heligear_core::{Config, ConfigError};
+use heligear_core::measures::Measure;
+use heligear_core::{Channel, Config, ConfigError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -92,16 +94,64 @@ struct ReportArgs {
     format: FormatArg,
 }
 
+/// A channel of the core as a clap value (its column name).
+#[derive(Debug, Clone, Copy)]
+struct ChannelArg(Channel);
+
+impl clap::ValueEnum for ChannelArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        const ALL: [ChannelArg; 5] = {
+            let c = Channel::ALL;
+            [
+                ChannelArg(c[0]),
+                ChannelArg(c[1]),
+                ChannelArg(c[2]),
+                ChannelArg(c[3]),
+                ChannelArg(c[4]),
+            ]
+        };
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()).help(self.0.label()))
+    }
+}
+
+/// A measure of a channel as a clap value.
+#[derive(Debug, Clone, Copy)]
+struct MeasureArg(Measure);
+
+impl clap::ValueEnum for MeasureArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        const ALL: [MeasureArg; 5] = {
+            let m = Measure::ALL;
+            [
+                MeasureArg(m[0]),
+                MeasureArg(m[1]),
+                MeasureArg(m[2]),
+                MeasureArg(m[3]),
+                MeasureArg(m[4]),
+            ]
+        };
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()).help(self.0.description()))
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 struct EstimateCliArgs {
     #[command(flatten)]
     config: ConfigArgs,
-    /// Channel measured: pinion_y, gear_y, pinion_z, gear_z or torsional.
-    #[arg(long, default_value = "torsional")]
-    channel: String,
-    /// Amplitude measure: mesh1 (the mesh-frequency amplitude), rms, or peak.
-    #[arg(long, default_value = "mesh1")]
-    measure: String,
+    /// Channel measured.
+    #[arg(long, value_enum, default_value = "torsional")]
+    channel: ChannelArg,
+    /// Amplitude measure.
+    #[arg(long, value_enum, default_value = "mesh1")]
+    measure: MeasureArg,
     /// The measured level, g.
     #[arg(long, value_name = "G", conflicts_with = "measured_csv")]
     measured_g: Option<f64>,
@@ -244,8 +294,8 @@ fn params(args: &ParamsArgs) -> Result<ExitCode> {
     config = Config::from_table(table, config.source_name());
     // The base case is what params shows, so its values must validate on
     // their own (as heligear.params does in Python).
-    let case = config.study().map_err(BadInput::from)?.cases.remove(0);
-    let report = heligear_core::derived::parameter_report(&case);
+    let study = config.study().map_err(BadInput::from)?;
+    let report = heligear_core::study::report::parameter_report(&study.cases[0], &study.reports[0]);
     let mut out = std::io::stdout().lock();
     use std::io::Write;
     if args.json {
@@ -262,8 +312,9 @@ fn params(args: &ParamsArgs) -> Result<ExitCode> {
 }
 
 fn run_and_plot(args: &RunArgs, sweep: bool) -> Result<ExitCode> {
-    let (code, dir) = output::run_observed(args, sweep, None)?;
-    if args.plot && dir.join("summary.csv").exists() {
+    let (code, dir) = run::run_observed(args, sweep, None)?;
+    let summary = heligear_core::layout::finished_file(heligear_core::layout::SUMMARY);
+    if args.plot && dir.join(summary).exists() {
         let files = plot::plot_run_dir(&dir, plot::Format::Svg, &plot::PlotOptions::default())?;
         println!("{} plots in {}", files.len(), dir.join("plots").display());
     }
@@ -292,12 +343,6 @@ fn plot_cmd(args: &PlotArgs) -> Result<ExitCode> {
 }
 
 fn estimate_cmd(args: &EstimateCliArgs) -> Result<ExitCode> {
-    let channel = heligear_core::Channel::from_name(&args.channel).ok_or_else(|| {
-        BadInput(format!(
-            "--channel {}: expected pinion_y, gear_y, pinion_z, gear_z or torsional",
-            args.channel
-        ))
-    })?;
     let run = RunArgs {
         config: args.config.clone(),
         out: args.out.clone(),
@@ -309,8 +354,8 @@ fn estimate_cmd(args: &EstimateCliArgs) -> Result<ExitCode> {
     };
     report::estimate(&report::EstimateArgs {
         run: &run,
-        channel,
-        measure: &args.measure,
+        channel: args.channel.0,
+        measure: args.measure.0,
         measured_g: args.measured_g,
         measured_csv: args.measured_csv.as_deref(),
         column: args.column.as_deref(),

@@ -1,15 +1,21 @@
 //! `heligear report`: the paper's pitch-error study as a report with
 //! computed verdicts, and `heligear estimate`: the inverse estimate.
 
-use crate::output::{self, Job};
+use crate::files::durable_write;
 use crate::plot::{self, Figure, Format, Series, Style};
+use crate::run;
 use crate::{load, BadInput, RunArgs};
 use anyhow::{Context, Result};
-use heligear_core::analysis::{self, classify_impact, classify_period};
-use heligear_core::claims::{self, paper_claims, ScalePoint, PAPER_EXPERIMENT_G, PAPER_MODEL_G};
+use heligear_core::analysis;
+use heligear_core::analysis::claims::{
+    self, paper_claims, ScalePoint, PAPER_EXPERIMENT_G, PAPER_MODEL_G,
+};
 use heligear_core::geometry::round_tolerance_um;
-use heligear_core::simulate::{Channel, Simulation, STANDARD_GRAVITY};
-use heligear_core::sweep::{for_each_case, metric_names, metrics};
+use heligear_core::measures::Measure;
+use heligear_core::study::config::Member;
+use heligear_core::study::outcome::{Outcome, RunKey};
+use heligear_core::study::sweep::for_each_case;
+use heligear_core::{Case, Channel, Simulation, Study, STANDARD_GRAVITY};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs;
@@ -27,15 +33,11 @@ struct Kept {
     spec_g: [Vec<f64>; 5],
 }
 
-fn scale_of(job: &Job) -> Option<f64> {
-    job.case
-        .values
-        .iter()
-        .find(|(p, _)| p == "pitch_error.scale")
-        .and_then(|(_, v)| v.parse().ok())
+fn scale_of(case: &Case) -> Option<f64> {
+    case.value("pitch_error.scale").and_then(|v| v.number)
 }
 
-fn point(job: &Job, sim: &Simulation) -> ScalePoint {
+fn point(case: &Case, sim: &Simulation) -> ScalePoint {
     let mut rms = [0.0; 5];
     let mut mesh1 = [0.0; 5];
     let mut dom = [false; 5];
@@ -55,18 +57,19 @@ fn point(job: &Job, sim: &Simulation) -> ScalePoint {
             .fold(0.0, f64::max);
         dom[c] = spec.amplitude.get(k1).is_some_and(|v| *v >= max_other);
     }
+    let regime = sim.regime();
     ScalePoint {
-        scale: scale_of(job).unwrap_or(f64::NAN),
-        amplitude_um: job.case.pair.pitch_error.amplitude * 1e6,
+        scale: scale_of(case).unwrap_or(f64::NAN),
+        amplitude_um: case.pair.excitation.pitch_error.amplitude * 1e6,
         rms_g: rms,
         mesh1_g: mesh1,
         mesh1_dominant: dom,
-        periodicity: classify_period(&sim.poincare),
-        impact: classify_impact(sim.separation_fraction, sim.backside_fraction),
+        periodicity: regime.periodicity,
+        impact: regime.impact,
     }
 }
 
-fn keep(job: &Job, sim: &Simulation, periods: usize, max_order: usize) -> Kept {
+fn keep(case: &Case, sim: &Simulation, periods: usize, max_order: usize) -> Kept {
     let spp = sim.steps_per_mesh_period;
     let n = sim.time.len();
     let m = (periods * spp).min(n);
@@ -76,7 +79,7 @@ fn keep(job: &Job, sim: &Simulation, periods: usize, max_order: usize) -> Kept {
     Kept {
         label: format!(
             "pitch-error scale {}",
-            scale_of(job).map_or("?".into(), |s| s.to_string())
+            scale_of(case).map_or("?".into(), |s| s.to_string())
         ),
         time_ms: sim.time[n - m..].iter().map(|t| (t - t0) * 1e3).collect(),
         acc: std::array::from_fn(|c| sim.acceleration[c][n - m..].to_vec()),
@@ -92,13 +95,10 @@ fn keep(job: &Job, sim: &Simulation, periods: usize, max_order: usize) -> Kept {
     }
 }
 
-const LABELS: [&str; 5] = [
-    "pinion transverse y_p''",
-    "gear transverse y_g''",
-    "pinion axial z_p''",
-    "gear axial z_g''",
-    "torsional (x - e)''",
-];
+/// A channel's panel title: what it is and the acceleration it records.
+fn label(c: Channel) -> String {
+    format!("{} {}", c.kind(), c.symbol())
+}
 
 pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
     let config = load(&args.config.clone())?;
@@ -110,18 +110,24 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
         ))
         .into());
     }
-    let points: Mutex<BTreeMap<usize, ScalePoint>> = Mutex::new(BTreeMap::new());
-    let kept: Mutex<BTreeMap<usize, Kept>> = Mutex::new(BTreeMap::new());
-    let observer = |job: &Job, sim: &Simulation| {
-        points.lock().unwrap().insert(job.key, point(job, sim));
-        let s = scale_of(job);
+    let points: Mutex<BTreeMap<RunKey, ScalePoint>> = Mutex::new(BTreeMap::new());
+    let kept: Mutex<BTreeMap<RunKey, Kept>> = Mutex::new(BTreeMap::new());
+    let observer = |study: &Study, outcome: &Outcome| {
+        let Some(sim) = outcome.result.as_ref().ok().and_then(|m| m.record.as_ref()) else {
+            return;
+        };
+        let case = &study.cases[outcome.key.case];
+        points.lock().unwrap().insert(outcome.key, point(case, sim));
+        let s = scale_of(case);
         if matches!(s, Some(v) if v == 0.0 || v == 1.0 || v == 11.0) {
-            kept.lock().unwrap().insert(job.key, keep(job, sim, 4, 6));
+            kept.lock()
+                .unwrap()
+                .insert(outcome.key, keep(case, sim, 4, 6));
         }
     };
     let mut run_args = args.clone();
     run_args.resume = None;
-    let (code, dir) = output::run_observed(&run_args, true, Some(&observer))?;
+    let (code, dir) = run::run_observed(&run_args, true, Some(&observer))?;
     if code != ExitCode::SUCCESS {
         eprintln!("note: some cases did not finish; the report covers the finished ones");
     }
@@ -170,7 +176,7 @@ fn draw(
     if !two.is_empty() {
         let figs: Vec<Figure> = (0..5)
             .map(|c| Figure {
-                title: LABELS[c].into(),
+                title: label(Channel::ALL[c]),
                 x_label: "time (ms), last 4 mesh periods".into(),
                 y_label: "acceleration (m/s^2)".into(),
                 series: two
@@ -194,7 +200,7 @@ fn draw(
         out.push(("Time histories of the five channels, perfect gears (scale 0) and the nominal pitch error (scale 1)".into(), rel(&p)));
         let figs: Vec<Figure> = (0..5)
             .map(|c| Figure {
-                title: LABELS[c].into(),
+                title: label(Channel::ALL[c]),
                 x_label: "mesh order (multiple of the mesh frequency)".into(),
                 y_label: "amplitude (g)".into(),
                 series: two
@@ -300,7 +306,7 @@ fn markdown(
     let _ = writeln!(
         s,
         "| mean mesh stiffness k_m | {:.4e} N/m |",
-        p.mesh_stiffness.mean
+        p.excitation.mesh_stiffness.mean
     );
     let _ = writeln!(
         s,
@@ -325,7 +331,7 @@ fn markdown(
             .collect::<Vec<_>>()
             .join(", ")
     );
-    let _ = writeln!(s, "| RK4 | {} |\n", base.step_note);
+    let _ = writeln!(s, "| RK4 | {} |\n", study.reports[0].step_note);
 
     let _ = writeln!(s, "## The paper's validation table beside heligear\n");
     let _ = writeln!(s, "The paper does not say which amplitude measure its table holds, nor the gear data behind it; heligear gives the RMS and the amplitude at the mesh frequency at scale 1.\n");
@@ -437,7 +443,7 @@ fn markdown(
 pub struct EstimateArgs<'a> {
     pub run: &'a RunArgs,
     pub channel: Channel,
-    pub measure: &'a str,
+    pub measure: Measure,
     pub measured_g: Option<f64>,
     pub measured_csv: Option<&'a Path>,
     pub column: Option<&'a str>,
@@ -472,23 +478,13 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
             )
         }
     };
-    let names = metric_names();
-    let col = names
-        .iter()
-        .position(|n| *n == format!("{}_{}_g", a.channel.name(), a.measure))
-        .ok_or_else(|| {
-            BadInput(format!(
-                "--measure {}: expected rms, peak, mesh1, mesh2 or mesh3",
-                a.measure
-            ))
-        })?;
     let pts: Mutex<Vec<(f64, f64)>> = Mutex::new(Vec::new());
     let failed: Mutex<Vec<String>> = Mutex::new(Vec::new());
     for_each_case(&study.cases, a.run.jobs, None, |case, r| match r {
-        Ok(sim) => pts
-            .lock()
-            .unwrap()
-            .push((case.pair.pitch_error.amplitude * 1e6, metrics(&sim)[col])),
+        Ok(sim) => pts.lock().unwrap().push((
+            case.pair.excitation.pitch_error.amplitude * 1e6,
+            sim.metrics().channel(a.channel).value(a.measure),
+        )),
         Err(e) => failed.lock().unwrap().push(format!("{}: {e}", case.name)),
     })?;
     let failed = failed.into_inner().unwrap();
@@ -504,13 +500,13 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
             "{}: cannot estimate from {} {} = {measured:.6} g: {e}",
             study.source_name,
             a.channel.name(),
-            a.measure
+            a.measure.name()
         ))
     })?;
     println!(
         "measured {} {}: {measured:.6} g",
         a.channel.name(),
-        a.measure
+        a.measure.name()
     );
     println!(
         "estimated pitch-error amplitude e_r: {:.3} um +- {:.3} um (1 sigma)",
@@ -523,7 +519,7 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
         est.residual,
         est.points.len()
     );
-    if let Some(t) = base
+    if let Some(t) = study.reports[0]
         .geometry
         .as_ref()
         .and_then(|g| g.pitch_tolerance.as_ref())
@@ -537,10 +533,10 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
                     round_tolerance_um(t.pinion_um[0] * k),
                     round_tolerance_um(t.gear_um[0] * k),
                 );
-                let f = match t.member.as_str() {
-                    "gear" => fg,
-                    "combined" => fp.hypot(fg),
-                    _ => fp,
+                let f = match t.member {
+                    Member::Gear => fg,
+                    Member::Combined => fp.hypot(fg),
+                    Member::Pinion => fp,
                 };
                 f >= e
             })
@@ -550,10 +546,10 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
             None => println!("  ISO 1328-1:2013: beyond class 11"),
         }
     }
-    let json = serde_json::json!({"measured_g": measured, "channel": a.channel.name(), "measure": a.measure, "estimate": est});
+    let json = serde_json::json!({"measured_g": measured, "channel": a.channel.name(), "measure": a.measure.name(), "estimate": est});
     if let Some(dir) = &a.run.out {
         fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        output::durable_write(
+        durable_write(
             &dir.join("estimate.json"),
             serde_json::to_string_pretty(&json)?.as_bytes(),
         )?;
@@ -561,7 +557,7 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn measured_from_csv(path: &Path, column: &str, mesh_hz: f64, measure: &str) -> Result<f64> {
+fn measured_from_csv(path: &Path, column: &str, mesh_hz: f64, measure: Measure) -> Result<f64> {
     let text = fs::read_to_string(path)
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", path.display())))?;
     let mut lines = text.lines();
@@ -607,7 +603,7 @@ fn measured_from_csv(path: &Path, column: &str, mesh_hz: f64, measure: &str) -> 
         1.0 / STANDARD_GRAVITY
     };
     match measure {
-        "mesh1" => analysis::amplitude_at(&t, &a, mesh_hz)
+        Measure::Mesh1 => analysis::amplitude_at(&t, &a, mesh_hz)
             .map(|v| v * g)
             .ok_or_else(|| {
                 BadInput(format!(
@@ -616,12 +612,13 @@ fn measured_from_csv(path: &Path, column: &str, mesh_hz: f64, measure: &str) -> 
                 ))
                 .into()
             }),
-        "rms" => {
+        Measure::Rms => {
             let m = a.iter().sum::<f64>() / a.len().max(1) as f64;
             Ok((a.iter().map(|v| (v - m).powi(2)).sum::<f64>() / a.len().max(1) as f64).sqrt() * g)
         }
         other => Err(BadInput(format!(
-            "--measure {other}: from a CSV only mesh1 and rms are computed"
+            "--measure {}: from a CSV only mesh1 and rms are computed",
+            other.name()
         ))
         .into()),
     }

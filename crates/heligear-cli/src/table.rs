@@ -1,6 +1,6 @@
 //! The `heligear params` table.
 
-use heligear_core::derived::ParameterReport;
+use heligear_core::study::report::ParameterReport;
 use std::fmt::Write;
 
 pub fn params_table(r: &ParameterReport, source: &str) -> String {
@@ -204,7 +204,8 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
                 "bearing k_py / k_gy",
                 format!(
                     "{:.4e} / {:.4e}",
-                    p.pinion.transverse.stiffness, p.gear.transverse.stiffness
+                    p.pinion.transverse.stiffness(),
+                    p.gear.transverse.stiffness()
                 ),
                 "N/m",
             ),
@@ -212,7 +213,8 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
                 "bearing k_pz / k_gz",
                 format!(
                     "{:.4e} / {:.4e}",
-                    p.pinion.axial.stiffness, p.gear.axial.stiffness
+                    p.pinion.axial.stiffness(),
+                    p.gear.axial.stiffness()
                 ),
                 "N/m",
             ),
@@ -220,7 +222,8 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
                 "bearing c_py / c_gy",
                 format!(
                     "{:.3} / {:.3}",
-                    p.pinion.transverse.damping, p.gear.transverse.damping
+                    p.pinion.transverse.damping(),
+                    p.gear.transverse.damping()
                 ),
                 "N s/m",
             ),
@@ -228,11 +231,16 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
                 "bearing c_pz / c_gz",
                 format!(
                     "{:.3} / {:.3}",
-                    p.pinion.axial.damping, p.gear.axial.damping
+                    p.pinion.axial.damping(),
+                    p.gear.axial.damping()
                 ),
                 "N s/m",
             ),
-            ("mean mesh stiffness k_m", e(p.mesh_stiffness.mean), "N/m"),
+            (
+                "mean mesh stiffness k_m",
+                e(p.excitation.mesh_stiffness.mean),
+                "N/m",
+            ),
             (
                 "mesh damping c_m",
                 format!("{:.3}", p.mesh_damping),
@@ -253,9 +261,9 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
                 "pitch error e_0 / e_r / phi",
                 format!(
                     "{:.3} / {:.4} / {:.2}",
-                    p.pitch_error.mean * 1e6,
-                    p.pitch_error.amplitude * 1e6,
-                    p.pitch_error.phase.to_degrees()
+                    p.excitation.pitch_error.mean * 1e6,
+                    p.excitation.pitch_error.amplitude * 1e6,
+                    p.excitation.pitch_error.phase.to_degrees()
                 ),
                 "um, um, deg",
             ),
@@ -306,37 +314,47 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
     let _ = writeln!(s, "  {}", r.step_note);
     section(
         &mut s,
-        "Non-dimensional (MODEL.md section 4)",
+        "Non-dimensional",
         &[
             ("omega = Omega / omega_n", g(n.omega), ""),
             (
                 "kappa_11 / kappa_21 (transverse)",
-                format!("{:.6} / {:.6}", n.kappa_11, n.kappa_21),
+                format!("{} / {}", opt6(n.kappa_11), opt6(n.kappa_21)),
                 "",
             ),
             (
                 "kappa_12 / kappa_22 (axial)",
-                format!("{:.6} / {:.6}", n.kappa_12, n.kappa_22),
+                format!("{} / {}", opt6(n.kappa_12), opt6(n.kappa_22)),
                 "",
             ),
             (
                 "kappa_10 / kappa_20 / kappa_0 (mesh)",
-                format!("{:.6} / {:.6} / {:.6}", n.kappa_10, n.kappa_20, n.kappa_0),
+                format!(
+                    "{} / {} / {:.6}",
+                    opt6(n.kappa_10),
+                    opt6(n.kappa_20),
+                    n.kappa_0
+                ),
                 "",
             ),
             (
                 "eta_11 / eta_21 / eta_12 / eta_22",
                 format!(
-                    "{:.6} / {:.6} / {:.6} / {:.6}",
-                    n.eta_11, n.eta_21, n.eta_12, n.eta_22
+                    "{} / {} / {} / {}",
+                    opt6(n.eta_11),
+                    opt6(n.eta_21),
+                    opt6(n.eta_12),
+                    opt6(n.eta_22)
                 ),
                 "",
             ),
             (
                 "epsilon_10 / epsilon_20 / epsilon_0",
                 format!(
-                    "{:.6} / {:.6} / {:.6}",
-                    n.epsilon_10, n.epsilon_20, n.epsilon_0
+                    "{} / {} / {:.6}",
+                    opt6(n.epsilon_10),
+                    opt6(n.epsilon_20),
+                    n.epsilon_0
                 ),
                 "",
             ),
@@ -378,4 +396,9 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
         "  (trans/axial/tors: kinetic energy shares; mesh: strain energy share in the mesh spring)"
     );
     s
+}
+
+/// A ratio with 6 decimals, or `rigid` where the support holds the body.
+fn opt6(v: Option<f64>) -> String {
+    v.map_or_else(|| "rigid".to_string(), |v| format!("{v:.6}"))
 }

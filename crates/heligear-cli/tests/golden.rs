@@ -192,7 +192,10 @@ fn every_config_writes_the_committed_golden_outputs_byte_for_byte() {
         }
         for (rel, bytes) in &got {
             if want[rel] != *bytes {
-                let (g, w) = (String::from_utf8_lossy(bytes), String::from_utf8_lossy(&want[rel]));
+                let (g, w) = (
+                    String::from_utf8_lossy(bytes),
+                    String::from_utf8_lossy(&want[rel]),
+                );
                 let line = g
                     .lines()
                     .zip(w.lines())

@@ -6,10 +6,11 @@
 //! `throughput` bench, which prints medians of repeated runs.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use heligear_core::batch::{summarize_batch, BatchCase, Kernel, LaneState, LANES};
 use heligear_core::integrate::{rk4_grid_step, GridSystem};
+use heligear_core::measures::summarize_batch;
 use heligear_core::model::GearPairModel;
-use heligear_core::sweep::{for_each_case, for_each_case_summary, summary_metrics};
+use heligear_core::solve::{BatchCase, Kernel, LaneState, LANES};
+use heligear_core::study::sweep::{for_each_case, for_each_case_summary};
 use heligear_core::{simulate, simulate_summary};
 use std::time::Duration;
 
@@ -88,7 +89,10 @@ fn bench_case_and_sweep(c: &mut Criterion) {
     g.bench_function("one-case/simulate_summary", |b| {
         b.iter(|| simulate_summary(&case.pair, &case.solver).unwrap())
     });
-    let lanes: Vec<BatchCase> = base[..LANES].iter().map(BatchCase::from).collect();
+    let lanes: Vec<BatchCase> = base[..LANES]
+        .iter()
+        .map(|c| BatchCase::new(&c.pair, &c.solver))
+        .collect();
     g.throughput(Throughput::Elements(steps * LANES as u64));
     g.bench_function(BenchmarkId::new("batched/summarize_batch", LANES), |b| {
         b.iter(|| summarize_batch(&lanes).unwrap())
@@ -104,7 +108,7 @@ fn bench_case_and_sweep(c: &mut Criterion) {
         b.iter(|| {
             sweep
                 .iter()
-                .map(|c| summary_metrics(&simulate_summary(&c.pair, &c.solver).unwrap()))
+                .map(|c| simulate_summary(&c.pair, &c.solver).unwrap().metrics())
                 .collect::<Vec<_>>()
         })
     });

@@ -8,8 +8,11 @@
 mod common;
 
 use common::{models, studies};
-use heligear_core::batch::{summarize_batch, BatchCase, Kernel, LaneState, LANES};
-use heligear_core::sweep::{for_each_case, for_each_case_summary};
+use heligear_core::layout::{csv, SummaryRecord, SummarySchema};
+use heligear_core::measures::summarize_batch;
+use heligear_core::solve::{BatchCase, Kernel, LaneState, LANES};
+use heligear_core::study::outcome::Outcome;
+use heligear_core::study::sweep::{for_each_case, for_each_case_summary, run, RunOptions};
 use heligear_core::{simulate, simulate_summary, Case};
 use std::hint::black_box;
 use std::time::Instant;
@@ -70,22 +73,31 @@ fn main() {
             .unwrap()
             .study()
             .unwrap();
-        let rows = std::sync::Mutex::new(vec![String::new(); study.cases.len()]);
-        for_each_case_summary(&study.cases, None, None, |c, r| {
-            let m = heligear_core::sweep::summary_metrics(&r.unwrap());
-            rows.lock().unwrap()[c.index] = heligear_core::sweep::summary_row(c, "ok", Some(&m));
-        })
+        let schema = SummarySchema::of(&study);
+        let rows = std::sync::Mutex::new(std::collections::BTreeMap::new());
+        run(
+            &study,
+            &Default::default(),
+            &RunOptions::default(),
+            |o: Outcome| {
+                let line = csv::summary_line(&schema, &SummaryRecord::of(&study, &o));
+                rows.lock().unwrap().insert(o.key, line);
+            },
+        )
         .unwrap();
-        println!(
+        print!("{}", csv::header_line(&schema.header()));
+        print!(
             "{}",
-            heligear_core::sweep::summary_header(&study.sweep_paths).join(",")
+            rows.into_inner().unwrap().into_values().collect::<String>()
         );
-        print!("{}", rows.into_inner().unwrap().concat());
         return;
     }
     // `profile-batch` / `profile-one`: one run only, for `valgrind --tool=callgrind`.
     if let Some(mode) = std::env::args().find(|a| a.starts_with("profile")) {
-        let lanes: Vec<BatchCase> = base[..LANES].iter().map(BatchCase::from).collect();
+        let lanes: Vec<BatchCase> = base[..LANES]
+            .iter()
+            .map(|c| BatchCase::new(&c.pair, &c.solver))
+            .collect();
         match mode.as_str() {
             "profile-batch" => drop(black_box(summarize_batch(&lanes).unwrap())),
             _ => drop(black_box(
@@ -130,7 +142,10 @@ fn main() {
         t * 1e9 / n,
         t * 1e3
     );
-    let lanes: Vec<BatchCase> = base[..LANES].iter().map(BatchCase::from).collect();
+    let lanes: Vec<BatchCase> = base[..LANES]
+        .iter()
+        .map(|c| BatchCase::new(&c.pair, &c.solver))
+        .collect();
     let t = time(reps, || drop(black_box(summarize_batch(&lanes).unwrap())));
     println!(
         "| {LANES} baseline cases, summarize_batch | {:.1} ns/step/case |",

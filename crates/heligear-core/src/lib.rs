@@ -5,12 +5,13 @@
 //! motion of pinion and gear) with time-varying mesh stiffness, mesh damping,
 //! backlash and a sinusoidal pitch error, integrated with fixed-step RK4.
 //!
-//! The physics follows `MODEL.md` of the project. Everything inside is SI.
+//! The model is documented in the repository's `docs/` folder
+//! (`docs/README.md`). Everything inside is SI.
 //!
 //! ```
 //! use heligear_core::{Channel, Config, simulate};
 //!
-//! // The baseline pair of MODEL.md section 8, from its gear geometry.
+//! // The baseline pair, from its gear geometry.
 //! let text = include_str!("../../../configs/baseline.toml");
 //! let mut config = Config::from_toml_str(text, "baseline.toml").unwrap();
 //! config.set("solver.transient_mesh_periods", "50").unwrap();
@@ -24,43 +25,50 @@
 //! assert!(torsional.mesh_orders[0] > 5.0 * torsional.mesh_orders[1]);
 //! ```
 //!
-//! Modules:
-//! - [`params`]: resolved SI parameters ([`GearPair`]) and the non-dimensional set;
-//! - [`config`]: TOML configs, overrides and validation into [`Study`] cases;
-//! - [`model`]: the equations of motion on `nalgebra::SVector<f64, 10>`;
-//! - [`integrate`]: fixed-step RK4, independent of gears;
-//! - [`simulate`](mod@simulate): one case from equilibrium to its outputs;
-//! - [`spectrum`]: single-sided amplitude spectra;
-//! - [`modal`]: natural frequencies and mode shapes of the linearised model;
-//! - [`sweep`]: parallel cases and the summary row;
-//! - [`batch`]: several cases integrated at once (SIMD lanes), bit-identical to one.
+//! ## Layers
+//!
+//! Each layer uses only the layers above it:
+//!
+//! 1. vocabulary: [`vocab`] (channels, state names, units), [`error`];
+//! 2. parameters and model: [`params`] ([`GearPair`], [`Support`](params::Support)),
+//!    [`excitation`] ([`Excitation`](excitation::Excitation): stiffness,
+//!    pitch error and their period), [`model`] (the force law once, in
+//!    [`model::force`]), [`modal`], [`geometry`];
+//! 3. solve: [`integrate`] (RK4, independent of gears), [`solve`] (the
+//!    batched kernel, one case or several, recorders);
+//! 4. measures: [`measures`] (amplitudes, spectra, regime, metrics, the
+//!    summary path);
+//! 5. study: [`study`] (configs, cases, sweeps, continuation, typed
+//!    outcomes), with its thread pools from [`pool`];
+//! 6. analysis: [`analysis`] (jumps, hysteresis, inverse estimate, the
+//!    paper's claims);
+//! 7. layout: [`layout`] (file names, column schemas, the CSV encoding of
+//!    the records), for the fronts.
 
 #![deny(missing_docs)]
 
 pub mod analysis;
-pub mod batch;
-pub mod claims;
-pub mod config;
-pub mod continuation;
-pub mod derived;
 pub mod error;
+pub mod excitation;
 pub mod geometry;
 pub mod integrate;
+pub mod layout;
+pub mod measures;
 pub mod modal;
 pub mod model;
 pub mod params;
-pub mod simulate;
-pub mod spectrum;
-mod stats;
-pub mod sweep;
+pub mod pool;
+pub mod solve;
+pub mod study;
+pub mod vocab;
 
-pub use config::{Case, Config, Study};
 pub use error::{ConfigError, SimulationError};
+pub use measures::{simulate_summary, simulate_summary_from, Amplitudes, Metrics, Summary};
 pub use params::{GearPair, Nondimensional};
-pub use simulate::{
-    simulate, simulate_from, simulate_summary, simulate_summary_from, Channel, InitialState,
-    Simulation, SolverSettings, Summary,
-};
+pub use solve::{simulate, simulate_from, InitialState, Simulation, SolverSettings};
+pub use study::config::Config;
+pub use study::{Case, CaseReport, Study};
+pub use vocab::{Channel, STANDARD_GRAVITY};
 
 /// Version of heligear.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

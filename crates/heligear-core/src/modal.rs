@@ -2,8 +2,9 @@
 //! contact, no damping. Generalized symmetric eigenproblem `K phi = w^2 M phi`
 //! in the 5 coordinates `[y_p, y_g, z_p, z_g, x]`.
 
+use crate::model::force;
 use crate::params::GearPair;
-use nalgebra::{SMatrix, SVector, SymmetricEigen};
+use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -32,7 +33,11 @@ pub struct Mode {
 }
 
 /// Mass matrix, bearing stiffness matrix and mesh direction vector of the
-/// linearised model.
+/// linearised model, in the coordinates `[y_p, y_g, z_p, z_g, x]`.
+///
+/// The mesh direction is the gradient of the force law's own deflection
+/// ([`force::mesh_gradient`]). Rigid supports appear with zero stiffness;
+/// [`free_coordinates`] tells which coordinates move.
 pub fn matrices(pair: &GearPair) -> (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SVector<f64, 5>) {
     let (c, s) = (pair.base_helix_angle.cos(), pair.base_helix_angle.sin());
     let m = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::<f64, 5>::from([
@@ -42,29 +47,48 @@ pub fn matrices(pair: &GearPair) -> (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SVe
         pair.gear.mass,
         pair.equivalent_mass(),
     ]));
+    let supports = pair.supports();
     let kb = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::<f64, 5>::from([
-        pair.pinion.transverse.stiffness,
-        pair.gear.transverse.stiffness,
-        pair.pinion.axial.stiffness,
-        pair.gear.axial.stiffness,
+        supports[0].stiffness(),
+        supports[1].stiffness(),
+        supports[2].stiffness(),
+        supports[3].stiffness(),
         0.0,
     ]));
-    // d(delta_n)/dq, from delta_n = (x - y_p + y_g) cos b + (z_p - z_g) sin b.
-    let g = SVector::<f64, 5>::from([-c, c, s, -s, c]);
+    let g = SVector::<f64, 5>::from(force::mesh_gradient(c, s));
     (m, kb, g)
 }
 
-/// Natural modes, lowest first.
+/// Which of `[y_p, y_g, z_p, z_g, x]` can move: all but the coordinates of
+/// rigid supports.
+pub fn free_coordinates(pair: &GearPair) -> [bool; 5] {
+    let s = pair.supports();
+    [
+        !s[0].is_rigid(),
+        !s[1].is_rigid(),
+        !s[2].is_rigid(),
+        !s[3].is_rigid(),
+        true,
+    ]
+}
+
+/// Natural modes, lowest first: one per free coordinate (rigid supports
+/// hold their coordinates at zero in every mode).
 pub fn modes(pair: &GearPair) -> Vec<Mode> {
     let (m, kb, g) = matrices(pair);
-    let km = pair.mesh_stiffness.mean;
+    let km = pair.excitation.mesh_stiffness.mean;
     let k = kb + g * g.transpose() * km;
-    let inv_sqrt_m = m.map_diagonal(|v| 1.0 / v.sqrt());
-    let inv_sqrt_m = SMatrix::<f64, 5, 5>::from_diagonal(&inv_sqrt_m);
-    let a = inv_sqrt_m * k * inv_sqrt_m;
-    let a = (a + a.transpose()) * 0.5;
+    let free: Vec<usize> = (0..5).filter(|&i| free_coordinates(pair)[i]).collect();
+    let n = free.len();
+    // The symmetric problem M^-1/2 K M^-1/2 on the free coordinates.
+    let inv_sqrt_m: Vec<f64> = (0..5).map(|i| 1.0 / m[(i, i)].sqrt()).collect();
+    let a = DMatrix::<f64>::from_fn(n, n, |r, c| {
+        let (i, j) = (free[r], free[c]);
+        inv_sqrt_m[i] * k[(i, j)] * inv_sqrt_m[j]
+    });
+    let a = (&a + a.transpose()) * 0.5;
     let eig = SymmetricEigen::new(a);
-    let mut order: Vec<usize> = (0..5).collect();
+    let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
     let zp = pair.pinion.teeth as f64;
     order
@@ -72,7 +96,10 @@ pub fn modes(pair: &GearPair) -> Vec<Mode> {
         .map(|i| {
             let lambda = eig.eigenvalues[i].max(0.0);
             let f = lambda.sqrt() / (2.0 * PI);
-            let mut phi = inv_sqrt_m * eig.eigenvectors.column(i);
+            let mut phi = SVector::<f64, 5>::zeros();
+            for (r, &j) in free.iter().enumerate() {
+                phi[j] = inv_sqrt_m[j] * eig.eigenvectors[(r, i)];
+            }
             // Sign convention: the largest entry positive.
             let imax = phi.iamax();
             if phi[imax] < 0.0 {
@@ -117,9 +144,10 @@ pub fn modes(pair: &GearPair) -> Vec<Mode> {
 /// the stiffest the mesh gets, which is what limits the RK4 step.
 pub fn highest_angular_frequency(pair: &GearPair) -> f64 {
     let mut stiff = pair.clone();
-    stiff.mesh_stiffness.mean = pair.mesh_stiffness.upper_bound();
-    stiff.mesh_stiffness.cos.clear();
-    stiff.mesh_stiffness.sin.clear();
+    let k = &mut stiff.excitation.mesh_stiffness;
+    k.mean = pair.excitation.mesh_stiffness.upper_bound();
+    k.cos.clear();
+    k.sin.clear();
     modes(&stiff)
         .last()
         .map(|m| 2.0 * PI * m.frequency_hz)

@@ -4,16 +4,75 @@
 //! model integrates and what the non-dimensional set, the modal analysis and
 //! the reports are computed from.
 
+use crate::excitation::{Excitation, MeshStiffness};
 use serde::Serialize;
 use std::f64::consts::PI;
 
-/// Support (bearing) stiffness and damping of one body in one direction.
+/// How a body is held in one direction (transverse or axial).
+///
+/// The support's formula is its force on the body; the force law
+/// ([`crate::model::force`]) reads it through [`stiffness`](Self::stiffness),
+/// [`damping`](Self::damping) and [`is_rigid`](Self::is_rigid). A bearing
+/// model (a nonlinear or load-dependent stiffness) is a new variant here.
+///
+/// Serialised as `{"stiffness": k, "damping": c}` for a spring, `null` for a
+/// rigid support.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Support {
-    /// Stiffness, N/m.
-    pub stiffness: f64,
-    /// Viscous damping coefficient, N s/m.
-    pub damping: f64,
+#[serde(untagged)]
+pub enum Support {
+    /// A linear spring and viscous damper to ground: force `-k q - c q'`.
+    Spring {
+        /// Stiffness, N/m.
+        stiffness: f64,
+        /// Viscous damping coefficient, N s/m.
+        damping: f64,
+    },
+    /// No motion in this direction: the coordinate stays at zero.
+    Rigid,
+}
+
+impl Support {
+    /// Stiffness, N/m (0 for a rigid support, whose coordinate never moves).
+    pub fn stiffness(&self) -> f64 {
+        match self {
+            Support::Spring { stiffness, .. } => *stiffness,
+            Support::Rigid => 0.0,
+        }
+    }
+
+    /// Damping coefficient, N s/m (0 for a rigid support).
+    pub fn damping(&self) -> f64 {
+        match self {
+            Support::Spring { damping, .. } => *damping,
+            Support::Rigid => 0.0,
+        }
+    }
+
+    /// Whether the support allows no motion.
+    pub fn is_rigid(&self) -> bool {
+        matches!(self, Support::Rigid)
+    }
+
+    /// Static displacement under a constant force `f`, m: `f / k` for a
+    /// spring, 0 for a rigid support.
+    pub fn static_displacement(&self, f: f64) -> f64 {
+        match self {
+            Support::Spring { stiffness, .. } => f / stiffness,
+            Support::Rigid => 0.0,
+        }
+    }
+
+    /// The same support in units where stiffness is `k_unit` N/m and
+    /// damping `c_unit` N s/m.
+    fn scaled(&self, k_unit: f64, c_unit: f64) -> Support {
+        match self {
+            Support::Spring { stiffness, damping } => Support::Spring {
+                stiffness: stiffness / k_unit,
+                damping: damping / c_unit,
+            },
+            Support::Rigid => Support::Rigid,
+        }
+    }
 }
 
 /// One body of the pair (pinion or gear) as the lumped model sees it.
@@ -33,70 +92,6 @@ pub struct Body {
     pub axial: Support,
 }
 
-/// Time-varying mesh stiffness `k(t) = k_m + sum a_n cos(2 pi n t/T_z) + c_n sin(2 pi n t/T_z)`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MeshStiffness {
-    /// Mean mesh stiffness `k_m`, N/m.
-    pub mean: f64,
-    /// Cosine coefficients `a_n`, N/m, for `n = 1..=N`.
-    pub cos: Vec<f64>,
-    /// Sine coefficients `c_n`, N/m, for `n = 1..=N`.
-    pub sin: Vec<f64>,
-}
-
-impl MeshStiffness {
-    /// Stiffness at mesh phase `phase = 2 pi t / T_z` (radians), N/m.
-    pub fn at_phase(&self, phase: f64) -> f64 {
-        let mut k = self.mean;
-        for (n, (a, c)) in self.cos.iter().zip(&self.sin).enumerate() {
-            let arg = (n + 1) as f64 * phase;
-            k += a * arg.cos() + c * arg.sin();
-        }
-        k
-    }
-
-    /// Upper bound of the stiffness over a mesh period, `k_m + sum |a_n + i c_n|`, N/m.
-    pub fn upper_bound(&self) -> f64 {
-        self.mean
-            + self
-                .cos
-                .iter()
-                .zip(&self.sin)
-                .map(|(a, c)| a.hypot(*c))
-                .sum::<f64>()
-    }
-
-    /// Lower bound of the stiffness over a mesh period, `k_m - sum |a_n + i c_n|`, N/m.
-    pub fn lower_bound(&self) -> f64 {
-        2.0 * self.mean - self.upper_bound()
-    }
-
-    /// Harmonic magnitudes `sqrt(a_n^2 + c_n^2) / k_m`, `n = 1..=N`.
-    pub fn relative_magnitudes(&self) -> Vec<f64> {
-        self.cos
-            .iter()
-            .zip(&self.sin)
-            .map(|(a, c)| a.hypot(*c) / self.mean)
-            .collect()
-    }
-}
-
-/// Sinusoidal pitch error `e(t) = e_0 + e_r sin(Omega t + phi)` along the
-/// transverse line of action.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PitchError {
-    /// Mean error `e_0`, m.
-    pub mean: f64,
-    /// Amplitude `e_r` (already multiplied by any sweep scale), m.
-    pub amplitude: f64,
-    /// Phase `phi`, rad.
-    pub phase: f64,
-    /// Higher mesh harmonics of the error (a static transmission error with
-    /// several mesh orders): `(amplitude m, phase rad)` of orders 2, 3, ...,
-    /// added as `A_n sin(n Omega t + phi_n)`. Empty for the paper's sinusoid.
-    pub higher_harmonics: Vec<(f64, f64)>,
-}
-
 /// The resolved gear pair: every parameter of MODEL.md sections 2 to 5 in SI.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GearPair {
@@ -106,8 +101,10 @@ pub struct GearPair {
     pub gear: Body,
     /// Base helix angle `beta_b`, rad.
     pub base_helix_angle: f64,
-    /// Mesh stiffness along the normal line of action.
-    pub mesh_stiffness: MeshStiffness,
+    /// The excitation: mesh stiffness and pitch error (serialised as the
+    /// two keys `mesh_stiffness` and `pitch_error`).
+    #[serde(flatten)]
+    pub excitation: Excitation,
     /// Mesh damping `c_m`, N s/m.
     pub mesh_damping: f64,
     /// Half backlash `b_n` along the normal line of action, m.
@@ -116,12 +113,6 @@ pub struct GearPair {
     pub pinion_torque: f64,
     /// Pinion speed, rev/min.
     pub pinion_speed_rpm: f64,
-    /// Pitch error.
-    pub pitch_error: PitchError,
-    /// Rigid supports: the transverse and axial coordinates stay at zero and
-    /// only the torsional coordinate moves (the classic single-degree-of-
-    /// freedom mesh model).
-    pub rigid_supports: bool,
 }
 
 impl GearPair {
@@ -158,7 +149,7 @@ impl GearPair {
 
     /// Mesh natural frequency `omega_n = sqrt(k_m / m_e)`, rad/s.
     pub fn mesh_natural_frequency(&self) -> f64 {
-        (self.mesh_stiffness.mean / self.equivalent_mass()).sqrt()
+        (self.excitation.mesh_stiffness.mean / self.equivalent_mass()).sqrt()
     }
 
     /// Static normal mesh force `F_m / cos(beta_b)`, N.
@@ -168,43 +159,120 @@ impl GearPair {
 
     /// Static elastic normal mesh deflection `F_n / k_m` (beyond the backlash), m.
     pub fn static_mesh_deflection(&self) -> f64 {
-        self.static_normal_force() / self.mesh_stiffness.mean
+        self.static_normal_force() / self.excitation.mesh_stiffness.mean
     }
 
-    /// The non-dimensional parameter set of MODEL.md section 4.
+    /// The supports of the four support coordinates, in state order:
+    /// `y_p, y_g, z_p, z_g`.
+    pub fn supports(&self) -> [Support; 4] {
+        [
+            self.pinion.transverse,
+            self.gear.transverse,
+            self.pinion.axial,
+            self.gear.axial,
+        ]
+    }
+
+    /// The same pair in other units: lengths in `length` m, times in `time`
+    /// s, masses in `mass` kg (angles, tooth counts and ratios unchanged).
+    /// With `b'`, `1/omega_n` and `m_e` as the units this is the pair of the
+    /// non-dimensional form: every displacement is a `delta`, every time a
+    /// `tau`, and the same model integrates both.
+    pub fn scaled(&self, length: f64, time: f64, mass: f64) -> GearPair {
+        let force = mass * length / (time * time);
+        let stiffness = mass / (time * time);
+        let damping = mass / time;
+        let body = |b: &Body| Body {
+            teeth: b.teeth,
+            mass: b.mass / mass,
+            polar_inertia: b.polar_inertia / (mass * length * length),
+            base_radius: b.base_radius / length,
+            transverse: b.transverse.scaled(stiffness, damping),
+            axial: b.axial.scaled(stiffness, damping),
+        };
+        let k = &self.excitation.mesh_stiffness;
+        let e = &self.excitation.pitch_error;
+        GearPair {
+            pinion: body(&self.pinion),
+            gear: body(&self.gear),
+            base_helix_angle: self.base_helix_angle,
+            excitation: Excitation {
+                mesh_stiffness: MeshStiffness {
+                    mean: k.mean / stiffness,
+                    cos: k.cos.iter().map(|a| a / stiffness).collect(),
+                    sin: k.sin.iter().map(|c| c / stiffness).collect(),
+                },
+                pitch_error: crate::excitation::PitchError {
+                    mean: e.mean / length,
+                    amplitude: e.amplitude / length,
+                    phase: e.phase,
+                    higher_harmonics: e
+                        .higher_harmonics
+                        .iter()
+                        .map(|&(a, phi)| (a / length, phi))
+                        .collect(),
+                },
+            },
+            mesh_damping: self.mesh_damping / damping,
+            half_backlash: self.half_backlash / length,
+            pinion_torque: self.pinion_torque / (force * length),
+            // rev/min is a frequency: in the new unit of time it is `rpm * time`.
+            pinion_speed_rpm: self.pinion_speed_rpm * time,
+        }
+    }
+
+    /// The non-dimensional parameter set: `b'` the half backlash, `omega_n
+    /// = sqrt(k_m/m_e)`. Entries of a rigid support (and the mesh's ratios
+    /// to a body held rigid in both directions) are `None`.
     ///
     /// Requires a positive half backlash (the nominal displacement `b'`).
     pub fn nondimensional(&self) -> Nondimensional {
         let me = self.equivalent_mass();
-        let km = self.mesh_stiffness.mean;
+        let km = self.excitation.mesh_stiffness.mean;
         let wn = self.mesh_natural_frequency();
         let b = self.half_backlash;
         let (mp, mg) = (self.pinion.mass, self.gear.mass);
         let cm = self.mesh_damping;
+        let kappa = |s: &Support, m: f64| (!s.is_rigid()).then(|| s.stiffness() / (m * wn * wn));
+        let eta = |s: &Support, m: f64| (!s.is_rigid()).then(|| s.damping() / (2.0 * m * wn));
+        let moves = |body: &Body| !(body.transverse.is_rigid() && body.axial.is_rigid());
+        let (p, g) = (&self.pinion, &self.gear);
         Nondimensional {
             nominal_displacement: b,
             natural_frequency: wn,
             natural_frequency_hz: wn / (2.0 * PI),
             omega: self.mesh_frequency() / wn,
-            kappa_11: self.pinion.transverse.stiffness / (mp * wn * wn),
-            kappa_21: self.gear.transverse.stiffness / (mg * wn * wn),
-            kappa_12: self.pinion.axial.stiffness / (mp * wn * wn),
-            kappa_22: self.gear.axial.stiffness / (mg * wn * wn),
-            kappa_10: km / (mp * wn * wn),
-            kappa_20: km / (mg * wn * wn),
+            kappa_11: kappa(&p.transverse, mp),
+            kappa_21: kappa(&g.transverse, mg),
+            kappa_12: kappa(&p.axial, mp),
+            kappa_22: kappa(&g.axial, mg),
+            kappa_10: moves(p).then(|| km / (mp * wn * wn)),
+            kappa_20: moves(g).then(|| km / (mg * wn * wn)),
             kappa_0: km / (me * wn * wn),
-            eta_11: self.pinion.transverse.damping / (2.0 * mp * wn),
-            eta_21: self.gear.transverse.damping / (2.0 * mg * wn),
-            eta_12: self.pinion.axial.damping / (2.0 * mp * wn),
-            eta_22: self.gear.axial.damping / (2.0 * mg * wn),
-            epsilon_10: cm / (2.0 * mp * wn),
-            epsilon_20: cm / (2.0 * mg * wn),
+            eta_11: eta(&p.transverse, mp),
+            eta_21: eta(&g.transverse, mg),
+            eta_12: eta(&p.axial, mp),
+            eta_22: eta(&g.axial, mg),
+            epsilon_10: moves(p).then(|| cm / (2.0 * mp * wn)),
+            epsilon_20: moves(g).then(|| cm / (2.0 * mg * wn)),
             epsilon_0: cm / (2.0 * me * wn),
             f_n: self.mean_mesh_force() / (me * b * wn * wn),
-            e_bar_mean: self.pitch_error.mean / b,
-            e_bar_amplitude: self.pitch_error.amplitude / b,
-            stiffness_cos: self.mesh_stiffness.cos.iter().map(|a| a / km).collect(),
-            stiffness_sin: self.mesh_stiffness.sin.iter().map(|c| c / km).collect(),
+            e_bar_mean: self.excitation.pitch_error.mean / b,
+            e_bar_amplitude: self.excitation.pitch_error.amplitude / b,
+            stiffness_cos: self
+                .excitation
+                .mesh_stiffness
+                .cos
+                .iter()
+                .map(|a| a / km)
+                .collect(),
+            stiffness_sin: self
+                .excitation
+                .mesh_stiffness
+                .sin
+                .iter()
+                .map(|c| c / km)
+                .collect(),
         }
     }
 }
@@ -224,31 +292,31 @@ pub struct Nondimensional {
     /// Mesh frequency over natural frequency, `Omega / omega_n`.
     pub omega: f64,
     /// `k_py / (m_p omega_n^2)`.
-    pub kappa_11: f64,
+    pub kappa_11: Option<f64>,
     /// `k_gy / (m_g omega_n^2)`.
-    pub kappa_21: f64,
+    pub kappa_21: Option<f64>,
     /// `k_pz / (m_p omega_n^2)`.
-    pub kappa_12: f64,
+    pub kappa_12: Option<f64>,
     /// `k_gz / (m_g omega_n^2)`.
-    pub kappa_22: f64,
+    pub kappa_22: Option<f64>,
     /// `k_m / (m_p omega_n^2)`.
-    pub kappa_10: f64,
+    pub kappa_10: Option<f64>,
     /// `k_m / (m_g omega_n^2)`.
-    pub kappa_20: f64,
+    pub kappa_20: Option<f64>,
     /// `k_m / (m_e omega_n^2)`, 1 by construction.
     pub kappa_0: f64,
     /// `c_py / (2 m_p omega_n)`.
-    pub eta_11: f64,
+    pub eta_11: Option<f64>,
     /// `c_gy / (2 m_g omega_n)`.
-    pub eta_21: f64,
+    pub eta_21: Option<f64>,
     /// `c_pz / (2 m_p omega_n)`.
-    pub eta_12: f64,
+    pub eta_12: Option<f64>,
     /// `c_gz / (2 m_g omega_n)`.
-    pub eta_22: f64,
+    pub eta_22: Option<f64>,
     /// `c_m / (2 m_p omega_n)`.
-    pub epsilon_10: f64,
+    pub epsilon_10: Option<f64>,
     /// `c_m / (2 m_g omega_n)`.
-    pub epsilon_20: f64,
+    pub epsilon_20: Option<f64>,
     /// `c_m / (2 m_e omega_n)`.
     pub epsilon_0: f64,
     /// `F_m / (m_e b' omega_n^2)`.

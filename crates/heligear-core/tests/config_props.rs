@@ -203,7 +203,7 @@ fn check(config: &Config) -> Result<(), TestCaseError> {
                 prop_assert!(c.solver.steps_per_mesh_period >= 4);
                 prop_assert!(c.pair.pinion_speed_rpm.is_finite() && c.pair.pinion_speed_rpm > 0.0);
                 prop_assert!(c.pair.pinion.mass.is_finite() && c.pair.pinion.mass > 0.0);
-                prop_assert!(c.pair.mesh_stiffness.mean.is_finite());
+                prop_assert!(c.pair.excitation.mesh_stiffness.mean.is_finite());
             }
         }
         Err(e) => check_message(&e, config.source_name())?,

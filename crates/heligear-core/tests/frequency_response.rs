@@ -22,24 +22,24 @@ fn linear_limit_matches_closed_form_frequency_response_in_all_five_channels() {
     let p = &case.pair;
     let (m, kb, g) = matrices(p);
     let cb = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::<f64, 5>::from([
-        p.pinion.transverse.damping,
-        p.gear.transverse.damping,
-        p.pinion.axial.damping,
-        p.gear.axial.damping,
+        p.pinion.transverse.damping(),
+        p.gear.transverse.damping(),
+        p.pinion.axial.damping(),
+        p.gear.axial.damping(),
         0.0,
     ]));
     let gg = g * g.transpose();
-    let k = kb + gg * p.mesh_stiffness.mean;
+    let k = kb + gg * p.excitation.mesh_stiffness.mean;
     let c = cb + gg * p.mesh_damping;
     let w = p.mesh_frequency();
-    let e = p.pitch_error.amplitude;
+    let e = p.excitation.pitch_error.amplitude;
     // e(t) = E sin(w t + phi): the generalized force is g cos(b) (k_m e + c_m e').
     let cosb = p.base_helix_angle.cos();
     let dyn_stiffness =
         (k - m * (w * w)).map(|v| Complex::new(v, 0.0)) + c.map(|v| Complex::new(0.0, w * v));
     let f = g.map(|v| {
         Complex::new(
-            v * cosb * p.mesh_stiffness.mean * e,
+            v * cosb * p.excitation.mesh_stiffness.mean * e,
             v * cosb * p.mesh_damping * w * e,
         )
     });

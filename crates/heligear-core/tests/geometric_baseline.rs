@@ -2,11 +2,10 @@
 //! the step-size guard.
 
 use crate::common::rel;
-use heligear_core::Config;
+use heligear_core::{Case, CaseReport, Config, ConfigError};
 
-fn geometric(
-    overrides: &[(&str, &str)],
-) -> Result<heligear_core::Case, heligear_core::ConfigError> {
+/// The base case of the geometric baseline with overrides, and its report.
+fn geometric(overrides: &[(&str, &str)]) -> Result<(Case, CaseReport), ConfigError> {
     let text = include_str!("../../../configs/baseline.toml");
     let mut config = Config::from_toml_str(text, "baseline.toml").unwrap();
     let mut table = config.table().clone();
@@ -15,14 +14,15 @@ fn geometric(
     for (k, v) in overrides {
         config.set(k, v).unwrap();
     }
-    Ok(config.study()?.cases.remove(0))
+    let mut study = config.study()?;
+    Ok((study.cases.remove(0), study.reports.remove(0)))
 }
 
 #[test]
 fn geometric_baseline_gives_every_derived_value_of_model_section_8() {
-    let case = geometric(&[]).unwrap();
+    let (case, report) = geometric(&[]).unwrap();
     let p = &case.pair;
-    let g = case.geometry.as_ref().unwrap();
+    let g = report.geometry.as_ref().unwrap();
     // Seven-digit lumped values of MODEL.md section 8: the match is to half
     // a unit of the seventh digit (relative 5e-7 or tighter).
     let checks = [
@@ -34,7 +34,7 @@ fn geometric_baseline_gives_every_derived_value_of_model_section_8() {
         ("r_bg", p.gear.base_radius * 1e3, 58.12690),
         ("beta_b", p.base_helix_angle.to_degrees(), 14.07610),
         ("m_e", p.equivalent_mass(), 0.6104851),
-        ("k_m", p.mesh_stiffness.mean, 7.384006e8),
+        ("k_m", p.excitation.mesh_stiffness.mean, 7.384006e8),
         ("eps_a", g.derived.transverse_contact_ratio, 1.585717),
         ("eps_b", g.derived.overlap_ratio, 1.098462),
     ];
@@ -60,7 +60,7 @@ fn geometric_baseline_gives_every_derived_value_of_model_section_8() {
     // f_pT of the pinion, class 5, d = 77.65 mm: 6.28 um before rounding, 6.5 after.
     let fpt_unrounded_um = 6.278; // 6.28 to the digits of MODEL.md
     assert!((t.pinion_um[0] - fpt_unrounded_um).abs() < 5e-3 && t.pinion_um[1] == 6.5);
-    assert_eq!(p.pitch_error.amplitude, 6.5e-6);
+    assert_eq!(p.excitation.pitch_error.amplitude, 6.5e-6);
     // Harmonics a_n/k_m, c_n/k_m of section 8 to 1e-8 absolute (the closed
     // form with the unrounded contact ratios).
     let a = [
@@ -79,26 +79,34 @@ fn geometric_baseline_gives_every_derived_value_of_model_section_8() {
     ];
     for n in 0..5 {
         assert!(
-            (p.mesh_stiffness.cos[n] / p.mesh_stiffness.mean - a[n]).abs() < 1e-8,
+            (p.excitation.mesh_stiffness.cos[n] / p.excitation.mesh_stiffness.mean - a[n]).abs()
+                < 1e-8,
             "a_{}",
             n + 1
         );
         assert!(
-            (p.mesh_stiffness.sin[n] / p.mesh_stiffness.mean - c[n]).abs() < 1e-8,
+            (p.excitation.mesh_stiffness.sin[n] / p.excitation.mesh_stiffness.mean - c[n]).abs()
+                < 1e-8,
             "c_{}",
             n + 1
         );
     }
     let mags = [0.0341, 0.0087, 0.0071, 0.0061, 0.0010];
-    for (m, want) in p.mesh_stiffness.relative_magnitudes().iter().zip(mags) {
+    for (m, want) in p
+        .excitation
+        .mesh_stiffness
+        .relative_magnitudes()
+        .iter()
+        .zip(mags)
+    {
         assert!((m - want).abs() < 5e-5, "{m} vs {want}");
     }
     // Damping coefficients of section 8 (N s/m, three decimals).
     assert!((p.mesh_damping - 2972.430).abs() < 5e-4);
-    assert!((p.pinion.transverse.damping - 2986.778).abs() < 5e-4);
-    assert!((p.gear.transverse.damping - 4778.844).abs() < 5e-4);
-    assert!((p.pinion.axial.damping - 2438.694).abs() < 5e-4);
-    assert!((p.gear.axial.damping - 3901.910).abs() < 5e-4);
+    assert!((p.pinion.transverse.damping() - 2986.778).abs() < 5e-4);
+    assert!((p.gear.transverse.damping() - 4778.844).abs() < 5e-4);
+    assert!((p.pinion.axial.damping() - 2438.694).abs() < 5e-4);
+    assert!((p.gear.axial.damping() - 3901.910).abs() < 5e-4);
     assert!(rel(p.mesh_natural_frequency() / std::f64::consts::TAU, 5535.0) < 1e-4);
 }
 
@@ -107,8 +115,8 @@ fn left_hand_pinion_mirrors_the_axial_motion_and_keeps_every_amplitude() {
     // Symmetry: reversing the hand reverses the axial thrust; z changes sign,
     // every amplitude measure is the same to rounding.
     use heligear_core::{simulate, Channel};
-    let right = geometric(&[("solver.transient_mesh_periods", "40")]).unwrap();
-    let left = geometric(&[
+    let (right, _) = geometric(&[("solver.transient_mesh_periods", "40")]).unwrap();
+    let (left, _) = geometric(&[
         ("solver.transient_mesh_periods", "40"),
         ("geometry.hand", "\"left\""),
     ])
@@ -150,17 +158,17 @@ fn geometric_keys_need_the_geometric_form_and_amplitude_sources_are_exclusive() 
         "{err}"
     );
     // An explicit lumped value wins and says so.
-    let case = geometric(&[("pinion.mass_kg", "2.0")]).unwrap();
+    let (case, report) = geometric(&[("pinion.mass_kg", "2.0")]).unwrap();
     assert_eq!(case.pair.pinion.mass, 2.0);
-    let (_, how) = case
+    let (_, how) = report
         .provenance
         .iter()
         .find(|(k, _)| k == "pinion.mass_kg")
         .unwrap();
     assert!(how.contains("given") && how.contains("1.4868067"), "{how}");
     // Class 6 on the pinion: f_pT = 6.278 sqrt(2) = 8.879 um, rounded to 9.0 (5..10 um: nearest 0.5).
-    let case = geometric(&[("pitch_error.accuracy_class", "6")]).unwrap();
-    assert!(rel(case.pair.pitch_error.amplitude, 9.0e-6) < 1e-12);
+    let (case, _) = geometric(&[("pitch_error.accuracy_class", "6")]).unwrap();
+    assert!(rel(case.pair.excitation.pitch_error.amplitude, 9.0e-6) < 1e-12);
     // ISO 1328-1 scope: face width above 1200 mm is refused, not extrapolated.
     let err = geometric(&[("geometry.face_width_mm", "1300")])
         .unwrap_err()
@@ -194,7 +202,7 @@ fn step_guard_refuses_too_few_steps_and_auto_raises_them() {
             && err.contains("got 256"),
         "{err}"
     );
-    let case = geometric(&[
+    let (case, report) = geometric(&[
         ("operating.speed_rpm", "300"),
         ("solver.steps_per_mesh_period", "\"auto\""),
     ])
@@ -202,8 +210,8 @@ fn step_guard_refuses_too_few_steps_and_auto_raises_them() {
     // The smallest power of two with at least 16 steps per highest period: 1024 (17.7).
     assert_eq!(case.solver.steps_per_mesh_period, 1024);
     assert!(
-        case.step_note.contains("auto: chose 1024"),
+        report.step_note.contains("auto: chose 1024"),
         "{}",
-        case.step_note
+        report.step_note
     );
 }

@@ -1,6 +1,7 @@
 //! Physics checks of heligear-core against independent references.
 //! One test binary; each module states its reference and tolerance.
 
+mod batch;
 mod common;
 mod convergence;
 mod frequency_response;

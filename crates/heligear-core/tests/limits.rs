@@ -75,7 +75,7 @@ fn contact_loss_fractions_match_the_recorded_mesh_deflection() {
     // With the teeth apart only damping acts: |F_n| there is below the
     // elastic force of a deflection of b_n, and in contact the elastic part
     // has the sign of the contact side.
-    let km = case.pair.mesh_stiffness.mean;
+    let km = case.pair.excitation.mesh_stiffness.mean;
     for (d, f) in sim.mesh_deflection.iter().zip(&sim.mesh_force) {
         if d.abs() <= b {
             assert!(f.abs() < km * b, "force {f} with teeth apart");

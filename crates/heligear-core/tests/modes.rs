@@ -8,15 +8,15 @@ fn without_mesh_stiffness_the_frequencies_are_the_bearing_frequencies() {
     // k_m -> 0 (1 N/m) decouples the bodies: sqrt(k/m) for each support and
     // direction, and the torsional coordinate at ~0 Hz.
     let mut case = baseline_case(&[]);
-    case.pair.mesh_stiffness.mean = 1.0;
+    case.pair.excitation.mesh_stiffness.mean = 1.0;
     let f: Vec<f64> = modes(&case.pair).iter().map(|m| m.frequency_hz).collect();
     let p = &case.pair;
     let mut want = vec![
         0.0,
-        (p.pinion.transverse.stiffness / p.pinion.mass).sqrt(),
-        (p.gear.transverse.stiffness / p.gear.mass).sqrt(),
-        (p.pinion.axial.stiffness / p.pinion.mass).sqrt(),
-        (p.gear.axial.stiffness / p.gear.mass).sqrt(),
+        (p.pinion.transverse.stiffness() / p.pinion.mass).sqrt(),
+        (p.gear.transverse.stiffness() / p.gear.mass).sqrt(),
+        (p.pinion.axial.stiffness() / p.pinion.mass).sqrt(),
+        (p.gear.axial.stiffness() / p.gear.mass).sqrt(),
     ];
     for w in want.iter_mut() {
         *w /= std::f64::consts::TAU;

@@ -1,8 +1,9 @@
 //! The claims of the paper (MODEL.md section 7), each checked against a
 //! finished pitch-error study with a verdict computed from the numbers.
 
-use crate::analysis::{estimate_error, steps, Impact, Periodicity, Step};
-use crate::simulate::Channel;
+use super::{estimate_error, steps, Step};
+use crate::measures::{Impact, Periodicity};
+use crate::vocab::Channel;
 use serde::Serialize;
 
 /// The paper's validation table, g: `[pinion_y, gear_y, pinion_z, gear_z, torsional]`.

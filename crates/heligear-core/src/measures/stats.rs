@@ -8,25 +8,27 @@
 //! floating-point operations in the same order, and Rust neither reorders nor
 //! fuses them.
 //!
-//! Memory is one mesh period of the fold per channel and lane, whatever the
-//! length of the record.
+//! The record is folded over the period of the excitation (one mesh period
+//! for every excitation heligear has today), so memory is one such period
+//! of the fold per channel and lane, whatever the length of the record.
 //!
 //! **RMS.** The variance is taken from sums shifted by the record's first
 //! sample `K`: `d = a - K`, `var = S2/n - (S1/n)^2` with `S1 = sum d` and
 //! `S2 = sum d^2`. The sums are accumulated per mesh period and the period
 //! sums added up, so each carries a rounding error of about
-//! `(spp + periods) * 2^-53` relative. The subtraction loses
+//! `(spp + periods) * 2^-53` relative (spp: samples per period of the fold). The subtraction loses
 //! `log10(1 + (mean - K)^2 / var)` digits at most; as `K` is a sample of the
 //! record, `|mean - K|` is at most the peak, which for the responses of this
 //! model is a few RMS (about one digit). The test `rms_agrees_with_two_pass`
 //! bounds the difference from the two-pass variance.
 
-use crate::simulate::{Amplitudes, MeshOrderBasis};
+use super::{Amplitudes, MeshOrderBasis};
 
 /// Per-lane values.
 type Lane<const L: usize> = [f64; L];
 
-/// Online measures of `C` channels of `L` lanes, in periods of `spp` samples.
+/// Online measures of `C` channels of `L` lanes, in periods of `spp` samples
+/// (the samples of one period of the excitation).
 #[derive(Debug, Clone)]
 pub(crate) struct RecordStats<const C: usize, const L: usize> {
     spp: usize,

@@ -1,93 +1,17 @@
-//! Nonlinear analysis of finished cases and sweeps: period and impact
-//! classification from Poincaré sections, jump detection along a sweep,
-//! hysteresis between up and down branches, and the inverse estimate of the
-//! pitch error from a measured vibration level.
+//! Analysis of finished sweeps: jump detection along a swept parameter,
+//! hysteresis between the up and down branches of a continuation sweep, the
+//! inverse estimate of the pitch error from a measured vibration level, and
+//! the paper's claims with computed verdicts ([`claims`]). The per-case
+//! period and impact classification is a measure of one record
+//! ([`crate::measures::regime`]).
 
+pub mod claims;
+
+use crate::measures::Metrics;
+use crate::study::outcome::{Branch, RunKey};
+use crate::study::Study;
 use serde::Serialize;
-
-/// Relative tolerance of the period test: Poincaré points that repeat to
-/// within this fraction of the largest displacement are the same point.
-/// Steady RK4 orbits repeat to ~1e-12; 1e-6 leaves room for a slowly
-/// decaying transient without calling a quasi-periodic orbit periodic.
-pub const PERIOD_TOLERANCE: f64 = 1e-6;
-
-/// Longest period (in mesh periods) the classification looks for.
-pub const MAX_PERIOD: usize = 16;
-
-/// Periodicity of a steady response.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Periodicity {
-    /// Repeats every `n` mesh periods (`n = 1`: period-1).
-    Period(usize),
-    /// No period up to [`MAX_PERIOD`] mesh periods within [`PERIOD_TOLERANCE`]
-    /// (quasi-periodic, chaotic, or not settled).
-    Aperiodic,
-}
-
-impl std::fmt::Display for Periodicity {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Periodicity::Period(n) => write!(f, "period-{n}"),
-            Periodicity::Aperiodic => f.write_str("aperiodic"),
-        }
-    }
-}
-
-/// Contact regime over the record.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Impact {
-    /// The teeth stay in drive-side contact.
-    NoImpact,
-    /// The teeth separate but never touch the back flank.
-    SingleSided,
-    /// Back-side contact occurs.
-    DoubleSided,
-}
-
-impl std::fmt::Display for Impact {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Impact::NoImpact => "no impact",
-            Impact::SingleSided => "single-sided impact",
-            Impact::DoubleSided => "double-sided impact",
-        })
-    }
-}
-
-/// Periodicity from a Poincaré section (the state once per mesh period):
-/// the smallest `n <= MAX_PERIOD` with `|P_{k+n} - P_k| <= tol * max|P|` over
-/// the displacements of every recorded point.
-pub fn classify_period(poincare: &[[f64; 10]]) -> Periodicity {
-    let scale = poincare
-        .iter()
-        .flat_map(|p| p[..5].iter())
-        .map(|v| v.abs())
-        .fold(0.0, f64::max)
-        .max(f64::MIN_POSITIVE);
-    for n in 1..=MAX_PERIOD.min(poincare.len().saturating_sub(1) / 2) {
-        let spread = poincare
-            .windows(n + 1)
-            .flat_map(|w| (0..5).map(move |i| (w[n][i] - w[0][i]).abs()))
-            .fold(0.0, f64::max);
-        if spread <= PERIOD_TOLERANCE * scale {
-            return Periodicity::Period(n);
-        }
-    }
-    Periodicity::Aperiodic
-}
-
-/// Contact regime from the separation and back-side fractions.
-pub fn classify_impact(separation_fraction: f64, backside_fraction: f64) -> Impact {
-    if backside_fraction > 0.0 {
-        Impact::DoubleSided
-    } else if separation_fraction > 0.0 {
-        Impact::SingleSided
-    } else {
-        Impact::NoImpact
-    }
-}
+use std::collections::{BTreeMap, BTreeSet};
 
 /// Jump threshold: a step departs from the local trend by more than this
 /// multiple of the trend's own step (and by more than [`JUMP_MIN_RELATIVE`]
@@ -208,6 +132,137 @@ pub fn hysteresis_bands(x: &[f64], up: &[f64], down: &[f64]) -> Vec<HysteresisBa
         }
     }
     bands
+}
+
+/// Summary columns checked for jumps and hysteresis after a sweep.
+pub const SWEEP_COLUMNS: [&str; 2] = ["torsional_rms_g", "torsional_mesh1_g"];
+
+/// A jump along a swept parameter of a finished sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Jump {
+    /// The swept path the step is along.
+    pub parameter: String,
+    /// The continuation branch, when there is one.
+    pub branch: Option<Branch>,
+    /// The other swept values of the curve, `path=value` separated by spaces.
+    pub others: String,
+    /// The summary column.
+    pub column: String,
+    /// The step.
+    pub step: Step,
+}
+
+/// A hysteresis band of a continuation sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Band {
+    /// The continued path.
+    pub parameter: String,
+    /// The other swept values of the curve.
+    pub others: String,
+    /// The summary column.
+    pub column: String,
+    /// The band.
+    pub band: HysteresisBand,
+}
+
+/// Jumps along each swept parameter and, for a continuation, hysteresis
+/// bands between its branches, from the metrics of the finished runs (runs
+/// that failed are left out). Curves are the runs that share the other
+/// swept values and the branch, ordered by the parameter.
+pub fn sweep_analysis(
+    study: &Study,
+    metrics: &BTreeMap<RunKey, Metrics>,
+) -> (Vec<Jump>, Vec<Band>) {
+    let paths = &study.sweep_paths;
+    let (mut jumps, mut bands) = (Vec::new(), Vec::new());
+    // Per run: its swept values (as numbers) and the checked metrics.
+    struct Row {
+        values: Vec<Option<f64>>,
+        branch: Option<Branch>,
+        metrics: [f64; 2],
+    }
+    let rows: Vec<Row> = metrics
+        .iter()
+        .map(|(key, m)| Row {
+            values: study.cases[key.case]
+                .values
+                .iter()
+                .map(|v| v.number)
+                .collect(),
+            branch: key.branch,
+            metrics: SWEEP_COLUMNS.map(|c| m.get(c).unwrap_or(f64::NAN)),
+        })
+        .collect();
+    for (k, path) in paths.iter().enumerate() {
+        // Group by the other swept values and the branch (in the order of
+        // their text: `down` before `up`); order by this one.
+        let mut groups: BTreeMap<(String, &str), Vec<&Row>> = BTreeMap::new();
+        for r in &rows {
+            if r.values[k].is_none() {
+                continue;
+            }
+            let others: Vec<String> = paths
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != k)
+                .map(|(i, p)| format!("{p}={}", r.values[i].map_or("?".into(), |v| v.to_string())))
+                .collect();
+            let branch = r.branch.map_or("", Branch::name);
+            groups
+                .entry((others.join(" "), branch))
+                .or_default()
+                .push(r);
+        }
+        for ((others, branch), g) in groups.iter_mut() {
+            g.sort_by(|a, b| a.values[k].unwrap().total_cmp(&b.values[k].unwrap()));
+            let x: Vec<f64> = g.iter().map(|r| r.values[k].unwrap()).collect();
+            for (c, column) in SWEEP_COLUMNS.iter().enumerate() {
+                let y: Vec<f64> = g.iter().map(|r| r.metrics[c]).collect();
+                for step in steps(&x, &y).into_iter().filter(|s| s.jump) {
+                    jumps.push(Jump {
+                        parameter: path.clone(),
+                        branch: Branch::from_name(branch),
+                        others: others.clone(),
+                        column: column.to_string(),
+                        step,
+                    });
+                }
+            }
+        }
+        if study
+            .continuation
+            .as_ref()
+            .is_some_and(|c| &c.parameter == path)
+        {
+            let others: BTreeSet<&String> = groups.keys().map(|(o, _)| o).collect();
+            for o in others {
+                let (Some(up), Some(down)) = (
+                    groups.get(&(o.clone(), Branch::Up.name())),
+                    groups.get(&(o.clone(), Branch::Down.name())),
+                ) else {
+                    continue;
+                };
+                let x: Vec<f64> = up.iter().map(|r| r.values[k].unwrap()).collect();
+                let xd: Vec<f64> = down.iter().map(|r| r.values[k].unwrap()).collect();
+                if x != xd {
+                    continue;
+                }
+                for (c, column) in SWEEP_COLUMNS.iter().enumerate() {
+                    let yu: Vec<f64> = up.iter().map(|r| r.metrics[c]).collect();
+                    let yd: Vec<f64> = down.iter().map(|r| r.metrics[c]).collect();
+                    for band in hysteresis_bands(&x, &yu, &yd) {
+                        bands.push(Band {
+                            parameter: path.clone(),
+                            others: o.clone(),
+                            column: column.to_string(),
+                            band,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    (jumps, bands)
 }
 
 /// Result of inverting the amplitude-error relation.
@@ -435,27 +490,5 @@ mod tests {
         assert_eq!(b.len(), 1);
         assert_eq!(b[0].x, [3.0, 4.0]);
         assert!(hysteresis_bands(&x, &up, &up).is_empty());
-    }
-
-    #[test]
-    fn period_two_poincare_points_are_period_two() {
-        let p1 = [[1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]; 20];
-        assert_eq!(classify_period(&p1), Periodicity::Period(1));
-        let p2: Vec<[f64; 10]> = (0..20)
-            .map(|k| {
-                let mut s = p1[0];
-                s[4] += (k % 2) as f64;
-                s
-            })
-            .collect();
-        assert_eq!(classify_period(&p2), Periodicity::Period(2));
-        let ap: Vec<[f64; 10]> = (0..40)
-            .map(|k| {
-                let mut s = p1[0];
-                s[4] += (k as f64 * 0.7).sin();
-                s
-            })
-            .collect();
-        assert_eq!(classify_period(&ap), Periodicity::Aperiodic);
     }
 }

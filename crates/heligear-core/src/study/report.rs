@@ -2,7 +2,8 @@
 //! values and the natural modes, as shown by `heligear params` and written
 //! to `run.json`.
 
-use crate::config::Case;
+use super::config::GeometryReport;
+use super::{Case, CaseReport};
 use crate::modal::{self, Mode};
 use crate::params::{GearPair, Nondimensional};
 use serde::Serialize;
@@ -48,11 +49,11 @@ pub struct ParameterReport {
     /// Natural modes of the linearised model, lowest first.
     pub modes: Vec<Mode>,
     /// Solver settings used.
-    pub solver: crate::simulate::SolverSettings,
+    pub solver: crate::solve::SolverSettings,
     /// What the step-size guard checked or chose.
     pub step_note: String,
     /// Geometry and the standards' values, for the geometric form.
-    pub geometry: Option<crate::config::GeometryReport>,
+    pub geometry: Option<GeometryReport>,
     /// Where each model quantity came from.
     pub provenance: Vec<(String, String)>,
 }
@@ -68,26 +69,26 @@ pub fn derived(pair: &GearPair, steps_per_mesh_period: usize) -> Derived {
         mesh_frequency_hz: pair.mesh_frequency_hz(),
         mesh_period_s: pair.mesh_period(),
         mesh_natural_frequency_hz: pair.mesh_natural_frequency() / (2.0 * std::f64::consts::PI),
-        stiffness_harmonic_magnitudes: pair.mesh_stiffness.relative_magnitudes(),
+        stiffness_harmonic_magnitudes: pair.excitation.mesh_stiffness.relative_magnitudes(),
         stiffness_bounds_n_per_m: [
-            pair.mesh_stiffness.lower_bound(),
-            pair.mesh_stiffness.upper_bound(),
+            pair.excitation.mesh_stiffness.lower_bound(),
+            pair.excitation.mesh_stiffness.upper_bound(),
         ],
-        pitch_error_amplitude_um: pair.pitch_error.amplitude * 1e6,
+        pitch_error_amplitude_um: pair.excitation.pitch_error.amplitude * 1e6,
         step_s: pair.mesh_period() / steps_per_mesh_period as f64,
     }
 }
 
-/// The parameter report of a case.
-pub fn parameter_report(case: &Case) -> ParameterReport {
+/// The parameter report of a case, with what its validation found out.
+pub fn parameter_report(case: &Case, report: &CaseReport) -> ParameterReport {
     ParameterReport {
         resolved: case.pair.clone(),
         derived: derived(&case.pair, case.solver.steps_per_mesh_period),
         nondimensional: case.pair.nondimensional(),
         modes: modal::modes(&case.pair),
         solver: case.solver,
-        step_note: case.step_note.clone(),
-        geometry: case.geometry.clone(),
-        provenance: case.provenance.clone(),
+        step_note: report.step_note.clone(),
+        geometry: report.geometry.clone(),
+        provenance: report.provenance.clone(),
     }
 }

@@ -1,0 +1,54 @@
+//! Writing files whole: through a temporary name and a rename, so that a
+//! file holds either its old or its new content, never a part, whatever
+//! happens to the process.
+
+use anyhow::{anyhow, Result};
+use std::fs::{self, File};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `path` through a temporary file and a rename. Not
+/// flushed to the disk (see [`durable_write`]): a killed process loses
+/// nothing the kernel has accepted.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_via_temporary(path, bytes, false)
+}
+
+/// [`atomic_write`] with the content flushed to the disk (fsync) before the
+/// rename makes it visible: for the finished summary files and run.json, so
+/// that after a crash of the machine a visible file is a complete one. Each
+/// flush costs about 0.3 ms on the project's machines.
+pub fn durable_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_via_temporary(path, bytes, true)
+}
+
+fn write_via_temporary(path: &Path, bytes: &[u8], durable: bool) -> Result<()> {
+    let tmp = tmp_name(path);
+    let result = (|| -> std::io::Result<()> {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        if durable {
+            f.sync_all()?;
+        }
+        fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(anyhow!(e).context(format!("writing {}", path.display())));
+    }
+    Ok(())
+}
+
+/// The temporary name of a file or folder being written: `.NAME.tmp`.
+pub fn tmp_name(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp"))
+}
+
+/// Whether a file name is a temporary one of [`tmp_name`].
+pub fn is_tmp_name(name: &str) -> bool {
+    name.starts_with('.') && name.ends_with(".tmp")
+}

@@ -1,0 +1,640 @@
+//! Drawing a figure as SVG with plotters (axes, ticks, legends, series),
+//! the machine-readable manifest, and PNG through resvg.
+
+use super::*;
+
+pub(super) fn register_font() -> Result<()> {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok()
+            && plotters::style::register_font(FAMILY, FontStyle::Bold, FONT).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        bail!("the embedded font {FONT_NAME} could not be loaded")
+    }
+}
+
+pub(super) fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("plotting backend: {e}")
+}
+
+/// A series reduced to what is drawn: finite (and, on a log axis, positive)
+/// points in runs that a line may join.
+pub(super) struct Prepared {
+    pub(super) label: String,
+    pub(super) style: Style,
+    pub(super) color: RGBColor,
+    /// Hollow dots and a thin line: the second of two series that share a colour.
+    pub(super) hollow: bool,
+    pub(super) runs: Vec<Vec<(f64, f64)>>,
+    pub(super) points: usize,
+}
+
+/// Colours of the series of a figure (palette indices), when some share one:
+/// `(palette index, hollow)` per series.
+pub(super) type Looks = [(usize, bool)];
+
+pub(super) struct PreparedFigure<'a> {
+    pub(super) fig: &'a Figure,
+    pub(super) series: Vec<Prepared>,
+    pub(super) x_range: (f64, f64),
+    pub(super) y_range: (f64, f64),
+}
+
+pub(super) fn prepare<'a>(fig: &'a Figure, looks: Option<&Looks>) -> Result<PreparedFigure<'a>> {
+    if fig.series.is_empty() {
+        bail!("figure \"{}\" has no series", fig.title);
+    }
+    let mut series = Vec::with_capacity(fig.series.len());
+    for (i, s) in fig.series.iter().enumerate() {
+        if s.x.len() != s.y.len() {
+            bail!(
+                "figure \"{}\": series \"{}\" has {} x values but {} y values",
+                fig.title,
+                s.label,
+                s.x.len(),
+                s.y.len()
+            );
+        }
+        let keep = |x: f64, y: f64| x.is_finite() && y.is_finite() && (!fig.log_y || y > 0.0);
+        let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+        let mut current = Vec::new();
+        for (&x, &y) in s.x.iter().zip(&s.y) {
+            if keep(x, y) {
+                current.push((x, y));
+            } else if !current.is_empty() {
+                runs.push(std::mem::take(&mut current));
+            }
+        }
+        if !current.is_empty() {
+            runs.push(current);
+        }
+        let points: usize = runs.iter().map(Vec::len).sum();
+        if points == 0 {
+            let what = if fig.log_y {
+                "finite positive values (the vertical axis is logarithmic)"
+            } else {
+                "finite values"
+            };
+            bail!(
+                "figure \"{}\": series \"{}\" has no {what} ({} points given)",
+                fig.title,
+                s.label,
+                s.y.len()
+            );
+        }
+        series.push(Prepared {
+            label: s.label.clone(),
+            style: s.style,
+            color: PALETTE[looks.and_then(|l| l.get(i)).map_or(i, |l| l.0) % PALETTE.len()],
+            hollow: looks.and_then(|l| l.get(i)).is_some_and(|l| l.1),
+            runs,
+            points,
+        });
+    }
+    let all = || series.iter().flat_map(|s| s.runs.iter().flatten());
+    let (mut x0, mut x1) = min_max(all().map(|p| p.0));
+    let (mut y0, mut y1) = min_max(all().map(|p| p.1));
+    if fig.log_y {
+        y0 = y0.max(y1 / 10f64.powf(LOG_MAX_DECADES));
+        let (a, b) = pad_range(y0.log10(), y1.log10(), 0.05);
+        y0 = 10f64.powf(a);
+        y1 = 10f64.powf(b);
+        for s in &mut series {
+            for p in s.runs.iter_mut().flatten() {
+                p.1 = p.1.max(y0);
+            }
+        }
+    } else {
+        (y0, y1) = pad_range(y0, y1, 0.05);
+    }
+    (x0, x1) = pad_range(x0, x1, 0.0);
+    for s in &mut series {
+        if s.style == Style::Line {
+            for run in &mut s.runs {
+                if run.len() > MAX_LINE_POINTS {
+                    *run = thin(run, MAX_LINE_POINTS);
+                }
+            }
+        }
+    }
+    Ok(PreparedFigure {
+        fig,
+        series,
+        x_range: (x0, x1),
+        y_range: (y0, y1),
+    })
+}
+
+pub(super) fn min_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    })
+}
+
+/// Widens `[lo, hi]` by `frac` of its width on both sides, and gives a
+/// degenerate range (one value) a width so that the axis can be drawn.
+pub(super) fn pad_range(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
+    let width = hi - lo;
+    if width > 0.0 && width.is_finite() {
+        let pad = width * frac;
+        (lo - pad, hi + pad)
+    } else {
+        let half = if lo == 0.0 { 1.0 } else { lo.abs() * 0.05 };
+        (lo - half, hi + half)
+    }
+}
+
+/// Keeps the first and last point and, in each of `max_points / 2` buckets of
+/// consecutive points, the lowest and highest in their original order: peaks
+/// survive, which is what an acceleration trace is read for.
+pub(super) fn thin(run: &[(f64, f64)], max_points: usize) -> Vec<(f64, f64)> {
+    let buckets = (max_points / 2).max(1);
+    let size = run.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(max_points + 2);
+    for chunk in run.chunks(size) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < chunk[lo].1 {
+                lo = i;
+            }
+            if p.1 > chunk[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push(chunk[a]);
+        if b != a {
+            out.push(chunk[b]);
+        }
+    }
+    if out.first() != run.first() {
+        out.insert(0, run[0]);
+    }
+    if out.last() != run.last() {
+        out.push(run[run.len() - 1]);
+    }
+    out
+}
+
+/// Tick labels with as many decimals as the tick spacing needs.
+pub(super) fn tick_label(v: f64, step: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let digits = ((a.log10().floor() - step.abs().log10().floor()).max(0.0) as usize).min(4);
+        let s = format!("{v:.digits$e}");
+        return s;
+    }
+    let decimals = if step > 0.0 && step.is_finite() {
+        (-step.log10().floor()).clamp(0.0, 8.0) as usize
+    } else {
+        3
+    };
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+pub(super) fn log_tick_label(v: f64) -> String {
+    if (1e-2..1e4).contains(&v.abs()) {
+        let s = format!("{v:.2}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        let s = format!("{v:.1e}");
+        s.replace(".0e", "e")
+    }
+}
+
+pub(super) fn text_style(size: u32) -> TextStyle<'static> {
+    TextStyle::from((FAMILY, size as f64).into_font()).color(&BLACK)
+}
+
+pub(super) type LegendEntry = (String, Style, RGBColor, bool);
+
+pub(super) fn legend_labels(p: &PreparedFigure) -> Vec<LegendEntry> {
+    p.series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .map(|s| (s.label.clone(), s.style, s.color, s.hollow))
+        .collect()
+}
+
+pub(super) const LEGEND_MAX_WIDTH: u32 = 300;
+pub(super) const LEGEND_SWATCH: i32 = 26;
+pub(super) const LEGEND_ROW: i32 = 20;
+
+pub(super) fn legend_width(area: &DrawingArea<SVGBackend, Shift>, labels: &[LegendEntry]) -> u32 {
+    if labels.is_empty() {
+        return 0;
+    }
+    let style = text_style(13);
+    let widest = labels
+        .iter()
+        .map(|(l, ..)| {
+            area.estimate_text_size(l, &style)
+                .map(|s| s.0)
+                .unwrap_or(200)
+        })
+        .max()
+        .unwrap_or(0);
+    (widest + LEGEND_SWATCH as u32 + 30).min(LEGEND_MAX_WIDTH)
+}
+
+pub(super) fn draw_legend(
+    area: &DrawingArea<SVGBackend, Shift>,
+    labels: &[LegendEntry],
+    top: i32,
+) -> Result<()> {
+    let style = text_style(13).pos(Pos::new(HPos::Left, VPos::Center));
+    let (w, _) = area.dim_in_pixel();
+    let max_text = w as i32 - LEGEND_SWATCH - 24;
+    for (k, (label, series_style, color, hollow)) in labels.iter().enumerate() {
+        let y = top + k as i32 * LEGEND_ROW;
+        let x = 10;
+        let mid = x + (LEGEND_SWATCH - 4) / 2;
+        match series_style {
+            Style::Line | Style::LinePoints => {
+                area.draw(&PathElement::new(
+                    vec![(x, y), (x + LEGEND_SWATCH - 4, y)],
+                    color.stroke_width(if *hollow { 1 } else { 2 }),
+                ))
+                .map_err(draw_err)?;
+            }
+            Style::Stems => {
+                area.draw(&PathElement::new(
+                    vec![(mid, y + 7), (mid, y - 4)],
+                    color.stroke_width(2),
+                ))
+                .map_err(draw_err)?;
+            }
+            Style::Points => {}
+        }
+        if *series_style != Style::Line {
+            let dot = if *hollow {
+                color.stroke_width(1)
+            } else {
+                color.filled()
+            };
+            let cy = if *series_style == Style::Stems {
+                y - 4
+            } else {
+                y
+            };
+            area.draw(&Circle::new((mid, cy), 3, dot))
+                .map_err(draw_err)?;
+        }
+        let text = fit_text(area, label, &style, max_text);
+        area.draw(&Text::new(text, (x + LEGEND_SWATCH + 2, y), style.clone()))
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+/// Shortens a label with an ellipsis until it fits `max` pixels.
+pub(super) fn fit_text(
+    area: &DrawingArea<SVGBackend, Shift>,
+    text: &str,
+    style: &TextStyle,
+    max: i32,
+) -> String {
+    let fits = |t: &str| {
+        area.estimate_text_size(t, style)
+            .map(|s| s.0 as i32 <= max)
+            .unwrap_or(true)
+    };
+    if fits(text) {
+        return text.to_string();
+    }
+    let mut chars: Vec<char> = text.chars().collect();
+    while chars.len() > 1 {
+        chars.pop();
+        let t: String = chars.iter().collect::<String>() + "…";
+        if fits(&t) {
+            return t;
+        }
+    }
+    text.to_string()
+}
+
+/// Draws one figure's axes and series into `area` (legend handled by the caller).
+pub(super) fn draw_axes(
+    area: &DrawingArea<SVGBackend, Shift>,
+    p: &PreparedFigure,
+    title_size: u32,
+) -> Result<()> {
+    let (x0, x1) = p.x_range;
+    let (y0, y1) = p.y_range;
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin_top(6)
+        .margin_left(10)
+        .margin_right(14)
+        .x_label_area_size(48)
+        .y_label_area_size(84);
+    if !p.fig.title.is_empty() {
+        builder.caption(&p.fig.title, text_style(title_size));
+    }
+    let x_step = nice_step(x1 - x0, 8);
+    if p.fig.log_y {
+        let mut chart = builder
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(draw_err)?;
+        configure_mesh(&mut chart, p, x_step, None)?;
+        draw_series(&mut chart, p)?;
+    } else {
+        let mut chart = builder
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(draw_err)?;
+        let y_step = nice_step(y1 - y0, 6);
+        configure_mesh(&mut chart, p, x_step, Some(y_step))?;
+        draw_series(&mut chart, p)?;
+    }
+    Ok(())
+}
+
+pub(super) fn configure_mesh<Y>(
+    chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, Y>>,
+    p: &PreparedFigure,
+    x_step: f64,
+    y_step: Option<f64>,
+) -> Result<()>
+where
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let x_fmt = move |v: &f64| tick_label(*v, x_step);
+    let y_fmt = move |v: &f64| match y_step {
+        Some(step) => tick_label(*v, step),
+        None => log_tick_label(*v),
+    };
+    chart
+        .configure_mesh()
+        .x_desc(p.fig.x_label.as_str())
+        .y_desc(p.fig.y_label.as_str())
+        .x_labels(9)
+        .y_labels(7)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .label_style(text_style(12))
+        .axis_desc_style(text_style(14))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(242, 242, 242))
+        .max_light_lines(4)
+        .axis_style(RGBColor(60, 60, 60))
+        .draw()
+        .map_err(draw_err)
+}
+
+pub(super) fn draw_series<Y>(
+    chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, Y>>,
+    p: &PreparedFigure,
+) -> Result<()>
+where
+    Y: Ranged<ValueType = f64>,
+{
+    let (y0, y1) = p.y_range;
+    let stem_base = if !p.fig.log_y && y0 < 0.0 && y1 > 0.0 {
+        0.0
+    } else {
+        y0
+    };
+    // A stem shorter than this is not worth a dot (a spectrum's noise floor).
+    let visible = |y: f64| {
+        if p.fig.log_y {
+            y > y0 * 3.0
+        } else {
+            (y - stem_base).abs() > 0.01 * (y1 - y0)
+        }
+    };
+    for s in &p.series {
+        let color = s.color;
+        let width = if s.hollow { 1 } else { 2 };
+        match s.style {
+            Style::Line | Style::LinePoints => {
+                for run in &s.runs {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            run.clone(),
+                            color.stroke_width(if s.style == Style::Line { width } else { 1 }),
+                        )))
+                        .map_err(draw_err)?;
+                }
+            }
+            Style::Stems => {
+                chart
+                    .draw_series(
+                        s.runs
+                            .iter()
+                            .flatten()
+                            .filter(|p| visible(p.1))
+                            .map(|&(x, y)| {
+                                PathElement::new(
+                                    vec![(x, stem_base), (x, y)],
+                                    color.stroke_width(width),
+                                )
+                            }),
+                    )
+                    .map_err(draw_err)?;
+            }
+            Style::Points => {}
+        }
+        if s.style != Style::Line {
+            let radius: u32 = match s.points {
+                _ if s.style == Style::Stems => 3,
+                0..=300 => 3,
+                301..=3000 => 2,
+                _ => 1,
+            };
+            let dot = if s.hollow {
+                color.stroke_width(1)
+            } else {
+                color.filled()
+            };
+            chart
+                .draw_series(
+                    s.runs
+                        .iter()
+                        .flatten()
+                        .filter(|p| s.style != Style::Stems || visible(p.1))
+                        .map(|&(x, y)| Circle::new((x, y), radius, dot)),
+                )
+                .map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+/// A round tick spacing (1, 2 or 5 times a power of ten) giving about `n` ticks.
+pub(super) fn nice_step(width: f64, n: usize) -> f64 {
+    if width <= 0.0 || !width.is_finite() {
+        return 1.0;
+    }
+    let raw = width / n.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let r = raw / mag;
+    let f = if r < 1.5 {
+        1.0
+    } else if r < 3.5 {
+        2.0
+    } else if r < 7.5 {
+        5.0
+    } else {
+        10.0
+    };
+    f * mag
+}
+
+pub(super) fn svg_figure(fig: &Figure, looks: Option<&Looks>) -> Result<String> {
+    register_font()?;
+    let p = prepare(fig, looks)?;
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let labels = legend_labels(&p);
+        let lw = legend_width(&root, &labels);
+        let (chart_area, legend_area) = root.split_horizontally(WIDTH - lw);
+        draw_axes(&chart_area, &p, 18)?;
+        draw_legend(&legend_area, &labels, 50)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(insert_manifest(buf, &fig.title, &[&p]))
+}
+
+pub(super) fn svg_panels(title: &str, figs: &[Figure]) -> Result<String> {
+    register_font()?;
+    if figs.is_empty() {
+        bail!("\"{title}\" has no panels");
+    }
+    let prepared = figs
+        .iter()
+        .map(|f| prepare(f, None))
+        .collect::<Result<Vec<_>>>()?;
+    let height = PANELS_TITLE_HEIGHT + PANEL_HEIGHT * figs.len() as u32;
+    let labels: Vec<_> = prepared.iter().map(legend_labels).collect();
+    // Panels that show the same data sets share one legend, in the first panel.
+    let shared = labels
+        .iter()
+        .all(|l| l.iter().map(|x| &x.0).eq(labels[0].iter().map(|x| &x.0)));
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (WIDTH, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let lw = labels
+            .iter()
+            .map(|l| legend_width(&root, l))
+            .max()
+            .unwrap_or(0);
+        let (top, body) = root.split_vertically(PANELS_TITLE_HEIGHT);
+        top.draw(&Text::new(
+            title.to_string(),
+            ((WIDTH / 2) as i32, (PANELS_TITLE_HEIGHT / 2) as i32),
+            text_style(21).pos(Pos::new(HPos::Center, VPos::Center)),
+        ))
+        .map_err(draw_err)?;
+        let panels = body.split_evenly((figs.len(), 1));
+        for (k, (panel, p)) in panels.iter().zip(&prepared).enumerate() {
+            let (chart_area, legend_area) = panel.split_horizontally(WIDTH - lw);
+            draw_axes(&chart_area, p, 15)?;
+            if !shared || k == 0 {
+                draw_legend(&legend_area, &labels[k], 36)?;
+            }
+        }
+        root.present().map_err(draw_err)?;
+    }
+    let refs: Vec<&PreparedFigure> = prepared.iter().collect();
+    Ok(insert_manifest(buf, title, &refs))
+}
+
+pub(super) fn xml_attr(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// Adds `<title>` and the manifest described in the module docs after the
+/// opening `<svg>` tag.
+pub(super) fn insert_manifest(svg: String, title: &str, panels: &[&PreparedFigure]) -> String {
+    let mut m = String::new();
+    let _ = write!(m, "\n<title>{}</title>", xml_attr(title));
+    for (k, p) in panels.iter().enumerate() {
+        let _ = write!(
+            m,
+            "\n<g class=\"heligear-panel\" data-index=\"{k}\" data-title=\"{}\" data-x-label=\"{}\" data-y-label=\"{}\" data-log-y=\"{}\">",
+            xml_attr(&p.fig.title),
+            xml_attr(&p.fig.x_label),
+            xml_attr(&p.fig.y_label),
+            p.fig.log_y
+        );
+        for s in &p.series {
+            let _ = write!(
+                m,
+                "<g class=\"heligear-series\" data-label=\"{}\" data-points=\"{}\"/>",
+                xml_attr(&s.label),
+                s.points
+            );
+        }
+        m.push_str("</g>");
+    }
+    match svg
+        .find("<svg")
+        .and_then(|i| svg[i..].find('>').map(|j| i + j + 1))
+    {
+        Some(at) => {
+            let mut out = String::with_capacity(svg.len() + m.len());
+            out.push_str(&svg[..at]);
+            out.push_str(&m);
+            out.push_str(&svg[at..]);
+            out
+        }
+        None => svg,
+    }
+}
+
+pub(super) fn svg_to_png(svg: &str) -> Result<Vec<u8>> {
+    use resvg::{tiny_skia, usvg};
+    static FONTS: OnceLock<Arc<usvg::fontdb::Database>> = OnceLock::new();
+    let fontdb = FONTS
+        .get_or_init(|| {
+            let mut db = usvg::fontdb::Database::new();
+            db.load_font_data(FONT.to_vec());
+            db.set_sans_serif_family(FONT_NAME);
+            db.set_serif_family(FONT_NAME);
+            db.set_monospace_family(FONT_NAME);
+            Arc::new(db)
+        })
+        .clone();
+    let options = usvg::Options {
+        font_family: FONT_NAME.to_string(),
+        fontdb,
+        ..usvg::Options::default()
+    };
+    let tree = usvg::Tree::from_str(svg, &options).context("parsing the SVG")?;
+    let size = tree.size();
+    let w = (size.width() * PNG_SCALE).ceil() as u32;
+    let h = (size.height() * PNG_SCALE).ceil() as u32;
+    let mut pixmap =
+        tiny_skia::Pixmap::new(w, h).ok_or_else(|| anyhow!("cannot allocate a {w}x{h} image"))?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        tiny_skia::Transform::from_scale(PNG_SCALE, PNG_SCALE),
+        &mut pixmap.as_mut(),
+    );
+    pixmap.encode_png().context("encoding the PNG")
+}

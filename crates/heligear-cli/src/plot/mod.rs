@@ -1,0 +1,159 @@
+//! Plots of a run: time histories, spectra, summary curves against the swept
+//! parameter, bifurcation diagrams and phase portraits.
+//!
+//! Every figure is drawn once, as SVG, with `plotters`; PNG is that SVG
+//! rasterised by `resvg`. Text is measured (for the layout) and rasterised
+//! (for PNG) with DejaVu Sans, embedded in the binary from
+//! `assets/DejaVuSans.ttf` (Bitstream Vera licence, `assets/DejaVuSans-LICENSE.txt`),
+//! so neither format depends on the fonts of the machine: SVG keeps its text
+//! as `<text>` elements with `font-family="sans-serif"`.
+//!
+//! Each SVG also carries a small machine-readable manifest right after its
+//! opening tag: one `<g class="heligear-panel">` per panel holding one empty
+//! `<g class="heligear-series" data-label=".." data-points="N"/>` per series
+//! drawn (N = finite points plotted, before thinning), so tests and scripts can
+//! check what a figure shows without looking at pixels.
+//!
+//! - `figure`: formats, series, figures, rendering to files;
+//! - `draw`: axes, ticks, legends and series as SVG, the manifest, PNG;
+//! - `run`: a finished run folder read back through the layout;
+//! - `case`, `summary`, `sections`: the families of figures.
+
+mod case;
+mod draw;
+mod figure;
+mod run;
+mod sections;
+mod summary;
+#[cfg(test)]
+mod tests;
+
+use crate::BadInput;
+use anyhow::{anyhow, bail, Context, Result};
+use heligear_core::layout::{self, SummarySchema};
+use heligear_core::measures::Measure;
+use heligear_core::Channel;
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, OnceLock};
+
+use case::*;
+use draw::*;
+use figure::*;
+pub use figure::{render, render_panels, Figure, Format, Series, Style};
+use run::*;
+use sections::*;
+use summary::*;
+
+/// What `heligear plot` draws from a run folder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotOptions {
+    /// Time-history window: the last this many mesh periods (default 4).
+    pub mesh_periods: usize,
+    /// Upper limit of the spectra in mesh orders (default 6).
+    pub max_order: f64,
+    /// Summary column(s) to plot against the swept parameter, comma-separated
+    /// (default: the five `*_rms_g` columns, and `torsional_mesh1_g`).
+    pub column: Option<String>,
+    /// Swept parameter on the horizontal axis (default: the first swept path).
+    pub parameter: Option<String>,
+}
+
+impl Default for PlotOptions {
+    fn default() -> Self {
+        PlotOptions {
+            mesh_periods: 4,
+            max_order: 6.0,
+            column: None,
+            parameter: None,
+        }
+    }
+}
+
+/// Everything `heligear plot OUTDIR` draws from a finished run folder; returns the files written (into OUTDIR/plots/).
+pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result<Vec<PathBuf>> {
+    if options.mesh_periods == 0 {
+        return Err(BadInput("--mesh-periods: expected at least 1, got 0".into()).into());
+    }
+    if options.max_order <= 0.0 || !options.max_order.is_finite() {
+        return Err(BadInput(format!(
+            "--max-order: expected a positive number of mesh orders, got {}",
+            options.max_order
+        ))
+        .into());
+    }
+    let run = Run::load(dir)?;
+    let out = dir.join("plots");
+    fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut written = Vec::new();
+
+    let cases = run.overlaid_cases();
+    if !cases.is_empty() {
+        let (time, spectra, phase) = case_figures(&run, &cases, options)?;
+        written.push(render_panels(
+            &format!("Acceleration, last {} mesh periods", options.mesh_periods),
+            &time,
+            &out.join("time_histories"),
+            format,
+        )?);
+        written.push(render_panels(
+            &format!(
+                "Acceleration spectra up to mesh order {}",
+                tick_label(options.max_order, nice_step(options.max_order, 1))
+            ),
+            &spectra,
+            &out.join("spectra"),
+            format,
+        )?);
+        written.push(render(&phase, &out.join("phase_portrait"), format)?);
+    }
+
+    let parameter = match &options.parameter {
+        Some(p) if run.sweep_paths.contains(p) => Some(p.clone()),
+        Some(p) => {
+            return Err(BadInput(format!(
+                "--parameter {p}: not a swept parameter of {} (swept: {})",
+                run.summary.path.display(),
+                if run.sweep_paths.is_empty() {
+                    "none".to_string()
+                } else {
+                    run.sweep_paths.join(", ")
+                }
+            ))
+            .into())
+        }
+        None => run.sweep_paths.first().cloned(),
+    };
+    if let Some(param) = &parameter {
+        for (name, fig, looks) in summary_figures(&run, param, options)? {
+            written.push(render_with(&fig, Some(&looks), &out.join(name), format)?);
+        }
+        if let Some(fig) = bifurcation_figure(&run, param)? {
+            written.push(render(&fig, &out.join("bifurcation"), format)?);
+        }
+    } else if options.column.is_some() {
+        return Err(BadInput(format!(
+            "--column: {} has no swept parameter to plot a summary column against",
+            run.summary.path.display()
+        ))
+        .into());
+    }
+    if let Some(fig) = poincare_section_figure(&run, &cases)? {
+        written.push(render(&fig, &out.join("poincare_section"), format)?);
+    }
+    if written.is_empty() {
+        return Err(BadInput(format!(
+            "{}: nothing to plot: no case files (was the sweep run with --summary-only?) and no swept parameter",
+            dir.display()
+        ))
+        .into());
+    }
+    Ok(written)
+}

@@ -1,0 +1,209 @@
+//! A finished run folder read back for plotting: its summary through the
+//! layout's schema, its cases and their files.
+
+use super::*;
+
+/// A CSV file: header and rows of fields.
+pub(super) struct Csv {
+    pub(super) path: PathBuf,
+    pub(super) header: Vec<String>,
+    pub(super) rows: Vec<Vec<String>>,
+}
+
+impl Csv {
+    pub(super) fn read(path: &Path) -> Result<Csv> {
+        let text =
+            fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let header = match lines.next() {
+            Some(h) => split_csv(h),
+            None => bail!("{}: the file is empty", path.display()),
+        };
+        let rows = lines.map(split_csv).collect();
+        Ok(Csv {
+            path: path.to_path_buf(),
+            header,
+            rows,
+        })
+    }
+
+    pub(super) fn index(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    pub(super) fn require(&self, name: &str) -> Result<usize> {
+        self.index(name).ok_or_else(|| {
+            anyhow!(
+                "{}: no column {name} (columns: {})",
+                self.path.display(),
+                self.header.join(", ")
+            )
+        })
+    }
+
+    pub(super) fn text(&self, row: usize, col: usize) -> &str {
+        self.rows[row].get(col).map(String::as_str).unwrap_or("")
+    }
+
+    /// A column as numbers; empty or unparsable fields are NaN.
+    pub(super) fn numbers(&self, name: &str) -> Result<Vec<f64>> {
+        let c = self.require(name)?;
+        Ok((0..self.rows.len())
+            .map(|r| parse_number(self.text(r, c)))
+            .collect())
+    }
+}
+
+pub(super) fn parse_number(s: &str) -> f64 {
+    s.trim().parse().unwrap_or(f64::NAN)
+}
+
+pub(super) fn split_csv(line: &str) -> Vec<String> {
+    heligear_core::layout::csv::split(line)
+}
+
+/// One finished case of the summary.
+pub(super) struct CaseRow {
+    pub(super) name: String,
+    pub(super) row: usize,
+    pub(super) ok: bool,
+    pub(super) branch: Option<String>,
+    /// (swept path, value text)
+    pub(super) values: Vec<(String, String)>,
+}
+
+impl CaseRow {
+    pub(super) fn label(&self) -> String {
+        let mut s = if self.values.is_empty() {
+            self.name.clone()
+        } else {
+            self.values
+                .iter()
+                .map(|(p, v)| format!("{p} = {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        if let Some(b) = &self.branch {
+            let _ = write!(s, " ({b})");
+        }
+        s
+    }
+}
+
+pub(super) struct Run {
+    pub(super) dir: PathBuf,
+    pub(super) summary: Csv,
+    pub(super) sweep_paths: Vec<String>,
+    pub(super) cases: Vec<CaseRow>,
+    pub(super) base_mesh_frequency_hz: Option<f64>,
+}
+
+impl Run {
+    pub(super) fn load(dir: &Path) -> Result<Run> {
+        if !dir.is_dir() {
+            return Err(BadInput(format!("{}: no such run folder", dir.display())).into());
+        }
+        let mut summary_path = dir.join(layout::finished_file(layout::SUMMARY));
+        if !summary_path.exists() {
+            let partial = dir.join(layout::partial_file(layout::SUMMARY));
+            if partial.exists() {
+                summary_path = partial;
+            } else {
+                return Err(BadInput(format!(
+                    "{}: not a heligear run folder (no summary.csv); run `heligear sweep` into it first",
+                    dir.display()
+                ))
+                .into());
+            }
+        }
+        let summary = Csv::read(&summary_path)?;
+        let schema = SummarySchema::from_header(&summary.header).ok_or_else(|| {
+            BadInput(format!(
+                "{}: not a heligear summary: its columns are not case, status, [branch,] the swept paths and the metrics (columns: {})",
+                summary_path.display(),
+                summary.header.join(", ")
+            ))
+        })?;
+        let status = 1;
+        let case_col = 0;
+        let branch_col = schema.branches.then_some(2);
+        let sweep_paths = schema.sweep_paths;
+
+        let run_json = dir.join(layout::RUN_JSON);
+        let mut base_mesh_frequency_hz = None;
+        if run_json.exists() {
+            let text = fs::read_to_string(&run_json)
+                .with_context(|| format!("reading {}", run_json.display()))?;
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not valid JSON", run_json.display()))?;
+            base_mesh_frequency_hz = v
+                .pointer("/parameters/derived/mesh_frequency_hz")
+                .and_then(|f| f.as_f64())
+                .filter(|f| f.is_finite() && *f > 0.0);
+        }
+        let param_cols: Vec<usize> = sweep_paths
+            .iter()
+            .map(|p| summary.require(p))
+            .collect::<Result<_>>()?;
+        let cases = (0..summary.rows.len())
+            .map(|r| CaseRow {
+                name: summary.text(r, case_col).to_string(),
+                row: r,
+                ok: summary.text(r, status) == "ok",
+                branch: branch_col
+                    .map(|b| summary.text(r, b).to_string())
+                    .filter(|b| !b.is_empty()),
+                values: sweep_paths
+                    .iter()
+                    .zip(&param_cols)
+                    .map(|(p, &c)| (p.clone(), summary.text(r, c).to_string()))
+                    .collect(),
+            })
+            .collect();
+        Ok(Run {
+            dir: dir.to_path_buf(),
+            summary,
+            sweep_paths,
+            cases,
+            base_mesh_frequency_hz,
+        })
+    }
+
+    pub(super) fn case_file(&self, case: &CaseRow, file: &str) -> PathBuf {
+        self.dir.join(layout::CASES_DIR).join(&case.name).join(file)
+    }
+
+    /// Up to [`MAX_OVERLAID_CASES`] cases with a time series: the first and
+    /// others spread evenly over the rest, in case order.
+    pub(super) fn overlaid_cases(&self) -> Vec<&CaseRow> {
+        let with_files: Vec<&CaseRow> = self
+            .cases
+            .iter()
+            .filter(|c| c.ok && self.case_file(c, layout::TIMESERIES_FILE).exists())
+            .collect();
+        let n = with_files.len();
+        if n <= MAX_OVERLAID_CASES {
+            return with_files;
+        }
+        let m = MAX_OVERLAID_CASES - 1;
+        let mut picks: Vec<usize> = (0..=m).map(|k| (k * (n - 1) + m / 2) / m).collect();
+        picks.dedup();
+        picks.into_iter().map(|i| with_files[i]).collect()
+    }
+
+    /// The mesh frequency of a case: from its spectrum (frequency / mesh
+    /// order, exact whatever parameter was swept), else the base case's.
+    pub(super) fn mesh_frequency_hz(&self, spectrum: Option<&Csv>) -> Option<f64> {
+        if let Some(s) = spectrum {
+            if let (Some(f), Some(o)) = (s.index("frequency_hz"), s.index("mesh_order")) {
+                for r in 0..s.rows.len() {
+                    let (f, o) = (parse_number(s.text(r, f)), parse_number(s.text(r, o)));
+                    if o > 0.0 && f > 0.0 && (f / o).is_finite() {
+                        return Some(f / o);
+                    }
+                }
+            }
+        }
+        self.base_mesh_frequency_hz
+    }
+}

@@ -1,0 +1,94 @@
+//! Bifurcation diagrams and Poincaré sections of a sweep.
+
+use super::*;
+
+/// The state once per mesh period against the swept parameter, if the case
+/// folders have `poincare.csv`.
+pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure>> {
+    let (x, x_label) = parameter_values(run, param);
+    let mut by_branch: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut any = false;
+    for c in run.cases.iter().filter(|c| c.ok) {
+        let path = run.case_file(c, layout::POINCARE_FILE);
+        if !path.exists() || !x[c.row].is_finite() {
+            continue;
+        }
+        any = true;
+        let csv = Csv::read(&path)?;
+        let mut y: Vec<f64> = csv
+            .numbers("x_m")?
+            .into_iter()
+            .filter(|v| v.is_finite())
+            .map(|v| v * 1e6)
+            .collect();
+        // A periodic response repeats the same few values: draw each once.
+        let (lo, hi) = min_max(y.iter().copied());
+        let q = ((hi - lo) / 2000.0).max(hi.abs().max(lo.abs()) * 1e-9);
+        y.sort_by(f64::total_cmp);
+        y.dedup_by(|a, b| (*a - *b).abs() <= q);
+        let name = c.branch.clone().unwrap_or_default();
+        let slot = match by_branch.iter().position(|b| b.0 == name) {
+            Some(i) => i,
+            None => {
+                by_branch.push((name, Vec::new(), Vec::new()));
+                by_branch.len() - 1
+            }
+        };
+        by_branch[slot].1.extend(vec![x[c.row]; y.len()]);
+        by_branch[slot].2.extend(y);
+    }
+    if !any {
+        return Ok(None);
+    }
+    let series = by_branch
+        .into_iter()
+        .map(|(name, x, y)| Series {
+            label: if name.is_empty() {
+                "x once per mesh period".into()
+            } else {
+                format!("{name} branch")
+            },
+            x,
+            y,
+            style: Style::Points,
+        })
+        .collect();
+    Ok(Some(Figure {
+        title: format!(
+            "Bifurcation diagram: mesh displacement once per mesh period against {param}"
+        ),
+        x_label,
+        y_label: "relative mesh displacement x (µm)".into(),
+        series,
+        log_y: false,
+    }))
+}
+
+/// Poincaré section (x against x' once per mesh period) of the overlaid cases
+/// that have `poincare.csv`.
+pub(super) fn poincare_section_figure(run: &Run, cases: &[&CaseRow]) -> Result<Option<Figure>> {
+    let mut series = Vec::new();
+    for c in cases {
+        let path = run.case_file(c, layout::POINCARE_FILE);
+        if !path.exists() {
+            continue;
+        }
+        let csv = Csv::read(&path)?;
+        series.push(Series {
+            label: c.label(),
+            x: csv.numbers("x_m")?.iter().map(|v| v * 1e6).collect(),
+            y: csv.numbers("x_m_s")?.iter().map(|v| v * 1e3).collect(),
+            style: Style::Points,
+        });
+    }
+    if series.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(Figure {
+        title: "Poincaré section: state once per mesh period".into(),
+        x_label: "relative mesh displacement x (µm)".into(),
+        y_label: "its velocity x′ (mm/s)".into(),
+        series,
+        log_y: false,
+    }))
+}

@@ -1,0 +1,359 @@
+//! The output folder of a run: where it is, what a fresh run may replace,
+//! what a resume checks and reads back, and the command that resumes it.
+
+use super::RESULTS_REVISION;
+use crate::files::is_tmp_name;
+use crate::sink::Resumed;
+use crate::{BadInput, RunArgs};
+use anyhow::{anyhow, Context, Result};
+use heligear_core::layout::{self, csv, SummarySchema};
+use heligear_core::study::outcome::RunKey;
+use heligear_core::Study;
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+pub(crate) fn output_dir(args: &RunArgs, study: &Study) -> PathBuf {
+    if let Some(r) = &args.resume {
+        return r.clone();
+    }
+    if let Some(o) = &args.out {
+        return o.clone();
+    }
+    if let Some(d) = &study.output.directory {
+        return PathBuf::from(d);
+    }
+    let stem = args
+        .config
+        .config
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "heligear".into());
+    PathBuf::from("results").join(stem)
+}
+
+/// What heligear writes into an output folder, files and folders.
+fn own_entries() -> Vec<String> {
+    let mut names = Vec::new();
+    for stem in [layout::SUMMARY, layout::ANALYSIS, layout::FINAL_STATES] {
+        names.push(layout::finished_file(stem));
+        names.push(layout::partial_file(stem));
+    }
+    names.extend(
+        [
+            layout::RUN_JSON,
+            layout::CASES_DIR,
+            layout::JUMPS_FILE,
+            layout::HYSTERESIS_FILE,
+            layout::PLOTS_DIR,
+            "report.md",
+            "report.json",
+            "estimate.json",
+        ]
+        .map(String::from),
+    );
+    names
+}
+
+pub(crate) fn prepare_fresh(dir: &Path, force: bool) -> Result<()> {
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e.count(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => {
+            return Err(anyhow!(e).context(format!("reading output folder {}", dir.display())))
+        }
+    };
+    if entries == 0 {
+        return Ok(());
+    }
+    if !force {
+        return Err(BadInput(format!(
+            "{}: the output folder is not empty; pass --force to replace heligear's files in it, --resume to finish an interrupted sweep, or --out to choose another folder",
+            dir.display()
+        ))
+        .into());
+    }
+    for name in own_entries() {
+        let p = dir.join(name);
+        if p.is_dir() {
+            fs::remove_dir_all(&p).with_context(|| format!("removing {}", p.display()))?;
+        } else if p.exists() {
+            fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Refuses to resume a folder that is not a heligear run of this config.
+pub(crate) fn check_resumable(dir: &Path, hash: &str, summary_only: bool) -> Result<()> {
+    let run_json = dir.join(layout::RUN_JSON);
+    let text = fs::read_to_string(&run_json)
+        .map_err(|e| BadInput(format!("{}: cannot resume: {e}", run_json.display())))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        BadInput(format!(
+            "{}: cannot resume: not a heligear run.json ({e})",
+            run_json.display()
+        ))
+    })?;
+    let revision = v
+        .get("results_revision")
+        .and_then(|r| r.as_u64())
+        .unwrap_or(0);
+    if revision != RESULTS_REVISION {
+        return Err(BadInput(format!(
+            "{}: cannot resume: the folder was written by a heligear whose numbers differ in the last digits (results revision {revision}, this one {RESULTS_REVISION}); rerun it without --resume, or use a new --out folder",
+            dir.display()
+        ))
+        .into());
+    }
+    let old = v.get("config_hash").and_then(|h| h.as_str()).unwrap_or("");
+    if old != hash {
+        return Err(BadInput(format!(
+            "{}: cannot resume: the folder was started with a different config (hash {old}, this config {hash}); give the same config and --set overrides, or use a new --out folder",
+            dir.display()
+        ))
+        .into());
+    }
+    let was = v
+        .get("summary_only")
+        .and_then(|b| b.as_bool())
+        .unwrap_or(false);
+    if was != summary_only {
+        let (then, now) = if was {
+            ("with --summary-only", "without it")
+        } else {
+            ("without --summary-only", "with it")
+        };
+        return Err(BadInput(format!(
+            "{}: cannot resume: the folder was started {then} and is resumed {now}; give the same option, or use a new --out folder",
+            dir.display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// Removes what an interrupted run left under temporary names (`.NAME.tmp`).
+pub(crate) fn remove_temporaries(dir: &Path) {
+    for folder in [dir.to_path_buf(), dir.join(layout::CASES_DIR)] {
+        let Ok(entries) = fs::read_dir(&folder) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if is_tmp_name(&name) {
+                let p = e.path();
+                let _ = if p.is_dir() {
+                    fs::remove_dir_all(&p)
+                } else {
+                    fs::remove_file(&p)
+                };
+            }
+        }
+    }
+}
+
+/// The command that resumes this run, as the user would type it.
+pub(crate) fn resume_command(args: &RunArgs, sweep: bool, dir: &Path) -> String {
+    let mut words = vec![
+        "heligear".to_string(),
+        if sweep { "sweep" } else { "simulate" }.to_string(),
+        shell_word(&args.config.config.display().to_string()),
+    ];
+    for s in &args.config.set {
+        words.push("--set".into());
+        words.push(shell_word(s));
+    }
+    if args.summary_only {
+        words.push("--summary-only".into());
+    }
+    words.push("--resume".into());
+    words.push(shell_word(&dir.display().to_string()));
+    words.join(" ")
+}
+
+fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// What an interrupted folder holds, read back and checked: the rows of
+/// each table that a resume keeps, and how many it could not keep.
+pub(crate) struct ReadBack {
+    pub(crate) resumed: Resumed,
+    /// Rows that were not kept (cut, tampered with, contradicting their
+    /// run, duplicated, or missing their case files): their runs are redone.
+    pub(crate) dropped: usize,
+}
+
+/// Reads the tables of an interrupted run of `study` back.
+///
+/// A row is kept only when it parses to what its status allows, names a
+/// run of this study, agrees with that run (its branch and swept values),
+/// appears once, and, when the run writes case files, its case folder is
+/// complete. A run is kept when all its tables keep a row for it and the
+/// rows agree on whether it failed; a continuation keeps only the finished
+/// prefix of each chain.
+pub(crate) fn read_back(dir: &Path, study: &Study, case_files: bool) -> Result<ReadBack> {
+    let schema = SummarySchema::of(study);
+    let keys = layout::keys_by_name(study);
+    let mut dropped = 0;
+    let mut take = |stem: &str, header: &[String]| -> Result<BTreeMap<RunKey, String>> {
+        let (rows, bad) = read_table(dir, stem, header, &keys)?;
+        dropped += bad;
+        Ok(rows)
+    };
+    let summary_lines = take(layout::SUMMARY, &schema.header())?;
+    let analysis_header: Vec<String> = layout::ANALYSIS_HEADER.map(String::from).to_vec();
+    let analysis_lines = take(layout::ANALYSIS, &analysis_header)?;
+    let state_lines = if study.continuation.is_some() {
+        take(layout::FINAL_STATES, &layout::final_states_header())?
+    } else {
+        BTreeMap::new()
+    };
+    let mut resumed = Resumed::default();
+    for (key, line) in &summary_lines {
+        let case = &study.cases[key.case];
+        let ok = match csv::parse_summary_line(&schema, line) {
+            Ok(r) => {
+                let agrees = r.branch == key.branch
+                    && r.values
+                        .iter()
+                        .map(String::as_str)
+                        .eq(case.values.iter().map(|v| v.label()));
+                let files = !case_files
+                    || !r.is_ok()
+                    || case_folder_complete(&dir.join(layout::CASES_DIR).join(&r.name));
+                if agrees && files {
+                    resumed.summary.insert(*key, r);
+                    true
+                } else {
+                    false
+                }
+            }
+            Err(_) => false,
+        };
+        dropped += usize::from(!ok);
+    }
+    for (key, line) in &analysis_lines {
+        match csv::parse_analysis_line(line) {
+            Ok((_, a)) => {
+                resumed.analysis.insert(*key, a);
+            }
+            Err(_) => dropped += 1,
+        }
+    }
+    for (key, line) in &state_lines {
+        match csv::parse_final_state_line(line) {
+            Ok((_, s)) => {
+                resumed.states.insert(*key, s);
+            }
+            Err(_) => dropped += 1,
+        }
+    }
+    // A run is finished when every table has its row and they agree.
+    let continuation = study.continuation.is_some();
+    let consistent = |key: &RunKey, ok: bool| {
+        resumed.analysis.get(key).is_some_and(|a| a.is_some() == ok)
+            && (!continuation || resumed.states.get(key).is_some_and(|s| s.is_some() == ok))
+    };
+    let whole: Vec<RunKey> = resumed
+        .summary
+        .iter()
+        .filter(|(k, r)| consistent(k, r.is_ok()))
+        .map(|(k, _)| *k)
+        .collect();
+    let mut keep: std::collections::BTreeSet<RunKey> = whole.into_iter().collect();
+    if continuation {
+        let candidates = keep
+            .iter()
+            .map(|k| (*k, resumed.states.get(k).copied().flatten()))
+            .collect();
+        keep = heligear_core::study::continuation::finished_prefixes(study, &candidates)
+            .into_keys()
+            .collect();
+    }
+    dropped += resumed.summary.keys().filter(|k| !keep.contains(k)).count();
+    resumed.summary.retain(|k, _| keep.contains(k));
+    resumed.analysis.retain(|k, _| keep.contains(k));
+    resumed.states.retain(|k, _| keep.contains(k));
+    Ok(ReadBack { resumed, dropped })
+}
+
+/// Whether a case folder holds its three files.
+fn case_folder_complete(dir: &Path) -> bool {
+    [
+        layout::TIMESERIES_FILE,
+        layout::SPECTRUM_FILE,
+        layout::POINCARE_FILE,
+    ]
+    .iter()
+    .all(|f| dir.join(f).is_file())
+}
+
+/// The whole lines of `STEM.partial.csv` (or `STEM.csv` of a finished run)
+/// by run, with the count of lines left out. A line cut by an interruption
+/// (no newline, or another number of fields than the header), naming no run
+/// of this study, or naming a run twice is left out: its run is redone.
+fn read_table(
+    dir: &Path,
+    stem: &str,
+    header: &[String],
+    keys: &BTreeMap<String, RunKey>,
+) -> Result<(BTreeMap<RunKey, String>, usize)> {
+    let mut rows = BTreeMap::new();
+    let mut source = dir.join(layout::partial_file(stem));
+    if !source.exists() {
+        source = dir.join(layout::finished_file(stem));
+    }
+    let text = match fs::read(&source) {
+        Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((rows, 0)),
+        Err(e) => {
+            return Err(anyhow!(e).context(format!("cannot resume: reading {}", source.display())))
+        }
+    };
+    let header_line = csv::header_line(header);
+    let mut lines = text.split_inclusive('\n');
+    match lines.next() {
+        Some(first) if first == header_line => {}
+        // A header cut by the interruption: no row was written after it.
+        Some(first) if !first.ends_with('\n') && header_line.starts_with(first) => {
+            return Ok((rows, 0))
+        }
+        None => return Ok((rows, 0)),
+        Some(_) => {
+            return Err(BadInput(format!(
+                "{}: cannot resume: its columns are not the ones this config gives; use a new --out folder",
+                source.display()
+            ))
+            .into())
+        }
+    }
+    let mut seen: BTreeMap<RunKey, usize> = BTreeMap::new();
+    let mut dropped = 0;
+    for line in lines {
+        let name = csv::split(line.trim_end_matches('\n')).swap_remove(0);
+        match keys.get(&name) {
+            Some(&k) if line.ends_with('\n') => {
+                *seen.entry(k).or_default() += 1;
+                rows.insert(k, line.to_string());
+            }
+            _ => dropped += 1,
+        }
+    }
+    // A run named twice: neither row is trusted.
+    for (k, n) in seen {
+        if n > 1 {
+            rows.remove(&k);
+            dropped += n;
+        }
+    }
+    Ok((rows, dropped))
+}

@@ -1,0 +1,236 @@
+//! Running a study into an output folder: streaming, atomic, resumable.
+//!
+//! The run knows no file format: it validates the study, checks its size,
+//! prepares or reads back the folder, runs the study through the core
+//! ([`heligear_core::study::sweep::run`]) and hands each typed outcome to a
+//! [`Sink`](crate::sink::Sink). The layout of the folder is in
+//! [`heligear_core::layout`]; the CSV tables and case files in
+//! [`crate::sink`].
+//!
+//! A run is finished when its summary row is in the partial table with its
+//! newline. Anything else (a row cut by a kill, a `.NAME.tmp` file or
+//! folder) is not finished and is redone by `--resume`, which refuses a
+//! folder started with a different resolved config (the hash in `run.json`)
+//! or with a different `--summary-only`, before touching any file in it.
+//!
+//! Faults, and what they leave:
+//! - SIGKILL or power loss of the process: the finished runs; resumable;
+//! - Ctrl-C: the runs in flight finish, `run.json` says `finished: false`,
+//!   exit code 130; resumable (a second Ctrl-C exits at once, as a kill);
+//! - a diverged case: a summary row with its status (where and when it
+//!   diverged) and empty metrics, the sweep goes on, exit code 1;
+//! - a full disk or an unwritable folder: the run stops after the runs in
+//!   flight, the error names the path and the OS reason, the finished runs
+//!   stay, exit code 1 (an environment fault, not bad input, at the start as
+//!   well as midway); resumable once there is room.
+
+mod folder;
+mod print;
+mod run_json;
+mod size;
+
+use crate::sink::{self, Format, Resumed, SinkOptions};
+use crate::{load, BadInput, RunArgs};
+use anyhow::{Context, Result};
+use heligear_core::study::outcome::{Outcome, RunKey};
+use heligear_core::study::sweep::{self, Finished, RunOptions};
+use heligear_core::{Config, Metrics, Study};
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+pub use run_json::study_hash;
+
+/// Revision of the numbers heligear writes: raised whenever a change moves
+/// any result, even in the last digit, so that a sweep is never resumed with
+/// rows from two revisions. 2: online summary measures and the excitation
+/// table from one angle table.
+const RESULTS_REVISION: u64 = 2;
+
+/// Exit code after Ctrl-C (128 + SIGINT).
+const INTERRUPTED: u8 = 130;
+
+/// What a finished run leaves for an observer (the report): each outcome,
+/// with its record.
+pub type Observer<'a> = &'a (dyn Fn(&Study, &Outcome) + Sync);
+
+/// Runs a study into its folder; returns the exit code and the folder.
+/// `sweep` false runs the config's base case alone (`simulate`).
+pub fn run_observed(
+    args: &RunArgs,
+    sweep: bool,
+    observer: Option<Observer>,
+) -> Result<(ExitCode, PathBuf)> {
+    let started = Instant::now();
+    let mut config = load(&args.config)?;
+    if !sweep {
+        let mut t = config.table().clone();
+        t.remove("sweep");
+        t.remove("continuation");
+        config = Config::from_table(t, config.source_name());
+    }
+    let study = config
+        .study_with_threads(args.jobs)
+        .map_err(BadInput::from)?;
+    let dir = folder::output_dir(args, &study);
+    // The summary path keeps no samples; case files and an observer need
+    // the full records.
+    let case_files = !args.summary_only;
+    let keep_records = case_files || observer.is_some();
+    size::check_size(&study, args, !keep_records)?;
+    let hash = study_hash(&study);
+    let total = RunKey::all(&study).len();
+
+    let (resumed, dropped) = match &args.resume {
+        Some(resume) => {
+            // Every check comes before the first change to the folder.
+            folder::check_resumable(resume, &hash, args.summary_only)?;
+            let back = folder::read_back(resume, &study, case_files)?;
+            folder::remove_temporaries(resume);
+            (back.resumed, back.dropped)
+        }
+        None => {
+            folder::prepare_fresh(&dir, args.force)?;
+            (Resumed::default(), 0)
+        }
+    };
+    fs::create_dir_all(&dir)
+        .with_context(|| format!("creating output folder {}", dir.display()))?;
+    let finished: Finished = resumed
+        .summary
+        .iter()
+        .map(|(k, r)| {
+            (
+                *k,
+                resumed
+                    .states
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .filter(|_| r.is_ok()),
+            )
+        })
+        .collect();
+    let mut run_json = run_json::RunJson::new(&dir, &config, &study, &hash, total, args);
+    run_json.write(false, finished.len(), None)?;
+    let mut sink = sink::open(
+        Format::Csv,
+        &dir,
+        &study,
+        resumed,
+        SinkOptions { case_files },
+    )?;
+    if args.resume.is_some() {
+        let redone = if dropped > 0 {
+            format!(" ({dropped} rows could not be kept and their runs are redone)")
+        } else {
+            String::new()
+        };
+        eprintln!(
+            "resuming {}: {} of {total} cases already finished{redone}",
+            dir.display(),
+            finished.len(),
+        );
+    }
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C exits at once.
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(INTERRUPTED as i32);
+            }
+        });
+    }
+    let io_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let progress = print::Progress::new(total - finished.len());
+    let options = RunOptions {
+        threads: args.jobs,
+        stop: Some(&stop),
+        keep_records,
+    };
+    let sink_ref = &*sink;
+    sweep::run(&study, &finished, &options, |outcome| {
+        if let Some(obs) = observer {
+            if outcome.result.is_ok() {
+                obs(&study, &outcome);
+            }
+        }
+        match sink_ref.record(&outcome) {
+            Ok(()) => progress.tick(),
+            Err(e) => {
+                stop.store(true, Ordering::SeqCst);
+                let mut slot = io_error.lock().unwrap_or_else(|p| p.into_inner());
+                if slot.is_none() {
+                    *slot = Some(e);
+                }
+            }
+        }
+    })
+    .context("starting the worker threads")?;
+    progress.finish();
+
+    let done = sink.finished();
+    let resume = || folder::resume_command(args, sweep, &dir);
+    if let Some(e) = io_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        let _ = run_json.write(false, done, None);
+        return Err(e.context(format!(
+            "the sweep stopped after {done} of {total} cases; the finished ones are kept in {} (resume with: {})",
+            dir.display(),
+            resume()
+        )));
+    }
+    if done < total {
+        run_json.write(false, done, None)?;
+        eprintln!(
+            "interrupted: {done} of {total} cases finished and kept in {}; resume with: {}",
+            dir.display(),
+            resume()
+        );
+        return Ok((ExitCode::from(INTERRUPTED), dir));
+    }
+    let unfinished = || {
+        format!(
+            "all {total} cases ran and are kept in {}, but the run could not be marked finished (resume with: {})",
+            dir.display(),
+            resume()
+        )
+    };
+    let records = sink.finish().with_context(unfinished)?;
+    let wall = started.elapsed().as_secs_f64();
+    run_json
+        .write(true, records.len(), Some(wall))
+        .with_context(unfinished)?;
+    print::print_summary(&study, &records, &dir, wall)?;
+    if !study.sweep_paths.is_empty() {
+        let metrics: BTreeMap<RunKey, Metrics> = records
+            .iter()
+            .filter_map(|(k, r)| r.metrics.map(|m| (*k, m)))
+            .collect();
+        let (jumps, bands) = heligear_core::analysis::sweep_analysis(&study, &metrics);
+        sink.sweep_analysis(&jumps, &bands)?;
+        if study.continuation.is_some() {
+            println!(
+                "{} jumps (jumps.csv), {} hysteresis bands where the up and down branches differ (hysteresis.csv)",
+                jumps.len(),
+                bands.len()
+            );
+        } else {
+            println!("{} jumps along the sweep (jumps.csv)", jumps.len());
+        }
+    }
+    let failed = records.values().filter(|r| !r.is_ok()).count();
+    Ok((
+        if failed > 0 {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        },
+        dir,
+    ))
+}

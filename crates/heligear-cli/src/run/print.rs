@@ -1,0 +1,121 @@
+//! What a run prints: progress on a terminal, and the summary table at the end.
+
+use anyhow::Result;
+use heligear_core::layout::SummaryRecord;
+use heligear_core::study::outcome::RunKey;
+use heligear_core::Study;
+use std::collections::BTreeMap;
+use std::io::{IsTerminal, Write};
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// Rows of the summary table printed at the end of a run, at most.
+const SHOWN_ROWS: usize = 40;
+
+pub(crate) fn print_summary(
+    study: &Study,
+    records: &BTreeMap<RunKey, SummaryRecord>,
+    dir: &Path,
+    wall: f64,
+) -> Result<()> {
+    let picks = [
+        "torsional_rms_g",
+        "torsional_mesh1_g",
+        "pinion_y_rms_g",
+        "pinion_z_rms_g",
+        "separation_fraction",
+    ];
+    let mut out = std::io::stdout().lock();
+    let mut head = format!("{:<14}", "case");
+    for p in &study.sweep_paths {
+        head.push_str(&format!(" {:>18}", p));
+    }
+    for p in picks {
+        head.push_str(&format!(" {:>19}", p));
+    }
+    head.push_str("  status");
+    writeln!(out, "{head}")?;
+    // A long sweep shows its first and last rows and its first 40 failed
+    // cases; summary.csv has them all.
+    let n = records.len();
+    let mut failed_shown = 0;
+    let mut shown = |i: usize, r: &SummaryRecord| {
+        let edge = n <= SHOWN_ROWS || i < SHOWN_ROWS - 5 || i >= n - 5;
+        let failure = !edge && !r.is_ok() && failed_shown < SHOWN_ROWS;
+        failed_shown += usize::from(failure);
+        edge || failure
+    };
+    let mut hidden = 0;
+    for (i, r) in records.values().enumerate() {
+        if !shown(i, r) {
+            hidden += 1;
+            continue;
+        }
+        if hidden > 0 {
+            writeln!(out, "... {hidden} more rows in summary.csv")?;
+            hidden = 0;
+        }
+        let mut line = format!("{:<14}", r.name);
+        for v in &r.values {
+            line.push_str(&format!(" {:>18}", v));
+        }
+        for p in picks {
+            line.push_str(&match r.metrics.and_then(|m| m.get(p)) {
+                Some(v) => format!(" {:>19.6}", v),
+                None => format!(" {:>19}", "-"),
+            });
+        }
+        line.push_str(&format!("  {}", r.status));
+        writeln!(out, "{line}")?;
+    }
+    writeln!(
+        out,
+        "{n} cases in {wall:.2} s; results in {}",
+        dir.display()
+    )?;
+    Ok(())
+}
+
+/// A progress line on stderr when it is a terminal; silent otherwise.
+pub(crate) struct Progress {
+    total: usize,
+    done: AtomicUsize,
+    start: Instant,
+    enabled: bool,
+}
+
+impl Progress {
+    pub(crate) fn new(total: usize) -> Self {
+        Progress {
+            total,
+            done: AtomicUsize::new(0),
+            start: Instant::now(),
+            enabled: std::io::stderr().is_terminal() && total > 1,
+        }
+    }
+
+    pub(crate) fn tick(&self) {
+        let done = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+        if !self.enabled {
+            return;
+        }
+        let t = self.start.elapsed().as_secs_f64();
+        let rate = done as f64 / t.max(1e-9);
+        let left = (self.total - done) as f64 / rate;
+        let width = 30;
+        let filled = width * done / self.total.max(1);
+        eprint!(
+            "\r[{}{}] {done}/{} cases, {rate:.1} cases/s, {left:.0} s left   ",
+            "#".repeat(filled),
+            " ".repeat(width - filled),
+            self.total
+        );
+    }
+
+    pub(crate) fn finish(&self) {
+        if self.enabled && self.done.load(Ordering::SeqCst) > 0 {
+            eprintln!();
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! `run.json`: what was run (the config, its hash, the derived parameters
+//! of the base case, the cases) and how far it got.
+
+use super::RESULTS_REVISION;
+use crate::files::{atomic_write, durable_write};
+use crate::RunArgs;
+use anyhow::Result;
+use heligear_core::study::report::parameter_report;
+use heligear_core::{Config, Study};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// FNV-1a (64 bit) of the resolved study: the cases, the continuation and
+/// the output settings that shape the case files (not the folder name).
+/// Stable across runs and platforms.
+pub fn study_hash(study: &Study) -> String {
+    /// FNV-1a over the bytes written, so that the JSON of a large study is
+    /// hashed as it is serialised, never held in memory.
+    struct Fnv(u64);
+    impl Write for Fnv {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            for b in buf {
+                self.0 ^= *b as u64;
+                self.0 = self.0.wrapping_mul(0x100000001b3);
+            }
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut h = Fnv(0xcbf29ce484222325);
+    let _ = serde_json::to_writer(
+        &mut h,
+        &(
+            &study.cases,
+            &study.continuation,
+            study.output.timeseries_mesh_periods,
+            study.output.spectrum_max_order,
+        ),
+    );
+    format!("{:016x}", h.0)
+}
+
+/// `run.json`: what was run (the config, its hash, the derived parameters
+/// of the base case, the cases) and how far it got. The fixed part is built
+/// once per run; each write fills in the progress.
+pub(crate) struct RunJson {
+    path: PathBuf,
+    value: serde_json::Value,
+}
+
+impl RunJson {
+    pub(crate) fn new(
+        dir: &Path,
+        config: &Config,
+        study: &Study,
+        hash: &str,
+        total: usize,
+        args: &RunArgs,
+    ) -> Self {
+        let base = &study.cases[0];
+        let config_json = serde_json::to_value(config.table()).unwrap_or(serde_json::Value::Null);
+        let value = serde_json::json!({
+            "heligear_version": heligear_core::VERSION,
+            "results_revision": RESULTS_REVISION,
+            "config_source": study.source_name,
+            "config_hash": hash,
+            "config": config_json,
+            "sweep_paths": study.sweep_paths,
+            "cases_total": total,
+            "continuation": study.continuation,
+            "cases_finished": 0,
+            "finished": false,
+            "summary_only": args.summary_only,
+            "threads": heligear_core::pool::thread_count(args.jobs),
+            "wall_time_s": null,
+            "parameters": parameter_report(base, &study.reports[0]),
+            "cases": study.cases.iter().zip(&study.reports).map(|(c, r)| serde_json::json!({"name": c.name, "values": c.values, "step_note": r.step_note})).collect::<Vec<_>>(),
+        });
+        RunJson {
+            path: dir.join("run.json"),
+            value,
+        }
+    }
+
+    /// Writes the progress; a finished run's file is flushed to the disk.
+    pub(crate) fn write(&mut self, finished: bool, done: usize, wall: Option<f64>) -> Result<()> {
+        self.value["finished"] = finished.into();
+        self.value["cases_finished"] = done.into();
+        self.value["wall_time_s"] = wall.into();
+        let text = serde_json::to_string_pretty(&self.value)?;
+        if finished {
+            durable_write(&self.path, text.as_bytes())
+        } else {
+            atomic_write(&self.path, text.as_bytes())
+        }
+    }
+}

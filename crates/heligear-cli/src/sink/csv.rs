@@ -1,0 +1,246 @@
+//! The CSV sink: `summary.csv`, `analysis.csv`, `final_states.csv` (for a
+//! continuation), `jumps.csv`, `hysteresis.csv`, and per run
+//! `cases/<run>/{timeseries,spectrum,poincare}.csv`.
+//!
+//! A run is finished when its summary row is in the partial file with its
+//! newline; its case files, final state and analysis row are written before
+//! it. Each case folder is written under a temporary name and renamed when
+//! complete.
+
+use super::stream::Stream;
+use super::{Resumed, Sink, SinkOptions};
+use crate::files::{atomic_write, tmp_name};
+use anyhow::{anyhow, Context, Result};
+use heligear_core::analysis::{Band, Jump};
+use heligear_core::layout::{self, csv, AnalysisRecord, SummaryRecord, SummarySchema};
+use heligear_core::study::outcome::{Outcome, RunKey};
+use heligear_core::{Channel, Simulation, Study, STANDARD_GRAVITY};
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+pub(super) struct CsvSink<'a> {
+    dir: PathBuf,
+    study: &'a Study,
+    schema: SummarySchema,
+    options: SinkOptions,
+    summary: Stream,
+    analysis: Stream,
+    states: Option<Stream>,
+    records: Mutex<BTreeMap<RunKey, SummaryRecord>>,
+}
+
+impl<'a> CsvSink<'a> {
+    pub(super) fn open(
+        dir: &Path,
+        study: &'a Study,
+        resumed: Resumed,
+        options: SinkOptions,
+    ) -> Result<Self> {
+        let schema = SummarySchema::of(study);
+        let name = |k: &RunKey| k.name(&study.cases[k.case]).into_owned();
+        let summary_rows = resumed
+            .summary
+            .iter()
+            .map(|(k, r)| (*k, csv::summary_line(&schema, r)))
+            .collect();
+        let analysis_rows = resumed
+            .analysis
+            .iter()
+            .map(|(k, r)| (*k, csv::analysis_line(&name(k), r.as_ref())))
+            .collect();
+        let summary = Stream::open(dir, layout::SUMMARY, &schema.header(), summary_rows)?;
+        let analysis = Stream::open(
+            dir,
+            layout::ANALYSIS,
+            &layout::ANALYSIS_HEADER,
+            analysis_rows,
+        )?;
+        let states = match &study.continuation {
+            Some(_) => {
+                let rows = resumed
+                    .states
+                    .iter()
+                    .map(|(k, s)| (*k, csv::final_state_line(&name(k), s.as_ref())))
+                    .collect();
+                Some(Stream::open(
+                    dir,
+                    layout::FINAL_STATES,
+                    &layout::final_states_header(),
+                    rows,
+                )?)
+            }
+            None => None,
+        };
+        // A finished run's tables now live on in the partial ones, and come
+        // back when the run finishes again.
+        for stem in [layout::SUMMARY, layout::ANALYSIS, layout::FINAL_STATES] {
+            let _ = fs::remove_file(dir.join(layout::finished_file(stem)));
+        }
+        Ok(CsvSink {
+            dir: dir.to_path_buf(),
+            study,
+            schema,
+            options,
+            summary,
+            analysis,
+            states,
+            records: Mutex::new(resumed.summary),
+        })
+    }
+}
+
+impl Sink for CsvSink<'_> {
+    fn record(&self, outcome: &Outcome) -> Result<()> {
+        let key = outcome.key;
+        let name = key.name(&self.study.cases[key.case]);
+        if self.options.case_files {
+            if let Ok(m) = &outcome.result {
+                let sim = m
+                    .record
+                    .as_ref()
+                    .expect("a run that writes case files keeps its record");
+                write_case(&self.dir, &name, sim, &self.study.output)?;
+            }
+        }
+        // The final state and analysis row first: a summary row is the mark
+        // of a finished run.
+        if let Some(states) = &self.states {
+            states.push(key, csv::final_state_line(&name, outcome.final_state()))?;
+        }
+        let analysis = AnalysisRecord::of(outcome);
+        self.analysis
+            .push(key, csv::analysis_line(&name, analysis.as_ref()))?;
+        let record = SummaryRecord::of(self.study, outcome);
+        self.summary
+            .push(key, csv::summary_line(&self.schema, &record))?;
+        self.records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(key, record);
+        Ok(())
+    }
+
+    fn finished(&self) -> usize {
+        self.summary.len()
+    }
+
+    fn finish(&mut self) -> Result<BTreeMap<RunKey, SummaryRecord>> {
+        // summary.csv last: its presence means the others are complete.
+        if let Some(states) = &self.states {
+            states.finish()?;
+        }
+        self.analysis.finish()?;
+        self.summary.finish()?;
+        Ok(std::mem::take(
+            &mut *self.records.lock().unwrap_or_else(|p| p.into_inner()),
+        ))
+    }
+
+    fn sweep_analysis(&mut self, jumps: &[Jump], bands: &[Band]) -> Result<()> {
+        let mut text = csv::header_line(&layout::JUMPS_HEADER);
+        for j in jumps {
+            text.push_str(&csv::jump_line(j));
+        }
+        atomic_write(&self.dir.join(layout::JUMPS_FILE), text.as_bytes())?;
+        if self.study.continuation.is_some() {
+            let mut text = csv::header_line(&layout::HYSTERESIS_HEADER);
+            for b in bands {
+                text.push_str(&csv::band_line(b));
+            }
+            atomic_write(&self.dir.join(layout::HYSTERESIS_FILE), text.as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `cases/<name>/` under a temporary name, then renames it.
+///
+/// Each file is built in memory with a shortest round-trip float formatter
+/// (zmij: the digits of ryu, exponents written e+16, about twice as fast)
+/// and written in one call: formatting dominates the cost of the case
+/// files. The rename makes the folder appear whole; no fsync, since a
+/// killed process loses nothing the kernel has accepted.
+fn write_case(
+    dir: &Path,
+    name: &str,
+    sim: &Simulation,
+    output: &heligear_core::study::OutputSettings,
+) -> Result<()> {
+    let cases = dir.join(layout::CASES_DIR);
+    fs::create_dir_all(&cases).with_context(|| format!("creating {}", cases.display()))?;
+    let final_dir = cases.join(name);
+    let tmp = tmp_name(&final_dir);
+    let result = (|| -> std::io::Result<()> {
+        if tmp.exists() {
+            fs::remove_dir_all(&tmp)?;
+        }
+        fs::create_dir(&tmp)?;
+        let mut b = Vec::with_capacity(1 << 20);
+        let mut f = zmij::Buffer::new();
+        let mut put = |b: &mut Vec<u8>, v: f64, sep: u8| {
+            b.extend_from_slice(f.format(v).as_bytes());
+            b.push(sep);
+        };
+        b.extend_from_slice(csv::header_line(&layout::timeseries_header()).as_bytes());
+        let n = sim.time.len();
+        let keep = (output
+            .timeseries_mesh_periods
+            .min(sim.recorded_mesh_periods)
+            * sim.steps_per_mesh_period)
+            .min(n);
+        for i in n - keep..n {
+            put(&mut b, sim.time[i], b',');
+            for c in Channel::ALL {
+                put(&mut b, sim.channel(c)[i], b',');
+            }
+            put(&mut b, sim.mesh_force[i], b',');
+            put(&mut b, sim.mesh_deflection[i], b',');
+            put(&mut b, sim.transmission_error[i], b',');
+            put(&mut b, sim.pinion_angular_acceleration[i], b',');
+            put(&mut b, sim.gear_angular_acceleration[i], b'\n');
+        }
+        fs::write(tmp.join(layout::TIMESERIES_FILE), &b)?;
+        b.clear();
+        // Only the written bins are formed (the transform is whole).
+        let max_order = output.spectrum_max_order;
+        let spectra: Vec<_> = Channel::ALL
+            .iter()
+            .map(|&c| sim.spectrum_to_order(c, max_order as f64))
+            .collect();
+        b.extend_from_slice(csv::header_line(&layout::spectrum_header()).as_bytes());
+        let bins = (max_order * sim.recorded_mesh_periods + 1).min(spectra[0].amplitude.len());
+        for k in 0..bins {
+            put(&mut b, spectra[0].frequency_hz[k], b',');
+            put(&mut b, k as f64 / sim.recorded_mesh_periods as f64, b',');
+            for (j, s) in spectra.iter().enumerate() {
+                put(
+                    &mut b,
+                    s.amplitude[k] / STANDARD_GRAVITY,
+                    if j + 1 == spectra.len() { b'\n' } else { b',' },
+                );
+            }
+        }
+        fs::write(tmp.join(layout::SPECTRUM_FILE), &b)?;
+        b.clear();
+        b.extend_from_slice(csv::header_line(&layout::poincare_header()).as_bytes());
+        for (k, p) in sim.poincare.iter().enumerate() {
+            b.extend_from_slice(k.to_string().as_bytes());
+            b.push(b',');
+            for (j, v) in p.iter().enumerate() {
+                put(&mut b, *v, if j + 1 == p.len() { b'\n' } else { b',' });
+            }
+        }
+        fs::write(tmp.join(layout::POINCARE_FILE), &b)?;
+        if final_dir.exists() {
+            fs::remove_dir_all(&final_dir)?;
+        }
+        fs::rename(&tmp, &final_dir)
+    })();
+    if let Err(e) = result {
+        let _ = fs::remove_dir_all(&tmp);
+        return Err(anyhow!(e).context(format!("writing case files in {}", final_dir.display())));
+    }
+    Ok(())
+}

@@ -1,0 +1,74 @@
+//! Where the finished runs of a study go: one [`Sink`] per output format.
+//!
+//! A sink takes each typed [`Outcome`] as it finishes (from the worker
+//! threads, in completion order), keeps what an interruption must not lose,
+//! and makes its files final when the study has run. The run itself
+//! ([`crate::run`]) knows no file format; a new format is one file here and
+//! one arm of [`Format`].
+
+mod csv;
+mod stream;
+
+use anyhow::Result;
+use heligear_core::analysis::{Band, Jump};
+use heligear_core::layout::{AnalysisRecord, SummaryRecord};
+use heligear_core::study::outcome::{Outcome, RunKey};
+use heligear_core::Study;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The output formats of a run folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// CSV tables and per-run CSV files.
+    Csv,
+}
+
+/// Runs an interrupted folder already holds, read back and checked, by run.
+#[derive(Debug, Clone, Default)]
+pub struct Resumed {
+    /// Summary rows.
+    pub summary: BTreeMap<RunKey, SummaryRecord>,
+    /// Analysis rows (`None` for a failed run).
+    pub analysis: BTreeMap<RunKey, Option<AnalysisRecord>>,
+    /// Final states of a continuation (`None` after a failed run).
+    pub states: BTreeMap<RunKey, Option<[f64; 10]>>,
+}
+
+/// What a sink writes besides the tables.
+#[derive(Debug, Clone, Copy)]
+pub struct SinkOptions {
+    /// Write each run's time series, spectra and Poincaré section.
+    pub case_files: bool,
+}
+
+/// A destination for the outcomes of a study.
+pub trait Sink: Sync {
+    /// Writes one finished run. The run counts as finished once this
+    /// returns: whatever an interruption leaves behind keeps it.
+    fn record(&self, outcome: &Outcome) -> Result<()>;
+
+    /// Runs finished so far, those kept from an interrupted run included.
+    fn finished(&self) -> usize;
+
+    /// Makes the tables final; returns every summary record, by run.
+    fn finish(&mut self) -> Result<BTreeMap<RunKey, SummaryRecord>>;
+
+    /// Writes the jumps and (for a continuation) the hysteresis bands found
+    /// along the finished sweep.
+    fn sweep_analysis(&mut self, jumps: &[Jump], bands: &[Band]) -> Result<()>;
+}
+
+/// Opens the sink of `format` in `dir` for `study`, starting from the runs
+/// `resumed` keeps.
+pub fn open<'a>(
+    format: Format,
+    dir: &Path,
+    study: &'a Study,
+    resumed: Resumed,
+    options: SinkOptions,
+) -> Result<Box<dyn Sink + 'a>> {
+    match format {
+        Format::Csv => Ok(Box::new(csv::CsvSink::open(dir, study, resumed, options)?)),
+    }
+}

@@ -1,0 +1,332 @@
+//! The CSV encoding of the layout's records: the one place numbers become
+//! CSV text and CSV text becomes records again.
+//!
+//! Numbers are written in shortest round-trip exponent form (`{:e}`), so
+//! that a value read back is the value written.
+
+use super::{AnalysisRecord, SummaryRecord, SummarySchema};
+use crate::analysis::{Band, Jump};
+use crate::measures::{Metrics, Regime};
+use crate::study::outcome::Branch;
+use std::borrow::Cow;
+use std::fmt::Write as _;
+
+/// Quotes a CSV field when it holds a comma, a quote or a newline.
+pub fn field(s: &str) -> Cow<'_, str> {
+    if s.contains([',', '"', '\n']) {
+        Cow::Owned(format!("\"{}\"", s.replace('"', "\"\"").replace('\n', " ")))
+    } else {
+        Cow::Borrowed(s)
+    }
+}
+
+/// Splits one CSV line (quoted fields allowed; a trailing `\r` is dropped).
+pub fn split(line: &str) -> Vec<String> {
+    let line = line.strip_suffix('\r').unwrap_or(line);
+    if !line.contains('"') {
+        return line.split(',').map(str::to_string).collect();
+    }
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(ch) = chars.next() {
+        match (ch, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            (c, _) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// A header line (with its newline).
+pub fn header_line<S: AsRef<str>>(names: &[S]) -> String {
+    let mut line = names
+        .iter()
+        .map(|n| n.as_ref())
+        .collect::<Vec<_>>()
+        .join(",");
+    line.push('\n');
+    line
+}
+
+/// A number as every table writes it: shortest round-trip, exponent form.
+pub fn number(v: f64) -> String {
+    format!("{v:e}")
+}
+
+/// One line of the summary table (with its newline): case, status,
+/// [branch,] the swept values, the metrics (empty for a failed run).
+pub fn summary_line(schema: &SummarySchema, r: &SummaryRecord) -> String {
+    let mut line = String::with_capacity(600);
+    line.push_str(&r.name);
+    line.push(',');
+    line.push_str(&field(&r.status));
+    if schema.branches {
+        line.push(',');
+        line.push_str(r.branch.map_or("", Branch::name));
+    }
+    for v in &r.values {
+        line.push(',');
+        line.push_str(&field(v));
+    }
+    match &r.metrics {
+        Some(m) => {
+            for v in m.values() {
+                let _ = write!(line, ",{v:e}");
+            }
+        }
+        None => line.push_str(&",".repeat(Metrics::names().len())),
+    }
+    line.push('\n');
+    line
+}
+
+/// Why a line of a table was not read back.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RowError {
+    /// The line ends before its newline (cut by an interruption).
+    #[error("the row has no newline (cut off)")]
+    Cut,
+    /// The line has another number of fields than the header.
+    #[error("the row has {got} fields where the header has {want}")]
+    Fields {
+        /// Fields found.
+        got: usize,
+        /// Fields of the header.
+        want: usize,
+    },
+    /// A field does not hold what its column allows.
+    #[error("{column}: {value:?} is not {expected}")]
+    Field {
+        /// Column name.
+        column: String,
+        /// The field as found.
+        value: String,
+        /// What the column holds.
+        expected: &'static str,
+    },
+}
+
+fn line_fields(line: &str, width: usize) -> Result<Vec<String>, RowError> {
+    let body = line.strip_suffix('\n').ok_or(RowError::Cut)?;
+    let f = split(body);
+    if f.len() != width {
+        return Err(RowError::Fields {
+            got: f.len(),
+            want: width,
+        });
+    }
+    Ok(f)
+}
+
+fn bad(column: &str, value: &str, expected: &'static str) -> RowError {
+    RowError::Field {
+        column: column.to_string(),
+        value: value.to_string(),
+        expected,
+    }
+}
+
+/// A finite number written by [`number`].
+fn finite(column: &str, text: &str) -> Result<f64, RowError> {
+    text.parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| bad(column, text, "a finite number"))
+}
+
+/// Reads a summary line (with its newline) back. The fields must be what
+/// their status allows: every metric a finite number for `ok`, none for a
+/// failed run.
+pub fn parse_summary_line(schema: &SummarySchema, line: &str) -> Result<SummaryRecord, RowError> {
+    let header = schema.header();
+    let f = line_fields(line, header.len())?;
+    let mut i = 2;
+    if f[0].is_empty() {
+        return Err(bad("case", "", "a run name"));
+    }
+    if f[1].is_empty() {
+        return Err(bad("status", "", "ok or a message"));
+    }
+    let branch = if schema.branches {
+        i += 1;
+        Some(Branch::from_name(&f[2]).ok_or_else(|| bad("branch", &f[2], "up or down"))?)
+    } else {
+        None
+    };
+    let values = f[i..i + schema.sweep_paths.len()].to_vec();
+    i += schema.sweep_paths.len();
+    let ok = f[1] == "ok";
+    let metrics = if ok {
+        let v = f[i..]
+            .iter()
+            .zip(&header[i..])
+            .map(|(t, c)| finite(c, t))
+            .collect::<Result<Vec<f64>, _>>()?;
+        Some(Metrics::from_values(&v).expect("one value per metric column"))
+    } else {
+        if let Some((t, c)) = f[i..].iter().zip(&header[i..]).find(|(t, _)| !t.is_empty()) {
+            return Err(bad(c, t, "empty in the row of a failed run"));
+        }
+        None
+    };
+    Ok(SummaryRecord {
+        name: f[0].clone(),
+        status: f[1].clone(),
+        branch,
+        values,
+        metrics,
+    })
+}
+
+/// One line of `analysis.csv` (with its newline); the fields after the
+/// name are empty for a failed run.
+pub fn analysis_line(name: &str, r: Option<&AnalysisRecord>) -> String {
+    match r {
+        Some(r) => format!(
+            "{name},{},{},{:e},{:e}\n",
+            r.regime.periodicity, r.regime.impact, r.separation_fraction, r.backside_fraction
+        ),
+        None => format!("{name},,,,\n"),
+    }
+}
+
+/// Reads an `analysis.csv` line back: the run's name and its record
+/// (`None` for a failed run).
+pub fn parse_analysis_line(line: &str) -> Result<(String, Option<AnalysisRecord>), RowError> {
+    let f = line_fields(line, super::ANALYSIS_HEADER.len())?;
+    if f[1..].iter().all(String::is_empty) {
+        return Ok((f[0].clone(), None));
+    }
+    let periodicity = super::parse_periodicity(&f[1])
+        .ok_or_else(|| bad("periodicity", &f[1], "period-N or aperiodic"))?;
+    let impact =
+        super::parse_impact(&f[2]).ok_or_else(|| bad("impact", &f[2], "a contact regime"))?;
+    Ok((
+        f[0].clone(),
+        Some(AnalysisRecord {
+            regime: Regime {
+                periodicity,
+                impact,
+            },
+            separation_fraction: finite("separation_fraction", &f[3])?,
+            backside_fraction: finite("backside_fraction", &f[4])?,
+        }),
+    ))
+}
+
+/// One line of `final_states.csv` (with its newline): the state in
+/// shortest round-trip form (so that a resumed successor starts from the
+/// same doubles), empty after a failed run.
+pub fn final_state_line(name: &str, state: Option<&[f64; 10]>) -> String {
+    let mut row = name.to_string();
+    for k in 0..10 {
+        row.push(',');
+        if let Some(s) = state {
+            let _ = write!(row, "{:e}", s[k]);
+        }
+    }
+    row.push('\n');
+    row
+}
+
+/// Reads a `final_states.csv` line back: the run's name and its state
+/// (`None` after a failed run).
+pub fn parse_final_state_line(line: &str) -> Result<(String, Option<[f64; 10]>), RowError> {
+    let f = line_fields(line, 11)?;
+    if f[1..].iter().all(String::is_empty) {
+        return Ok((f[0].clone(), None));
+    }
+    let mut s = [0.0; 10];
+    for (k, t) in f[1..].iter().enumerate() {
+        s[k] = finite(crate::vocab::STATE_COLUMNS[k], t)?;
+    }
+    Ok((f[0].clone(), Some(s)))
+}
+
+/// One line of `jumps.csv` (with its newline).
+pub fn jump_line(j: &Jump) -> String {
+    let s = &j.step;
+    format!(
+        "{},{},{},{},{},{},{:e},{:e},{:e},{:e}\n",
+        j.parameter,
+        j.branch.map_or("", Branch::name),
+        j.others,
+        j.column,
+        s.x[0],
+        s.x[1],
+        s.y[0],
+        s.y[1],
+        s.increment,
+        s.expected
+    )
+}
+
+/// One line of `hysteresis.csv` (with its newline).
+pub fn band_line(b: &Band) -> String {
+    format!(
+        "{},{},{},{},{},{:e}\n",
+        b.parameter, b.others, b.column, b.band.x[0], b.band.x[1], b.band.max_relative_difference
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quoted_fields_split_back_to_what_was_quoted() {
+        let status = "failed: step 3, \"x\" diverged";
+        let line = format!("case-001,{},1.5e0\r", field(status));
+        assert_eq!(split(&line), ["case-001", status, "1.5e0"]);
+        assert_eq!(field("plain"), "plain");
+    }
+
+    #[test]
+    fn summary_lines_read_back_into_their_records_and_bad_fields_are_refused() {
+        let schema = SummarySchema {
+            sweep_paths: vec!["pitch_error.scale".into()],
+            branches: true,
+        };
+        let metrics = Metrics::from_values(&(0..27).map(|k| k as f64 * 0.37).collect::<Vec<_>>());
+        let ok = SummaryRecord {
+            name: "case-002-down".into(),
+            status: "ok".into(),
+            branch: Some(Branch::Down),
+            values: vec!["3".into()],
+            metrics,
+        };
+        let line = summary_line(&schema, &ok);
+        assert_eq!(parse_summary_line(&schema, &line).unwrap(), ok);
+        let failed = SummaryRecord {
+            status: "diverged: x, at t = 1".into(),
+            metrics: None,
+            ..ok.clone()
+        };
+        let line = summary_line(&schema, &failed);
+        assert_eq!(parse_summary_line(&schema, &line).unwrap(), failed);
+        let header = schema.header();
+        assert_eq!(SummarySchema::from_header(&header), Some(schema.clone()));
+        // A metric replaced by text or an overflow, a row without its newline.
+        let good = summary_line(&schema, &ok);
+        for bad in ["GARBAGE", "-1e999"] {
+            let tampered = good.replacen("3.7e-1", bad, 1);
+            assert!(matches!(
+                parse_summary_line(&schema, &tampered),
+                Err(RowError::Field { .. })
+            ));
+        }
+        assert_eq!(
+            parse_summary_line(&schema, good.trim_end()),
+            Err(RowError::Cut)
+        );
+    }
+}

@@ -1,0 +1,188 @@
+//! The summary path: a case integrated with only its online measures kept.
+//!
+//! Memory per case is one period of the excitation of the folded record per
+//! channel (10 kB at 256 steps per mesh period) and the Poincaré section;
+//! no samples are kept, so memory does not grow with the number of steps.
+//! The measures are those of the full [`Simulation`](crate::solve::Simulation)
+//! of the same case bit for bit.
+
+#![allow(clippy::needless_range_loop)]
+
+use super::stats::RecordStats;
+use super::{Amplitudes, MeshOrderBasis, Metrics, Regime};
+use crate::error::SimulationError;
+use crate::model::GearPairModel;
+use crate::params::GearPair;
+use crate::solve::kernel::{Lane, LaneState, StageMesh};
+use crate::solve::lanes::Recorder;
+use crate::solve::{
+    one_lane, run_batch, BatchCase, IncompatibleBatch, InitialState, SolverSettings, LANES,
+};
+use crate::vocab::Channel;
+use serde::Serialize;
+
+/// Amplitude measures of one finished case, without its time series.
+///
+/// Everything a summary row needs, bit-identical to the measures of the full
+/// [`Simulation`](crate::solve::Simulation) of the same case.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Mesh frequency, Hz.
+    pub mesh_frequency_hz: f64,
+    /// Steps per mesh period of the record.
+    pub steps_per_mesh_period: usize,
+    /// Recorded mesh periods.
+    pub recorded_mesh_periods: usize,
+    /// Mesh periods after which the excitation repeats.
+    pub period_mesh_periods: usize,
+    /// Amplitude measures of the five channels, in [`Channel::ALL`] order, m/s^2.
+    pub amplitudes: [Amplitudes; 5],
+    /// Share of recorded samples with the teeth apart (`|delta_n| <= b_n`).
+    pub separation_fraction: f64,
+    /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
+    pub backside_fraction: f64,
+    /// State at the end of the run (for continuation).
+    pub final_state: [f64; 10],
+    /// State once per period of the excitation over the record (a Poincaré section).
+    pub poincare: Vec<[f64; 10]>,
+}
+
+impl Summary {
+    /// Amplitude measures of a channel, m/s^2.
+    pub fn amplitudes(&self, channel: Channel) -> Amplitudes {
+        self.amplitudes[channel.index()]
+    }
+
+    /// The metrics of the summary row: the same numbers as those of the full
+    /// simulation of the case.
+    pub fn metrics(&self) -> Metrics {
+        Metrics::new(
+            &self.amplitudes,
+            self.separation_fraction,
+            self.backside_fraction,
+        )
+    }
+
+    /// Periodicity and contact regime of the record.
+    pub fn regime(&self) -> Regime {
+        Regime::new(
+            &self.poincare,
+            self.separation_fraction,
+            self.backside_fraction,
+        )
+    }
+}
+
+/// Simulates one case from static equilibrium and keeps only its summary.
+pub fn simulate_summary(
+    pair: &GearPair,
+    solver: &SolverSettings,
+) -> Result<Summary, SimulationError> {
+    simulate_summary_from(pair, solver, InitialState::StaticEquilibrium)
+}
+
+/// [`simulate_summary`] from a chosen initial state.
+pub fn simulate_summary_from(
+    pair: &GearPair,
+    solver: &SolverSettings,
+    initial: InitialState,
+) -> Result<Summary, SimulationError> {
+    one_lane::<SummaryRecorder<1>>(pair, solver, initial)
+}
+
+/// Summaries of a batch of compatible cases (amplitudes and contact shares,
+/// no time series), each bit-identical to [`simulate_summary_from`] and to
+/// the measures of the full simulation.
+pub fn summarize_batch(
+    cases: &[BatchCase<'_>],
+) -> Result<Vec<Result<Summary, SimulationError>>, IncompatibleBatch> {
+    run_batch::<SummaryRecorder<1>, SummaryRecorder<2>, SummaryRecorder<LANES>, _>(cases)
+}
+
+/// Keeps the online measures of the five acceleration channels
+/// ([`RecordStats`]: sums, extremes and one period of the fold per channel
+/// and lane), the contact counts and the Poincaré section; no sample is kept.
+///
+/// The measures are those of [`Simulation::amplitudes`](crate::solve::Simulation::amplitudes)
+/// bit for bit: that replays the stored record through the same
+/// [`RecordStats`], and every `(channel, lane)` entry sees the same
+/// operations in the same order.
+pub(crate) struct SummaryRecorder<const L: usize> {
+    stats: RecordStats<5, L>,
+    basis: MeshOrderBasis,
+    half_backlash: Lane<L>,
+    apart: [usize; L],
+    back: [usize; L],
+    recorded_mesh_periods: usize,
+    steps_per_mesh_period: usize,
+    period_mesh_periods: usize,
+    poincare: [Vec<[f64; 10]>; L],
+}
+
+impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
+    type Output = Summary;
+
+    fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self {
+        let spp = solver.steps_per_mesh_period;
+        let period = models[0].table().period_mesh_periods();
+        SummaryRecorder {
+            stats: RecordStats::new(spp * period),
+            basis: MeshOrderBasis::new(spp, period, solver.recorded_mesh_periods),
+            half_backlash: std::array::from_fn(|l| models[l].pair().half_backlash),
+            apart: [0; L],
+            back: [0; L],
+            recorded_mesh_periods: solver.recorded_mesh_periods,
+            steps_per_mesh_period: spp,
+            period_mesh_periods: period,
+            poincare: std::array::from_fn(|_| {
+                Vec::with_capacity(solver.recorded_mesh_periods / period.max(1))
+            }),
+        }
+    }
+
+    fn cycle_start(&mut self, y: &LaneState<L>) {
+        for (l, p) in self.poincare.iter_mut().enumerate() {
+            p.push(std::array::from_fn(|i| y[i][l]));
+        }
+    }
+
+    #[inline(always)]
+    fn sample(
+        &mut self,
+        _models: &[GearPairModel; L],
+        _step: u64,
+        _y: &LaneState<L>,
+        acceleration: &[Lane<L>; 5],
+        mesh: &StageMesh<L>,
+        _error: &Lane<L>,
+    ) {
+        self.stats.push(acceleration);
+        for l in 0..L {
+            let (d, b) = (mesh.deflection[l], self.half_backlash[l]);
+            self.apart[l] += (d.abs() <= b) as usize;
+            self.back[l] += (d < -b) as usize;
+        }
+    }
+
+    fn finish(&mut self, l: usize, models: &[GearPairModel; L], final_state: [f64; 10]) -> Summary {
+        let nf = self.stats.len() as f64;
+        let whole = self.stats.len() == self.steps_per_mesh_period * self.recorded_mesh_periods
+            && self
+                .recorded_mesh_periods
+                .is_multiple_of(self.period_mesh_periods.max(1));
+        let basis = whole.then_some(&self.basis);
+        let amplitudes: [Amplitudes; 5] =
+            std::array::from_fn(|c| self.stats.amplitudes(c, l, basis));
+        Summary {
+            mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
+            steps_per_mesh_period: self.steps_per_mesh_period,
+            recorded_mesh_periods: self.recorded_mesh_periods,
+            period_mesh_periods: self.period_mesh_periods,
+            amplitudes,
+            separation_fraction: self.apart[l] as f64 / nf,
+            backside_fraction: self.back[l] as f64 / nf,
+            final_state,
+            poincare: std::mem::take(&mut self.poincare[l]),
+        }
+    }
+}

@@ -1,0 +1,90 @@
+//! The non-dimensional form: the same model in units of `b'` (the half
+//! backlash), `1/omega_n` and `m_e`, with `delta_5 = (x - e)/b'` in place of
+//! `x`.
+//!
+//! It is not a second implementation of the equations of motion: it scales
+//! the pair ([`GearPair::scaled`]) and evaluates the one force law of
+//! [`super::force`] through [`GearPairModel`], so every form of the
+//! excitation (higher harmonics included) and every support (rigid ones
+//! included) is the same in both forms.
+
+use super::{GearPairModel, State};
+use crate::integrate::System;
+use crate::params::{GearPair, Nondimensional};
+use nalgebra::SVector;
+
+/// The non-dimensional model, integrated in `tau = omega_n t` with state
+/// `[delta_1..delta_5, their tau-derivatives]`, `delta_1..4 = y_p/b', y_g/b',
+/// z_p/b', z_g/b'` and `delta_5 = (x - e)/b'`.
+///
+/// Fixed-step RK4 gives the dimensional iterates (up to rounding, and to the
+/// truncation error of the shift by `e(t)` when there is a pitch error), so
+/// the two can be checked against each other.
+#[derive(Debug, Clone)]
+pub struct NondimensionalModel {
+    params: Nondimensional,
+    /// The pair in units of `b'`, `1/omega_n` and `m_e`, evaluated at any time.
+    scaled: GearPairModel,
+}
+
+impl NondimensionalModel {
+    /// Non-dimensional model of a resolved pair (with a positive half backlash).
+    pub fn from_pair(pair: &GearPair) -> Self {
+        let scaled = pair.scaled(
+            pair.half_backlash,
+            1.0 / pair.mesh_natural_frequency(),
+            pair.equivalent_mass(),
+        );
+        NondimensionalModel {
+            params: pair.nondimensional(),
+            // The table is not used: this model is evaluated at any tau.
+            scaled: GearPairModel::new(&scaled, 1),
+        }
+    }
+
+    /// The non-dimensional parameters.
+    pub fn params(&self) -> &Nondimensional {
+        &self.params
+    }
+
+    /// The pair in units of `b'`, `1/omega_n` and `m_e`.
+    pub fn scaled_pair(&self) -> &GearPair {
+        self.scaled.pair()
+    }
+
+    /// Relative stiffness `k(tau)/k_m`.
+    pub fn relative_stiffness(&self, tau: f64) -> f64 {
+        self.scaled.excitation(tau).stiffness / self.scaled.pair().excitation.mesh_stiffness.mean
+    }
+
+    /// The non-dimensional state of a dimensional state `y` at time `t`.
+    pub fn from_dimensional(&self, t: f64, y: &State) -> SVector<f64, 10> {
+        let b = self.params.nominal_displacement;
+        let wn = self.params.natural_frequency;
+        let ex = self.scaled.excitation(t * wn);
+        let mut d = SVector::<f64, 10>::zeros();
+        for i in 0..5 {
+            d[i] = y[i] / b;
+            d[5 + i] = y[5 + i] / (b * wn);
+        }
+        d[4] -= ex.error;
+        d[9] -= ex.error_rate;
+        d
+    }
+}
+
+impl System<10> for NondimensionalModel {
+    fn derivative(&self, tau: f64, d: &SVector<f64, 10>) -> SVector<f64, 10> {
+        // Back to the scaled model's own coordinate x = delta_5 + e, its
+        // right-hand side, and delta_5'' = x'' - e''.
+        let phase = self.scaled.pair().mesh_frequency() * tau;
+        let ex = self.scaled.excitation_at_phase(phase);
+        let mut y = *d;
+        y[4] += ex.error;
+        y[9] += ex.error_rate;
+        let mut out = self.scaled.derivative_with(&ex, &y);
+        out[4] = d[9];
+        out[9] -= self.scaled.error_acceleration_at_phase(phase);
+        out
+    }
+}

@@ -1,0 +1,315 @@
+//! The RK4 kernel of `L` lanes: several cases integrated at once, in
+//! structure-of-arrays form.
+//!
+//! The state of a batch is `[[f64; L]; 10]` (entry-major, lane-minor), so
+//! that every operation of the right-hand side is a loop over lanes that the
+//! compiler turns into vector instructions. Each lane evaluates the one force
+//! law of [`crate::model::force`]; the operations are those of
+//! [`GearPairModel::derivative_with`] in the same order and without fused
+//! multiply-adds, and vector instructions round each lane as scalar ones do,
+//! so every lane is bit-identical to the one-case path (tests in
+//! `tests/batch.rs`).
+
+// Lane loops index several arrays with the same lane `l`; that is the form
+// the vectoriser reads best, so the range loops stay.
+#![allow(clippy::needless_range_loop)]
+
+use crate::excitation::MeshInputs;
+use crate::model::force::{self, Coefficients};
+use crate::model::GearPairModel;
+
+/// Lanes of the wide kernel that sweeps use (cases integrated together on
+/// one core). Four `f64` lanes fill two 128-bit or one 256-bit vector.
+pub const LANES: usize = 4;
+
+/// Per-lane values, one array entry per lane.
+pub(crate) type Lane<const L: usize> = [f64; L];
+
+/// The state of a batch, `[entry][lane]`, entries as in [`crate::model`].
+pub type LaneState<const L: usize> = [Lane<L>; 10];
+
+/// [`Coefficients`] of the force law, one entry per lane.
+#[derive(Debug, Clone, Copy)]
+struct LaneCoefficients<const L: usize> {
+    cos_b: Lane<L>,
+    sin_b: Lane<L>,
+    half_backlash: Lane<L>,
+    mesh_damping: Lane<L>,
+    support_damping: [Lane<L>; 4],
+    support_stiffness: [Lane<L>; 4],
+    inverse_mass: [Lane<L>; 4],
+    inverse_equivalent_mass: Lane<L>,
+    mean_force: Lane<L>,
+}
+
+impl<const L: usize> LaneCoefficients<L> {
+    fn new(c: &[&Coefficients; L]) -> Self {
+        let lane =
+            |f: &dyn Fn(&Coefficients) -> f64| -> Lane<L> { std::array::from_fn(|l| f(c[l])) };
+        LaneCoefficients {
+            cos_b: lane(&|c| c.cos_b),
+            sin_b: lane(&|c| c.sin_b),
+            half_backlash: lane(&|c| c.half_backlash),
+            mesh_damping: lane(&|c| c.mesh_damping),
+            support_damping: std::array::from_fn(|i| lane(&|c| c.support_damping[i])),
+            support_stiffness: std::array::from_fn(|i| lane(&|c| c.support_stiffness[i])),
+            inverse_mass: std::array::from_fn(|i| lane(&|c| c.inverse_mass[i])),
+            inverse_equivalent_mass: lane(&|c| c.inverse_equivalent_mass),
+            mean_force: lane(&|c| c.mean_force),
+        }
+    }
+
+    /// The coefficients of lane `l`.
+    #[inline(always)]
+    fn lane(&self, l: usize) -> Coefficients {
+        Coefficients {
+            cos_b: self.cos_b[l],
+            sin_b: self.sin_b[l],
+            half_backlash: self.half_backlash[l],
+            mesh_damping: self.mesh_damping[l],
+            support_damping: std::array::from_fn(|i| self.support_damping[i][l]),
+            support_stiffness: std::array::from_fn(|i| self.support_stiffness[i][l]),
+            inverse_mass: std::array::from_fn(|i| self.inverse_mass[i][l]),
+            inverse_equivalent_mass: self.inverse_equivalent_mass[l],
+            mean_force: self.mean_force[l],
+        }
+    }
+}
+
+/// Excitation at one half-step grid point, one entry per lane.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GridPoint<const L: usize> {
+    stiffness: Lane<L>,
+    pub(crate) error: Lane<L>,
+    error_rate: Lane<L>,
+}
+
+impl<const L: usize> GridPoint<L> {
+    #[inline(always)]
+    fn lane(&self, l: usize) -> MeshInputs {
+        MeshInputs {
+            stiffness: self.stiffness[l],
+            error: self.error[l],
+            error_rate: self.error_rate[l],
+        }
+    }
+}
+
+/// Mesh deflection and force of the first RK4 stage (at the step's start).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StageMesh<const L: usize> {
+    pub(crate) deflection: Lane<L>,
+    pub(crate) force: Lane<L>,
+}
+
+/// The RK4 kernel of `L` lanes: right-hand-side coefficients and the
+/// excitation grid of one period of the excitation, lane-minor.
+///
+/// Public for benchmarks and for embedding; sweeps use it through
+/// [`simulate_batch`](crate::solve::simulate_batch) and
+/// [`summarize_batch`](crate::measures::summarize_batch).
+///
+/// ```
+/// use heligear_core::solve::{Kernel, LaneState};
+/// use heligear_core::model::GearPairModel;
+/// use heligear_core::Config;
+///
+/// let text = include_str!("../../../../configs/baseline-lumped.toml");
+/// let study = Config::from_toml_str(text, "baseline-lumped.toml").unwrap().study().unwrap();
+/// let models: [GearPairModel; 2] =
+///     std::array::from_fn(|l| GearPairModel::new(&study.cases[l].pair, 256));
+/// let kernel = Kernel::new(&models);
+/// let mut y: LaneState<2> = kernel.static_equilibrium(&models);
+/// kernel.period(&mut y);
+/// assert!(y[4][0].is_finite() && y[4][1].is_finite());
+/// ```
+#[derive(Debug, Clone)]
+pub struct Kernel<const L: usize> {
+    coef: LaneCoefficients<L>,
+    /// `h / 2` as `0.5 * h`, `h` and the weight `h / 6`, as in `rk4_grid_step`.
+    half: Lane<L>,
+    step: Lane<L>,
+    sixth: Lane<L>,
+    pub(crate) grid: Vec<GridPoint<L>>,
+    /// `e''` at the full steps of a period, for the torsional channel.
+    pub(crate) error_acceleration: Vec<Lane<L>>,
+    steps_per_mesh_period: usize,
+    period_steps: usize,
+}
+
+impl<const L: usize> Kernel<L> {
+    /// Builds the kernel from one model per lane (all with the grid of lane
+    /// 0: the same steps per mesh period and excitation period).
+    pub fn new(models: &[GearPairModel; L]) -> Self {
+        let table = models[0].table();
+        let period_steps = table.period_steps();
+        let lane = |f: &dyn Fn(&GearPairModel) -> f64| -> Lane<L> {
+            std::array::from_fn(|l| f(&models[l]))
+        };
+        let grid = (0..=2 * period_steps)
+            .map(|j| GridPoint {
+                stiffness: lane(&|m| m.tabulated(j).stiffness),
+                error: lane(&|m| m.tabulated(j).error),
+                error_rate: lane(&|m| m.tabulated(j).error_rate),
+            })
+            .collect();
+        let error_acceleration = (0..period_steps)
+            .map(|p| lane(&|m| m.table().error_acceleration(p)))
+            .collect();
+        Kernel {
+            coef: LaneCoefficients::new(&std::array::from_fn(|l| models[l].coefficients())),
+            half: lane(&|m| 0.5 * m.step()),
+            step: lane(&|m| m.step()),
+            sixth: lane(&|m| m.step() / 6.0),
+            grid,
+            error_acceleration,
+            steps_per_mesh_period: table.steps_per_mesh_period(),
+            period_steps,
+        }
+    }
+
+    /// Static equilibrium of every lane ([`GearPairModel::static_equilibrium`]).
+    pub fn static_equilibrium(&self, models: &[GearPairModel; L]) -> LaneState<L> {
+        let mut y = [[0.0; L]; 10];
+        for (l, m) in models.iter().enumerate() {
+            let s = m.static_equilibrium();
+            for i in 0..10 {
+                y[i][l] = s[i];
+            }
+        }
+        y
+    }
+
+    /// Accelerations (entries 5..10 of the derivative; entries 0..5 are the
+    /// velocities of `y`) at half-step grid point `j`, for benchmarks.
+    pub fn accelerations(&self, j: usize, y: &LaneState<L>) -> [[f64; L]; 5] {
+        self.rhs(&self.grid[j], y).0
+    }
+
+    /// Accelerations at grid point `g`, and the mesh state: the force law
+    /// of [`force::accelerations`], lane by lane.
+    #[inline(always)]
+    fn rhs(&self, g: &GridPoint<L>, y: &LaneState<L>) -> ([Lane<L>; 5], StageMesh<L>) {
+        let mut a = [[0.0; L]; 5];
+        let mut mesh = StageMesh {
+            deflection: [0.0; L],
+            force: [0.0; L],
+        };
+        for l in 0..L {
+            let state: [f64; 10] = std::array::from_fn(|i| y[i][l]);
+            let r = force::accelerations(&self.coef.lane(l), &g.lane(l), &state);
+            for i in 0..5 {
+                a[i][l] = r.acceleration[i];
+            }
+            mesh.deflection[l] = r.deflection;
+            mesh.force[l] = r.force;
+        }
+        (a, mesh)
+    }
+
+    /// One RK4 step `p` of the excitation period (grid points `2p`, `2p + 1`,
+    /// `2p + 2`), in place.
+    pub fn step(&self, p: usize, y: &mut LaneState<L>) {
+        self.step_with_mesh(p, y);
+    }
+
+    /// [`Kernel::step`], returning the first stage's accelerations and mesh state.
+    #[inline(always)]
+    pub(crate) fn step_with_mesh(
+        &self,
+        p: usize,
+        y: &mut LaneState<L>,
+    ) -> ([Lane<L>; 5], StageMesh<L>) {
+        let (g0, g1, g2) = (
+            &self.grid[2 * p],
+            &self.grid[2 * p + 1],
+            &self.grid[2 * p + 2],
+        );
+        // k_s = [velocities of stage s, accelerations of stage s]; the
+        // velocities of stage 1 are those of y itself.
+        let (a1, mesh) = self.rhs(g0, y);
+        let y2 = stage_state(y, y, &a1, &self.half);
+        let (a2, _) = self.rhs(g1, &y2);
+        let y3 = stage_state(y, &y2, &a2, &self.half);
+        let (a3, _) = self.rhs(g1, &y3);
+        let y4 = stage_state(y, &y3, &a3, &self.step);
+        let (a4, _) = self.rhs(g2, &y4);
+        for i in 0..5 {
+            for l in 0..L {
+                // Position entries: k_s = velocity of stage s.
+                y[i][l] += (y[5 + i][l] + (y2[5 + i][l] + y3[5 + i][l]) * 2.0 + y4[5 + i][l])
+                    * self.sixth[l];
+            }
+        }
+        for i in 0..5 {
+            for l in 0..L {
+                y[5 + i][l] += (a1[i][l] + (a2[i][l] + a3[i][l]) * 2.0 + a4[i][l]) * self.sixth[l];
+            }
+        }
+        (a1, mesh)
+    }
+
+    /// Integrates one whole period of the excitation in place (in the AVX2
+    /// copy of the kernel for more than two lanes, when the CPU has it).
+    pub fn period(&self, y: &mut LaneState<L>) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if L > 2 && std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2, checked just above.
+                return unsafe { self.period_avx2(y) };
+            }
+        }
+        self.steps_inline(0, self.period_steps, y)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    unsafe fn period_avx2(&self, y: &mut LaneState<L>) {
+        self.steps_inline(0, self.period_steps, y)
+    }
+
+    /// Integrates mesh period `m` of the excitation period (`m` below
+    /// [`period_mesh_periods`](Self::period_mesh_periods)) in place.
+    #[inline(always)]
+    pub(crate) fn mesh_period_inline(&self, m: usize, y: &mut LaneState<L>) {
+        let spp = self.steps_per_mesh_period;
+        self.steps_inline(m * spp, (m + 1) * spp, y)
+    }
+
+    #[inline(always)]
+    fn steps_inline(&self, from: usize, to: usize, y: &mut LaneState<L>) {
+        for p in from..to {
+            self.step_with_mesh(p, y);
+        }
+    }
+
+    /// Steps per mesh period.
+    pub fn steps_per_period(&self) -> usize {
+        self.steps_per_mesh_period
+    }
+
+    /// Mesh periods in one period of the excitation.
+    pub fn period_mesh_periods(&self) -> usize {
+        self.period_steps / self.steps_per_mesh_period.max(1)
+    }
+}
+
+/// `y + k * w` for the stage whose derivative is `k = [v.velocities, a]`.
+#[inline(always)]
+fn stage_state<const L: usize>(
+    y: &LaneState<L>,
+    v: &LaneState<L>,
+    a: &[Lane<L>; 5],
+    w: &Lane<L>,
+) -> LaneState<L> {
+    let mut out = [[0.0; L]; 10];
+    for i in 0..5 {
+        for l in 0..L {
+            out[i][l] = y[i][l] + v[5 + i][l] * w[l];
+            out[5 + i][l] = y[5 + i][l] + a[i][l] * w[l];
+        }
+    }
+    out
+}

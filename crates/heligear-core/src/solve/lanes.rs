@@ -1,0 +1,186 @@
+//! A batch of cases through the kernel: initial states, transient, record,
+//! divergence checks per lane, and the [`Recorder`] that decides what the
+//! record keeps.
+//!
+//! The stepper knows nothing about what is kept: a recorder is handed each
+//! recorded step (state, first-stage accelerations, mesh state) and the
+//! start of each period of the excitation, and yields one output per lane.
+//! [`FullRecorder`](super::record::FullRecorder) keeps every sample
+//! ([`Simulation`](super::Simulation)); the summary path's recorder keeps
+//! online measures only (in [`crate::measures`]).
+
+#![allow(clippy::needless_range_loop)]
+
+use super::kernel::{Kernel, Lane, LaneState, StageMesh};
+use super::{check_state, BatchCase, InitialState, SolverSettings};
+use crate::error::SimulationError;
+use crate::model::{GearPairModel, State};
+
+/// What a run keeps of the record.
+pub(crate) trait Recorder<const L: usize>: Sized {
+    /// What one lane yields at the end.
+    type Output;
+    /// A recorder for the lanes' models and solver settings.
+    fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self;
+    /// Called at the start of each recorded period of the excitation.
+    fn cycle_start(&mut self, y: &LaneState<L>);
+    /// One recorded sample: state at step start, first-stage accelerations
+    /// (torsional already less `e''`), mesh state, pitch error at the step.
+    #[allow(clippy::too_many_arguments)]
+    fn sample(
+        &mut self,
+        models: &[GearPairModel; L],
+        step: u64,
+        y: &LaneState<L>,
+        acceleration: &[Lane<L>; 5],
+        mesh: &StageMesh<L>,
+        error: &Lane<L>,
+    );
+    /// The result of lane `l`, with its final state.
+    fn finish(
+        &mut self,
+        l: usize,
+        models: &[GearPairModel; L],
+        final_state: [f64; 10],
+    ) -> Self::Output;
+}
+
+fn lane_state<const L: usize>(y: &LaneState<L>, l: usize) -> State {
+    State::from(std::array::from_fn::<f64, 10, _>(|i| y[i][l]))
+}
+
+/// Runs `cases` (1..=L of them; missing lanes repeat the last case and are
+/// dropped) through the L-lane kernel.
+///
+/// Wide batches run in a copy of the kernel compiled for AVX2 when the CPU
+/// has it (4 lanes per instruction instead of SSE2's 2). The copy has no
+/// fused multiply-add (the `fma` feature is not enabled and Rust never
+/// contracts `a * b + c`), so its lanes round exactly as the SSE2 and the
+/// scalar code do.
+pub(crate) fn run_lanes<const L: usize, R: Recorder<L>>(
+    cases: &[BatchCase<'_>],
+) -> Vec<Result<R::Output, SimulationError>> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if L > 2 && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { run_lanes_avx2::<L, R>(cases) };
+        }
+    }
+    run_lanes_impl::<L, R>(cases)
+}
+
+#[cfg(target_arch = "x86_64")]
+/// # Safety
+/// The CPU must support AVX2 (an `unsafe fn` rather than a safe
+/// `#[target_feature]` one, which needs Rust 1.86 and the MSRV is older).
+#[target_feature(enable = "avx2")]
+unsafe fn run_lanes_avx2<const L: usize, R: Recorder<L>>(
+    cases: &[BatchCase<'_>],
+) -> Vec<Result<R::Output, SimulationError>> {
+    run_lanes_impl::<L, R>(cases)
+}
+
+#[inline(always)]
+fn run_lanes_impl<const L: usize, R: Recorder<L>>(
+    cases: &[BatchCase<'_>],
+) -> Vec<Result<R::Output, SimulationError>> {
+    assert!(!cases.is_empty() && cases.len() <= L);
+    let solver = *cases[0].solver;
+    let spp = solver.steps_per_mesh_period;
+    let case = |l: usize| &cases[l.min(cases.len() - 1)];
+    let models: [GearPairModel; L] = std::array::from_fn(|l| GearPairModel::new(case(l).pair, spp));
+    let kernel = Kernel::<L>::new(&models);
+    // The excitation repeats every `cycle` mesh periods: mesh period `m`
+    // of the run is mesh period `m % cycle` of the kernel's table.
+    let cycle = kernel.period_mesh_periods();
+    let h: Lane<L> = std::array::from_fn(|l| models[l].step());
+    let limit: Lane<L> = std::array::from_fn(|l| case(l).solver.divergence_limit());
+    let mut status: [Option<SimulationError>; L] = std::array::from_fn(|_| None);
+    let mut y: LaneState<L> = [[0.0; L]; 10];
+    for l in 0..L {
+        let s = match case(l).initial {
+            InitialState::StaticEquilibrium => models[l].static_equilibrium(),
+            InitialState::Given(s) => State::from(s),
+        };
+        for i in 0..10 {
+            y[i][l] = s[i];
+        }
+    }
+    // A lane that fails keeps its error and continues on a harmless zero
+    // state (its numbers are dropped), so that the others are unaffected.
+    let check = |y: &mut LaneState<L>,
+                 period: usize,
+                 step: u64,
+                 status: &mut [Option<SimulationError>; L]| {
+        for l in 0..L {
+            if status[l].is_none() {
+                if let Err(e) = check_state(&lane_state(y, l), period, step as f64 * h[l], limit[l])
+                {
+                    status[l] = Some(e);
+                    for entry in y.iter_mut() {
+                        entry[l] = 0.0;
+                    }
+                }
+            }
+        }
+        status.iter().all(Option::is_some)
+    };
+    let finish_failed = |status: [Option<SimulationError>; L]| {
+        status
+            .into_iter()
+            .take(cases.len())
+            .map(|e| Err(e.expect("failed lane")))
+            .collect()
+    };
+    // `h * 0.0` as in the one-case path: the start time of the check.
+    if check(&mut y, 0, 0, &mut status) {
+        return finish_failed(status);
+    }
+    let mut step: u64 = 0;
+    for period in 0..solver.transient_mesh_periods {
+        kernel.mesh_period_inline(period % cycle, &mut y);
+        step += spp as u64;
+        if check(&mut y, period + 1, step, &mut status) {
+            return finish_failed(status);
+        }
+    }
+    let mut rec = R::new(&models, &solver);
+    for period in 0..solver.recorded_mesh_periods {
+        if period % cycle == 0 {
+            rec.cycle_start(&y);
+        }
+        let offset = ((solver.transient_mesh_periods + period) % cycle) * spp;
+        for p in 0..spp {
+            let q = offset + p;
+            let start = y;
+            let (mut acc, mesh) = kernel.step_with_mesh(q, &mut y);
+            for l in 0..L {
+                acc[4][l] -= kernel.error_acceleration[q][l];
+            }
+            rec.sample(
+                &models,
+                step + p as u64,
+                &start,
+                &acc,
+                &mesh,
+                &kernel.grid[2 * q].error,
+            );
+        }
+        step += spp as u64;
+        if check(
+            &mut y,
+            solver.transient_mesh_periods + period + 1,
+            step,
+            &mut status,
+        ) {
+            return finish_failed(status);
+        }
+    }
+    (0..cases.len())
+        .map(|l| match status[l].take() {
+            Some(e) => Err(e),
+            None => Ok(rec.finish(l, &models, lane_state(&y, l).into())),
+        })
+        .collect()
+}

@@ -1,0 +1,314 @@
+//! Solving a case: fixed-step RK4 from an initial state through a transient
+//! and a record, one case alone or several in the lanes of one kernel.
+//!
+//! - [`kernel`]: the RK4 kernel of `L` lanes (AVX2 when present);
+//! - [`simulate`] / [`simulate_from`]: one case with its full record
+//!   ([`Simulation`]);
+//! - [`simulate_batch`]: several compatible cases at once, each lane
+//!   bit-identical to the one-case path (the one-case path is the kernel
+//!   with one lane);
+//! - the summary path, which keeps no samples, lives with the measures it
+//!   computes ([`crate::measures`]).
+//!
+//! ```
+//! use heligear_core::solve::{simulate, simulate_batch, BatchCase};
+//! use heligear_core::Config;
+//!
+//! let text = include_str!("../../../../configs/baseline-lumped.toml");
+//! let mut config = Config::from_toml_str(text, "baseline-lumped.toml").unwrap();
+//! config.set("solver.transient_mesh_periods", "10").unwrap();
+//! config.set("solver.recorded_mesh_periods", "4").unwrap();
+//! let study = config.study().unwrap();
+//! let lanes: Vec<BatchCase> = study.cases.iter().map(|c| BatchCase::new(&c.pair, &c.solver)).collect();
+//! let batch = simulate_batch(&lanes).unwrap();
+//! let one = simulate(&study.cases[3].pair, &study.cases[3].solver).unwrap();
+//! assert_eq!(batch[3].as_ref().unwrap().acceleration, one.acceleration);
+//! ```
+
+pub mod kernel;
+pub(crate) mod lanes;
+pub(crate) mod record;
+
+use crate::error::SimulationError;
+use crate::model::State;
+use crate::params::GearPair;
+use crate::vocab::STATE_NAMES;
+use lanes::run_lanes;
+use record::FullRecorder;
+use serde::Serialize;
+
+pub use kernel::{Kernel, LaneState, LANES};
+
+/// Fixed-step RK4 settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SolverSettings {
+    /// RK4 steps per mesh period.
+    pub steps_per_mesh_period: usize,
+    /// Mesh periods integrated and discarded before recording.
+    pub transient_mesh_periods: usize,
+    /// Mesh periods recorded (the steady state analysed).
+    pub recorded_mesh_periods: usize,
+    /// A displacement beyond this magnitude (m, as integer nanometres to keep
+    /// the settings `Eq`) stops the case as diverged.
+    pub divergence_limit_nm: u64,
+}
+
+impl SolverSettings {
+    /// Divergence limit, m.
+    pub fn divergence_limit(&self) -> f64 {
+        self.divergence_limit_nm as f64 * 1e-9
+    }
+}
+
+impl Default for SolverSettings {
+    /// The baseline's settings: 256 steps per mesh period, 200 periods
+    /// discarded, 128 recorded, divergence beyond 10 mm.
+    fn default() -> Self {
+        SolverSettings {
+            steps_per_mesh_period: 256,
+            transient_mesh_periods: 200,
+            recorded_mesh_periods: 128,
+            divergence_limit_nm: 10_000_000,
+        }
+    }
+}
+
+/// Where to start the integration.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum InitialState {
+    /// Static equilibrium with mean stiffness, teeth in contact.
+    #[default]
+    StaticEquilibrium,
+    /// A given state (for example a neighbour's final state).
+    Given([f64; 10]),
+}
+
+/// A finished simulation: the recorded steady state.
+///
+/// Its measures (amplitudes, spectra) are in [`crate::measures`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Simulation {
+    /// Mesh frequency, Hz.
+    pub mesh_frequency_hz: f64,
+    /// Steps per mesh period of the record.
+    pub steps_per_mesh_period: usize,
+    /// Recorded mesh periods.
+    pub recorded_mesh_periods: usize,
+    /// Mesh periods after which the excitation repeats (the Poincaré
+    /// section is taken once per such period).
+    pub period_mesh_periods: usize,
+    /// Sample times of the record, s (from the start of integration).
+    pub time: Vec<f64>,
+    /// Accelerations of the five channels, m/s^2, in
+    /// [`Channel::ALL`](crate::Channel::ALL) order.
+    pub acceleration: [Vec<f64>; 5],
+    /// Dynamic normal mesh force `F_n`, N.
+    pub mesh_force: Vec<f64>,
+    /// Normal mesh deflection `delta_n`, m.
+    pub mesh_deflection: Vec<f64>,
+    /// Dynamic transmission error `x - e` along the transverse line of action, m.
+    pub transmission_error: Vec<f64>,
+    /// Pinion angular acceleration, rad/s^2.
+    pub pinion_angular_acceleration: Vec<f64>,
+    /// Gear angular acceleration, rad/s^2.
+    pub gear_angular_acceleration: Vec<f64>,
+    /// Share of recorded samples with the teeth apart (`|delta_n| <= b_n`).
+    pub separation_fraction: f64,
+    /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
+    pub backside_fraction: f64,
+    /// State once per period of the excitation over the record (a Poincaré
+    /// section), taken at the start of each recorded period.
+    pub poincare: Vec<[f64; 10]>,
+    /// State at the end of the run (for continuation).
+    pub final_state: [f64; 10],
+}
+
+impl Simulation {
+    /// A simulation with no record.
+    pub(crate) fn empty() -> Simulation {
+        Simulation {
+            mesh_frequency_hz: 0.0,
+            steps_per_mesh_period: 0,
+            recorded_mesh_periods: 0,
+            period_mesh_periods: 1,
+            time: Vec::new(),
+            acceleration: Default::default(),
+            mesh_force: Vec::new(),
+            mesh_deflection: Vec::new(),
+            transmission_error: Vec::new(),
+            pinion_angular_acceleration: Vec::new(),
+            gear_angular_acceleration: Vec::new(),
+            separation_fraction: 0.0,
+            backside_fraction: 0.0,
+            poincare: Vec::new(),
+            final_state: [0.0; 10],
+        }
+    }
+
+    /// Acceleration record of a channel, m/s^2.
+    pub fn channel(&self, channel: crate::Channel) -> &[f64] {
+        &self.acceleration[channel.index()]
+    }
+}
+
+/// Simulates one case from static equilibrium.
+pub fn simulate(pair: &GearPair, solver: &SolverSettings) -> Result<Simulation, SimulationError> {
+    simulate_from(pair, solver, InitialState::StaticEquilibrium)
+}
+
+/// Simulates one case from a chosen initial state.
+pub fn simulate_from(
+    pair: &GearPair,
+    solver: &SolverSettings,
+    initial: InitialState,
+) -> Result<Simulation, SimulationError> {
+    one_lane::<FullRecorder<1>>(pair, solver, initial)
+}
+
+/// One case through the one-lane kernel with the recorder `R`.
+pub(crate) fn one_lane<R: lanes::Recorder<1>>(
+    pair: &GearPair,
+    solver: &SolverSettings,
+    initial: InitialState,
+) -> Result<R::Output, SimulationError> {
+    let case = BatchCase {
+        pair,
+        solver,
+        initial,
+    };
+    run_lanes::<1, R>(std::slice::from_ref(&case))
+        .pop()
+        .expect("one lane gives one result")
+}
+
+/// One case of a batch: parameters, solver settings and initial state.
+#[derive(Debug, Clone, Copy)]
+pub struct BatchCase<'a> {
+    /// Resolved parameters.
+    pub pair: &'a GearPair,
+    /// Solver settings. Every case of a batch must share the step grid and
+    /// the record (see [`compatible`]).
+    pub solver: &'a SolverSettings,
+    /// Where the integration starts.
+    pub initial: InitialState,
+}
+
+impl<'a> BatchCase<'a> {
+    /// A case starting from static equilibrium.
+    pub fn new(pair: &'a GearPair, solver: &'a SolverSettings) -> Self {
+        BatchCase {
+            pair,
+            solver,
+            initial: InitialState::StaticEquilibrium,
+        }
+    }
+}
+
+/// Whether two cases can share a batch: the same steps per mesh period,
+/// transient and record, and excitations of the same period.
+pub fn compatible(a: &BatchCase<'_>, b: &BatchCase<'_>) -> bool {
+    let (s, t) = (a.solver, b.solver);
+    s.steps_per_mesh_period == t.steps_per_mesh_period
+        && s.transient_mesh_periods == t.transient_mesh_periods
+        && s.recorded_mesh_periods == t.recorded_mesh_periods
+        && a.pair.excitation.period_mesh_periods() == b.pair.excitation.period_mesh_periods()
+}
+
+/// Error of a batch whose cases cannot be integrated together.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct IncompatibleBatch {
+    /// Index of the first case whose grid or record differs from case 0's.
+    pub case: usize,
+}
+
+impl std::fmt::Display for IncompatibleBatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "case {} of the batch has other steps per mesh period, transient or recorded periods, or another excitation period, than case 0",
+            self.case
+        )
+    }
+}
+
+impl std::error::Error for IncompatibleBatch {}
+
+/// Splits cases into batches of at most `lanes` compatible cases, keeping
+/// case order inside each batch and ordering batches by their first case.
+/// Returns indices into `cases`.
+pub fn plan_batches(cases: &[BatchCase<'_>], lanes: usize) -> Vec<Vec<usize>> {
+    let lanes = lanes.max(1);
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, c) in cases.iter().enumerate() {
+        match groups.iter_mut().find(|g| compatible(&cases[g[0]], c)) {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    let mut batches: Vec<Vec<usize>> = groups
+        .into_iter()
+        .flat_map(|g| g.chunks(lanes).map(<[usize]>::to_vec).collect::<Vec<_>>())
+        .collect();
+    batches.sort_by_key(|b| b[0]);
+    batches
+}
+
+/// Checks that every case of a batch is [`compatible`] with the first.
+pub(crate) fn check_compatible(cases: &[BatchCase<'_>]) -> Result<(), IncompatibleBatch> {
+    match cases.iter().position(|c| !compatible(c, &cases[0])) {
+        Some(case) => Err(IncompatibleBatch { case }),
+        None => Ok(()),
+    }
+}
+
+/// Runs compatible cases through the kernel `LANES` at a time with the
+/// recorder `R` of each width.
+pub(crate) fn run_batch<R1, R2, R4, T>(
+    cases: &[BatchCase<'_>],
+) -> Result<Vec<Result<T, SimulationError>>, IncompatibleBatch>
+where
+    R1: lanes::Recorder<1, Output = T>,
+    R2: lanes::Recorder<2, Output = T>,
+    R4: lanes::Recorder<LANES, Output = T>,
+{
+    check_compatible(cases)?;
+    let mut out = Vec::with_capacity(cases.len());
+    for chunk in cases.chunks(LANES) {
+        match chunk.len() {
+            1 => out.extend(run_lanes::<1, R1>(chunk)),
+            2 => out.extend(run_lanes::<2, R2>(chunk)),
+            _ => out.extend(run_lanes::<LANES, R4>(chunk)),
+        }
+    }
+    Ok(out)
+}
+
+/// Full simulations of a batch of compatible cases, each bit-identical to
+/// [`simulate_from`] of the same case.
+pub fn simulate_batch(
+    cases: &[BatchCase<'_>],
+) -> Result<Vec<Result<Simulation, SimulationError>>, IncompatibleBatch> {
+    run_batch::<FullRecorder<1>, FullRecorder<2>, FullRecorder<LANES>, _>(cases)
+}
+
+/// Checks a state for divergence: every entry finite and every displacement
+/// within `limit` (m). `period` and `t` say when, for the message.
+pub fn check_state(y: &State, period: usize, t: f64, limit: f64) -> Result<(), SimulationError> {
+    if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+        return Err(SimulationError::NonFinite {
+            time: t,
+            mesh_period: period,
+            coordinate: STATE_NAMES[i],
+        });
+    }
+    if let Some(i) = y.iter().take(5).position(|v| v.abs() > limit) {
+        return Err(SimulationError::DisplacementLimit {
+            time: t,
+            mesh_period: period,
+            coordinate: STATE_NAMES[i],
+            value: y[i],
+            limit,
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,322 @@
+//! The sweep: dotted paths, the `[sweep]` and `[continuation]` tables, and
+//! the expansion of a config into the validated cases of a study.
+
+use super::check::{short, value_text};
+use super::raw::{deserialize, from_table};
+use super::resolve::{resolve_any, resolve_output};
+use crate::error::ConfigError;
+use crate::study::{Case, CaseReport, Continuation, Direction, Study, SweptValue};
+use rayon::prelude::*;
+use serde::Deserialize;
+use toml::{Table, Value};
+
+/// Most cases a sweep may expand to without being refused.
+pub const MAX_SWEEP_CASES: usize = 1_000_000;
+
+/// Cases from which a sweep is validated in parallel.
+const PARALLEL_VALIDATION: usize = 256;
+
+/// Validates the table of a config into a study: every case of the sweep
+/// resolved, on at most `threads` threads for a large sweep. Nothing is
+/// returned unless every case validates.
+pub(crate) fn study(
+    source_name: &str,
+    table: &Table,
+    threads: Option<usize>,
+) -> Result<Study, ConfigError> {
+    let mut base = table.clone();
+    let sweep = base.remove("sweep");
+    let continuation = base.remove("continuation");
+    let invalid = |key: &str, value: String, message: String| ConfigError::Invalid {
+        source_name: source_name.to_string(),
+        key: key.to_string(),
+        value,
+        message,
+    };
+    // The base case validates on its own first, so that its messages are
+    // not blamed on a sweep value.
+    let raw = deserialize(&base, source_name)?;
+    let output = resolve_output(raw.output(), source_name)?;
+
+    let mut axes: Vec<(String, Vec<Value>)> = Vec::new();
+    if let Some(sweep) = sweep {
+        let Value::Table(t) = sweep else {
+            return Err(invalid(
+                "sweep",
+                short(&sweep),
+                "expected a table of PATH = [values]".into(),
+            ));
+        };
+        flatten_sweep(&t, "", &mut axes)
+            .map_err(|(k, v, m)| invalid(&format!("sweep.{k}"), v, m))?;
+    }
+    let mut count: usize = 1;
+    for (path, values) in &axes {
+        if values.is_empty() {
+            return Err(invalid(
+                &format!("sweep.\"{path}\""),
+                "[]".into(),
+                "expected a non-empty list of values".into(),
+            ));
+        }
+        count = count
+            .checked_mul(values.len())
+            .filter(|&c| c <= MAX_SWEEP_CASES)
+            .ok_or_else(|| {
+                invalid(
+                    "sweep",
+                    format!("{} paths", axes.len()),
+                    format!("the sweep expands to more than {MAX_SWEEP_CASES} cases"),
+                )
+            })?;
+    }
+    let continuation = match continuation {
+        None => None,
+        Some(v) => Some(resolve_continuation(&v, &axes, source_name)?),
+    };
+    // A fault of the base values is named once, about the file, when the
+    // first case that fails has the same fault as the base without its
+    // sweep (below). The base is not refused on its own: a swept value
+    // can make valid what the base's value would not (a step count too
+    // few at the base speed but enough at every swept one).
+    let width = format!("{}", count.saturating_sub(1)).len().max(3);
+    let make_case = |index: usize| -> Result<(Case, CaseReport), ConfigError> {
+        let mut table = base.clone();
+        let mut values = Vec::with_capacity(axes.len());
+        let mut rem = index;
+        let mut picks = vec![0usize; axes.len()];
+        for (k, (_, vals)) in axes.iter().enumerate().rev() {
+            picks[k] = rem % vals.len();
+            rem /= vals.len();
+        }
+        for (k, (path, vals)) in axes.iter().enumerate() {
+            let v = vals[picks[k]].clone();
+            values.push(SweptValue::new(path, &v));
+            set_path(&mut table, path, v.clone())
+                .map_err(|m| invalid(&format!("sweep.\"{path}\""), value_text(&v), m))?;
+        }
+        let case_source = if axes.is_empty() {
+            source_name.to_string()
+        } else {
+            let desc: Vec<String> = values
+                .iter()
+                .map(|v| format!("{} = {}", v.path, v.text))
+                .collect();
+            format!("{source_name} (sweep case {index}: {})", desc.join(", "))
+        };
+        let case_raw = if axes.is_empty() {
+            raw.clone()
+        } else {
+            deserialize(&table, &case_source)?
+        };
+        let r = resolve_any(&case_raw, &case_source).map_err(|e| {
+            // A fault of the base values is reported as the file's, not
+            // as the first sweep case's: the sweep is not what is wrong.
+            if axes.is_empty() {
+                return e;
+            }
+            match resolve_any(&raw, source_name) {
+                Err(base) if same_fault(&base, &e) => base,
+                _ => e,
+            }
+        })?;
+        Ok((
+            Case {
+                index,
+                name: format!("case-{index:0width$}"),
+                values,
+                pair: r.pair,
+                solver: r.solver,
+            },
+            CaseReport {
+                step_note: r.step_note,
+                geometry: r.geometry,
+                provenance: r.provenance,
+            },
+        ))
+    };
+    // Large sweeps are validated and derived in parallel, a block at a
+    // time, on a pool of this call's own; the first failing case in sweep
+    // order is the one reported, as in a serial pass, and no work is done
+    // past its block.
+    let mut cases = Vec::with_capacity(count);
+    let mut reports = Vec::with_capacity(count);
+    let pool = if count >= PARALLEL_VALIDATION && crate::pool::thread_count(threads) > 1 {
+        crate::pool::build(threads).ok()
+    } else {
+        None
+    };
+    let block = 1024;
+    for start in (0..count).step_by(block) {
+        let range = start..(start + block).min(count);
+        let made: Vec<Result<(Case, CaseReport), ConfigError>> = match &pool {
+            Some(pool) => pool.install(|| range.into_par_iter().map(make_case).collect()),
+            None => range.map(make_case).collect(),
+        };
+        for made in made {
+            let (case, report) = made?;
+            cases.push(case);
+            reports.push(report);
+        }
+    }
+    Ok(Study {
+        source_name: source_name.to_string(),
+        sweep_paths: axes.into_iter().map(|(p, _)| p).collect(),
+        cases,
+        reports,
+        output,
+        continuation,
+    })
+}
+
+/// Whether two validation errors are about the same key, value and problem
+/// (whatever their source names).
+pub(crate) fn same_fault(a: &ConfigError, b: &ConfigError) -> bool {
+    match (a, b) {
+        (
+            ConfigError::Invalid {
+                key,
+                value,
+                message,
+                ..
+            },
+            ConfigError::Invalid {
+                key: k,
+                value: v,
+                message: m,
+                ..
+            },
+        ) => key == k && value == v && message == m,
+        _ => false,
+    }
+}
+
+pub(crate) fn parse_value(text: &str) -> Value {
+    let doc = format!("v = {text}");
+    match doc.parse::<Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| Value::String(text.to_string())),
+        Err(_) => Value::String(text.to_string()),
+    }
+}
+
+pub(crate) fn set_path(table: &mut Table, path: &str, value: Value) -> Result<(), String> {
+    // In [sweep] the rest of the path is one key: `sweep.operating.speed_rpm`
+    // sets the list swept over `operating.speed_rpm`.
+    if let Some(rest) = path.strip_prefix("sweep.") {
+        let sweep = table
+            .entry("sweep")
+            .or_insert_with(|| Value::Table(Table::new()));
+        let Value::Table(sweep) = sweep else {
+            return Err("`sweep` is a value, not a table".into());
+        };
+        remove_nested(sweep, rest);
+        sweep.insert(rest.to_string(), value);
+        return Ok(());
+    }
+    let parts: Vec<&str> = path.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err("expected a dotted path such as operating.speed_rpm".into());
+    }
+    let mut t = table;
+    for part in &parts[..parts.len() - 1] {
+        let entry = t
+            .entry(part.to_string())
+            .or_insert_with(|| Value::Table(Table::new()));
+        t = match entry {
+            Value::Table(inner) => inner,
+            _ => return Err(format!("`{part}` is a value, not a table")),
+        };
+    }
+    t.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+/// Removes a nested spelling (`[sweep.operating] speed_rpm = ...`) of a swept path.
+pub(crate) fn remove_nested(sweep: &mut Table, path: &str) {
+    if let Some((head, tail)) = path.split_once('.') {
+        if let Some(Value::Table(inner)) = sweep.get_mut(head) {
+            inner.remove(tail);
+            remove_nested(inner, tail);
+            if inner.is_empty() {
+                sweep.remove(head);
+            }
+        }
+    }
+}
+
+pub(crate) fn flatten_sweep(
+    t: &Table,
+    prefix: &str,
+    out: &mut Vec<(String, Vec<Value>)>,
+) -> Result<(), (String, String, String)> {
+    for (k, v) in t {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Array(a) => {
+                if out.iter().any(|(p, _)| p == &path) {
+                    return Err((format!("\"{path}\""), String::new(), "swept twice".into()));
+                }
+                out.push((path, a.clone()))
+            }
+            Value::Table(inner) => flatten_sweep(inner, &path, out)?,
+            other => {
+                return Err((
+                    format!("\"{path}\""),
+                    short(other),
+                    "expected a list of values to sweep".into(),
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn resolve_continuation(
+    v: &Value,
+    axes: &[(String, Vec<Value>)],
+    source: &str,
+) -> Result<Continuation, ConfigError> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Raw {
+        parameter: String,
+        #[serde(default = "up_down")]
+        direction: String,
+    }
+    fn up_down() -> String {
+        "up-down".into()
+    }
+    let mut t = Table::new();
+    t.insert("continuation".into(), v.clone());
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Wrap {
+        continuation: Raw,
+    }
+    let w: Wrap = from_table(&t, source)?;
+    let raw = w.continuation;
+    if !axes.iter().any(|(p, _)| p == &raw.parameter) {
+        return Err(ConfigError::Invalid {
+            source_name: source.into(),
+            key: "continuation.parameter".into(),
+            value: format!("{:?}", raw.parameter),
+            message: "expected one of the swept paths of [sweep]".into(),
+        });
+    }
+    let direction = Direction::from_name(&raw.direction).ok_or_else(|| ConfigError::Invalid {
+        source_name: source.into(),
+        key: "continuation.direction".into(),
+        value: format!("{:?}", raw.direction),
+        message: "expected \"up\", \"down\" or \"up-down\"".into(),
+    })?;
+    Ok(Continuation {
+        parameter: raw.parameter,
+        direction,
+    })
+}

@@ -1,0 +1,152 @@
+//! Configs: TOML text, dotted-path overrides, validation into resolved cases.
+//!
+//! Two stages. The TOML table (after any `--set` overrides) is deserialized
+//! into `Raw*` structs that mirror the file, with unknown keys refused; those
+//! are then validated and resolved into SI [`GearPair`] values, one per case
+//! of the `[sweep]` table. Every message names the source, the key and the
+//! value.
+//!
+//! - [`raw`](mod@raw): the file's shape and serde's messages made plain;
+//! - `check`: single values checked under their keys, and the upper bounds;
+//! - `expand`: dotted paths, `[sweep]` and `[continuation]`, and the
+//!   expansion into the cases of a [`Study`];
+//! - [`resolve`]: validation of one case into SI parameters.
+
+mod check;
+mod expand;
+pub(crate) mod raw;
+pub mod resolve;
+
+use crate::error::ConfigError;
+use crate::study::Study;
+use expand::{parse_value, set_path};
+use toml::{Table, Value};
+
+pub use check::value_text;
+pub use check::{
+    MAX_BASE_RADIUS_MM, MAX_DAMPING_N_S_PER_M, MAX_DENSITY_KG_M3, MAX_DISPLACEMENT_UM,
+    MAX_LENGTH_MM, MAX_MASS_KG, MAX_MODULE_MM, MAX_PHASE_DEG, MAX_PITCH_ERROR_SCALE,
+    MAX_POLAR_INERTIA_KG_M2, MAX_SPEED_RPM, MAX_STIFFNESS_N_PER_M, MAX_TORQUE_NM,
+    MAX_YOUNGS_MODULUS_GPA,
+};
+pub use resolve::geometric::{GeometryReport, Member, PitchTolerance, STEEL_YOUNGS_MODULUS_GPA};
+pub use resolve::harmonics::contact_line_coefficients;
+pub use resolve::solver::{AUTO_STEPS_PER_NATURAL_PERIOD, MIN_STEPS_PER_NATURAL_PERIOD};
+
+pub use expand::MAX_SWEEP_CASES;
+
+/// A config: the TOML table of a file (or text) and where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    source_name: String,
+    table: Table,
+}
+
+impl Config {
+    /// Reads a config file. Non-UTF-8 bytes are refused with their offset.
+    pub fn from_path(path: &std::path::Path) -> Result<Config, ConfigError> {
+        let name = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| ConfigError::Read {
+            source_name: name.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| ConfigError::Read {
+            source_name: name.clone(),
+            message: format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        })?;
+        Config::from_toml_str(&text, &name)
+    }
+
+    /// Parses TOML text; `source_name` is used in messages.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Config, ConfigError> {
+        let table: Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::Parse {
+                source_name: source_name.to_string(),
+                message: format!(
+                    "invalid TOML: {}",
+                    e.to_string().trim_end().replace('\n', " ")
+                ),
+            })?;
+        if table.is_empty() {
+            return Err(ConfigError::Parse {
+                source_name: source_name.to_string(),
+                message: "the config is empty".into(),
+            });
+        }
+        Ok(Config {
+            source_name: source_name.to_string(),
+            table,
+        })
+    }
+
+    /// Builds a config from a table (for example one converted from JSON or a Python dict).
+    pub fn from_table(table: Table, source_name: &str) -> Config {
+        Config {
+            source_name: source_name.to_string(),
+            table,
+        }
+    }
+
+    /// Where the config came from.
+    pub fn source_name(&self) -> &str {
+        &self.source_name
+    }
+
+    /// The TOML table, with any overrides applied.
+    pub fn table(&self) -> &Table {
+        &self.table
+    }
+
+    /// The config as TOML text.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(&self.table).unwrap_or_default()
+    }
+
+    /// Applies `PATH=VALUE` (the CLI's `--set`): the value is read as a TOML
+    /// value (`3000`, `0.5`, `"text"`, `[1, 2]`, `true`), and as a plain
+    /// string when it is not one.
+    pub fn set_assignment(&mut self, assignment: &str) -> Result<(), ConfigError> {
+        let (path, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| ConfigError::Invalid {
+                source_name: self.source_name.clone(),
+                key: assignment.trim().to_string(),
+                value: String::new(),
+                message: "an override must be PATH=VALUE, for example operating.speed_rpm=3000"
+                    .into(),
+            })?;
+        self.set(path.trim(), value.trim())
+    }
+
+    /// Sets the value at a dotted path (see [`Config::set_assignment`]).
+    pub fn set(&mut self, path: &str, value: &str) -> Result<(), ConfigError> {
+        let v = parse_value(value);
+        self.set_value(path, v)
+    }
+
+    /// Sets a TOML value at a dotted path, creating tables on the way.
+    pub fn set_value(&mut self, path: &str, value: Value) -> Result<(), ConfigError> {
+        set_path(&mut self.table, path, value).map_err(|message| ConfigError::Invalid {
+            source_name: self.source_name.clone(),
+            key: path.to_string(),
+            value: String::new(),
+            message,
+        })
+    }
+
+    /// Validates the config into a study: every case of the sweep resolved.
+    /// Nothing is returned unless every case validates.
+    pub fn study(&self) -> Result<Study, ConfigError> {
+        self.study_with_threads(None)
+    }
+
+    /// [`study`](Self::study) validating large sweeps on at most `threads`
+    /// threads (all cores when `None`); the result does not depend on it.
+    pub fn study_with_threads(&self, threads: Option<usize>) -> Result<Study, ConfigError> {
+        expand::study(&self.source_name, &self.table, threads)
+    }
+}

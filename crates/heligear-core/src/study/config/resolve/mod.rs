@@ -1,0 +1,70 @@
+//! Stage two: validation and resolution of a config into SI parameters.
+//!
+//! - [`physical`]: the lumped and geometric forms (given values win over
+//!   derived ones, and the provenance says which was used);
+//! - [`geometric`]: involute geometry, blanks, ISO 6336-1 stiffness and
+//!   ISO 1328-1 tolerance;
+//! - [`dimensionless`]: the dimensionless study form;
+//! - [`harmonics`]: stiffness and pitch-error harmonics;
+//! - [`solver`]: steps per mesh period and the step guard.
+
+pub mod dimensionless;
+pub mod geometric;
+pub mod harmonics;
+pub mod physical;
+pub mod solver;
+
+use super::check::Checker;
+use super::raw::{RawAny, RawOutput};
+use crate::error::ConfigError;
+use crate::params::GearPair;
+use crate::solve::SolverSettings;
+use crate::study::OutputSettings;
+use geometric::GeometryReport;
+
+pub(crate) fn resolve_any(raw: &RawAny, source: &str) -> Result<Resolved, ConfigError> {
+    match raw {
+        RawAny::Physical(r) => physical::resolve(r, source),
+        RawAny::Dimensionless(r) => dimensionless::resolve_dimensionless(r, source),
+    }
+}
+
+pub(crate) fn rename_key(e: ConfigError, from: &str, to: &str) -> ConfigError {
+    match e {
+        ConfigError::Invalid {
+            source_name,
+            key,
+            value,
+            message,
+        } => ConfigError::Invalid {
+            source_name,
+            key: key.replacen(from, to, 1),
+            value,
+            message: message.replace(from, to),
+        },
+        other => other,
+    }
+}
+
+pub(crate) fn resolve_output(raw: &RawOutput, source: &str) -> Result<OutputSettings, ConfigError> {
+    let c = Checker { source };
+    Ok(OutputSettings {
+        directory: raw.directory.clone(),
+        timeseries_mesh_periods: match raw.timeseries_mesh_periods {
+            Some(v) => c.count("output.timeseries_mesh_periods", v, 0, 100_000)?,
+            None => 16,
+        },
+        spectrum_max_order: match raw.spectrum_max_order {
+            Some(v) => c.count("output.spectrum_max_order", v, 1, 10_000)?,
+            None => 20,
+        },
+    })
+}
+
+pub(crate) struct Resolved {
+    pub(crate) pair: GearPair,
+    pub(crate) solver: SolverSettings,
+    pub(crate) step_note: String,
+    pub(crate) geometry: Option<GeometryReport>,
+    pub(crate) provenance: Vec<(String, String)>,
+}

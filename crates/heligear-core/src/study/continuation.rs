@@ -1,0 +1,122 @@
+//! Continuation sweeps: along one swept parameter each case starts from the
+//! final state of its neighbour, upward, downward or up then down, so that
+//! coexisting responses (jumps, hysteresis) show. Independent chains (other
+//! swept values) run in parallel; each chain runs in order on one thread.
+
+use super::outcome::{Branch, Outcome, RunKey};
+use super::sweep::{Finished, RunOptions};
+use super::{Case, Study};
+use crate::measures::simulate_summary_from;
+use crate::solve::{simulate_from, InitialState};
+use rayon::prelude::*;
+use std::sync::atomic::Ordering;
+
+/// The chains of a continuation study, each in run order; `None` when the
+/// study has no `[continuation]`.
+pub fn chains(study: &Study) -> Option<Vec<Vec<RunKey>>> {
+    let cont = study.continuation.as_ref()?;
+    let k = study
+        .sweep_paths
+        .iter()
+        .position(|p| p == &cont.parameter)?;
+    let mut groups: Vec<(Vec<&str>, Vec<&Case>)> = Vec::new();
+    for case in &study.cases {
+        let others: Vec<&str> = case
+            .values
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != k)
+            .map(|(_, v)| v.text.as_str())
+            .collect();
+        match groups.iter_mut().find(|(o, _)| *o == others) {
+            Some((_, g)) => g.push(case),
+            None => groups.push((others, vec![case])),
+        }
+    }
+    let value = |c: &Case| c.values[k].label().parse::<f64>().unwrap_or(f64::NAN);
+    let key = |c: &Case, branch: Branch| RunKey {
+        branch: Some(branch),
+        case: c.index,
+    };
+    Some(
+        groups
+            .into_iter()
+            .map(|(_, mut g)| {
+                g.sort_by(|a, b| value(a).total_cmp(&value(b)));
+                let mut chain = Vec::new();
+                if cont.direction.goes_up() {
+                    chain.extend(g.iter().map(|c| key(c, Branch::Up)));
+                }
+                if cont.direction.goes_down() {
+                    chain.extend(g.iter().rev().map(|c| key(c, Branch::Down)));
+                }
+                chain
+            })
+            .collect(),
+    )
+}
+
+/// The runs of `candidates` (finished runs read back by a resume) that a
+/// resume can skip: the finished prefix of each chain (a chain runs in
+/// order, so an interruption leaves one), each with the state its successor
+/// starts from. A run after the first missing one of its chain runs again.
+pub fn finished_prefixes(study: &Study, candidates: &Finished) -> Finished {
+    let mut out = Finished::new();
+    for chain in chains(study).unwrap_or_default() {
+        for key in chain {
+            let Some(state) = candidates.get(&key) else {
+                break;
+            };
+            out.insert(key, *state);
+        }
+    }
+    out
+}
+
+/// Runs the chains of a continuation study on a pool of
+/// `options.threads` threads, calling `done` as each run finishes. A run
+/// starts from its predecessor's final state; the first of a chain, and any
+/// run after a failed one, from static equilibrium. Runs in `finished` are
+/// not run again: the chain goes on from the state they ended in.
+///
+/// Without `keep_records` each run takes the summary path, whose metrics
+/// and final state are those of the full simulation to the bit.
+pub fn run_chains<F>(
+    study: &Study,
+    finished: &Finished,
+    options: &RunOptions<'_>,
+    done: F,
+) -> Result<(), rayon::ThreadPoolBuildError>
+where
+    F: Fn(Outcome) + Sync,
+{
+    let chains = chains(study).unwrap_or_default();
+    crate::pool::build(options.threads)?.install(|| {
+        chains.par_iter().with_max_len(1).for_each(|chain| {
+            let mut previous: Option<[f64; 10]> = None;
+            for &key in chain {
+                if options.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                    return;
+                }
+                if let Some(state) = finished.get(&key) {
+                    previous = *state;
+                    continue;
+                }
+                let case = &study.cases[key.case];
+                let start = previous.map_or(InitialState::StaticEquilibrium, InitialState::Given);
+                let outcome = if options.keep_records {
+                    Outcome::of_simulation(
+                        key,
+                        simulate_from(&case.pair, &case.solver, start),
+                        true,
+                    )
+                } else {
+                    Outcome::of_summary(key, simulate_summary_from(&case.pair, &case.solver, start))
+                };
+                previous = outcome.final_state().copied();
+                done(outcome);
+            }
+        })
+    });
+    Ok(())
+}

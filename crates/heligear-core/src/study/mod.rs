@@ -1,0 +1,185 @@
+//! Studies: a config validated into its cases, and the runs that turn cases
+//! into typed outcomes.
+//!
+//! - [`config`]: TOML configs, overrides and validation into a [`Study`];
+//! - [`sweep`]: every case of a study in parallel, batched, each finished
+//!   case handed over as an [`Outcome`];
+//! - [`continuation`]: chains of cases along one swept parameter, each
+//!   starting from its neighbour's final state;
+//! - [`report`]: the parameter report of a case (`heligear params`).
+
+pub mod config;
+pub mod continuation;
+pub mod outcome;
+pub mod report;
+pub mod sweep;
+
+use crate::params::GearPair;
+use crate::solve::SolverSettings;
+use config::GeometryReport;
+use serde::ser::SerializeTuple;
+use serde::Serialize;
+
+pub use outcome::{Outcome, RunKey, Status};
+
+/// Output settings of a study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OutputSettings {
+    /// Output folder, when the config names one.
+    pub directory: Option<String>,
+    /// Mesh periods of time series written per case (the last ones recorded).
+    pub timeseries_mesh_periods: usize,
+    /// Highest mesh order of the spectrum written per case.
+    pub spectrum_max_order: usize,
+}
+
+/// Which way a continuation sweep runs along its parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Direction {
+    /// Parameter increasing.
+    Up,
+    /// Parameter decreasing.
+    Down,
+    /// Increasing, then back down.
+    UpDown,
+}
+
+impl Direction {
+    /// `up`, `down` or `up-down`, as configs write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Direction::Up => "up",
+            Direction::Down => "down",
+            Direction::UpDown => "up-down",
+        }
+    }
+
+    /// Parses a config's spelling.
+    pub fn from_name(name: &str) -> Option<Direction> {
+        [Direction::Up, Direction::Down, Direction::UpDown]
+            .into_iter()
+            .find(|d| d.name() == name)
+    }
+
+    /// Whether the sweep runs upward.
+    pub fn goes_up(self) -> bool {
+        self != Direction::Down
+    }
+
+    /// Whether the sweep runs downward.
+    pub fn goes_down(self) -> bool {
+        self != Direction::Up
+    }
+}
+
+impl Serialize for Direction {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+/// Continuation along one swept parameter (each case starts from the final
+/// state of its neighbour).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Continuation {
+    /// The swept path continued along.
+    pub parameter: String,
+    /// Which way the sweep runs.
+    pub direction: Direction,
+}
+
+/// One swept value of a case: the path, the value as the config writes it,
+/// and the number it is when it is one.
+///
+/// Serialised as the pair `[path, text]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweptValue {
+    /// The swept dotted path.
+    pub path: String,
+    /// The value as written in TOML (`3000`, `0.5`, `"text"`).
+    pub text: String,
+    /// The value as a number, for integers and floats.
+    pub number: Option<f64>,
+}
+
+impl SweptValue {
+    /// The swept value `v` of `path`.
+    pub fn new(path: &str, v: &toml::Value) -> Self {
+        SweptValue {
+            path: path.to_string(),
+            text: config::value_text(v),
+            number: match v {
+                toml::Value::Integer(i) => Some(*i as f64),
+                toml::Value::Float(f) => Some(*f),
+                _ => None,
+            },
+        }
+    }
+
+    /// The value as summaries and labels show it: strings without their quotes.
+    pub fn label(&self) -> &str {
+        self.text.trim_matches('"')
+    }
+}
+
+impl Serialize for SweptValue {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut t = s.serialize_tuple(2)?;
+        t.serialize_element(&self.path)?;
+        t.serialize_element(&self.text)?;
+        t.end()
+    }
+}
+
+/// One case of a study: what is integrated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Case {
+    /// Position in the sweep (0-based).
+    pub index: usize,
+    /// Name (`case-003`), used for folders and the summary.
+    pub name: String,
+    /// The swept values of this case, in sweep order.
+    pub values: Vec<SweptValue>,
+    /// Resolved parameters.
+    pub pair: GearPair,
+    /// Solver settings (the step count already chosen when it was `auto`).
+    pub solver: SolverSettings,
+}
+
+impl Case {
+    /// The swept value of `path`, when the case has one.
+    pub fn value(&self, path: &str) -> Option<&SweptValue> {
+        self.values.iter().find(|v| v.path == path)
+    }
+}
+
+/// What validation found out about a case, for the record: how the step
+/// count was chosen, the geometry and standards' values, where each model
+/// quantity came from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseReport {
+    /// What the step guard chose or checked.
+    pub step_note: String,
+    /// Geometry, ISO 6336-1 stiffness and ISO 1328-1 tolerance, when the
+    /// config gives the geometric form.
+    pub geometry: Option<GeometryReport>,
+    /// Where each model quantity came from (`given` or the derivation).
+    pub provenance: Vec<(String, String)>,
+}
+
+/// A validated study: the cases of the sweep (one case without a sweep).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Study {
+    /// File or source name.
+    pub source_name: String,
+    /// Swept paths, in config order.
+    pub sweep_paths: Vec<String>,
+    /// Cases, in sweep order (first path varying slowest).
+    pub cases: Vec<Case>,
+    /// The report of each case, in the order of `cases`.
+    pub reports: Vec<CaseReport>,
+    /// Output settings.
+    pub output: OutputSettings,
+    /// Continuation, when the config asks for it.
+    pub continuation: Option<Continuation>,
+}

@@ -1,0 +1,165 @@
+//! Running the cases of a study in parallel.
+//!
+//! [`run`] is what the fronts call: every run of a study (its cases, or the
+//! chains of a continuation) on a pool of its own, each finished run handed
+//! to a callback as a typed [`Outcome`]. [`for_each_case`] and
+//! [`for_each_case_summary`] are the same for a plain list of cases, with
+//! the raw simulation or summary of each.
+
+use super::continuation;
+use super::outcome::{Outcome, RunKey};
+use super::{Case, Study};
+use crate::error::SimulationError;
+use crate::measures::{summarize_batch, Summary};
+use crate::solve::{plan_batches, simulate_batch, BatchCase, IncompatibleBatch, Simulation, LANES};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// How a study runs.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOptions<'a> {
+    /// Worker threads (rayon's default, one per core, when `None`).
+    pub threads: Option<usize>,
+    /// When set and it becomes true, runs not yet started are skipped (runs
+    /// in flight finish and are reported).
+    pub stop: Option<&'a AtomicBool>,
+    /// Keep each run's whole record in its outcome. Without it a run keeps
+    /// only its online measures (the summary path: memory independent of
+    /// the record's length), with the same metrics to the bit.
+    pub keep_records: bool,
+}
+
+/// Runs already finished (by an interrupted run that is resumed), with the
+/// state each ended in (`None` after a failed run), so that a continuation
+/// chain goes on from the last of them exactly as it would have.
+pub type Finished = BTreeMap<RunKey, Option<[f64; 10]>>;
+
+/// Runs every run of `study` not in `finished`, calling `done` from the
+/// worker as each finishes.
+///
+/// A plain sweep is integrated [`LANES`] compatible cases at a time in the
+/// batched kernel (each lane bit-identical to the case run alone); `done`
+/// is called for the cases of a batch in case order when the batch
+/// finishes. A continuation runs its chains in parallel, each in order on
+/// one thread. Results do not depend on the thread count.
+pub fn run<F>(
+    study: &Study,
+    finished: &Finished,
+    options: &RunOptions<'_>,
+    done: F,
+) -> Result<(), rayon::ThreadPoolBuildError>
+where
+    F: Fn(Outcome) + Sync,
+{
+    if study.continuation.is_some() {
+        return continuation::run_chains(study, finished, options, done);
+    }
+    let todo: Vec<&Case> = study
+        .cases
+        .iter()
+        .filter(|c| {
+            !finished.contains_key(&RunKey {
+                branch: None,
+                case: c.index,
+            })
+        })
+        .collect();
+    let key = |c: &Case| RunKey {
+        branch: None,
+        case: c.index,
+    };
+    if options.keep_records {
+        run_batches(
+            &todo,
+            options.threads,
+            options.stop,
+            simulate_batch,
+            |c, r| done(Outcome::of_simulation(key(c), r, true)),
+        )
+    } else {
+        run_batches(
+            &todo,
+            options.threads,
+            options.stop,
+            summarize_batch,
+            |c, r| done(Outcome::of_summary(key(c), r)),
+        )
+    }
+}
+
+/// Runs every case on a pool of `threads` threads (rayon's default when
+/// `None`), calling `done` from the worker as each case finishes. Each case
+/// runs on one thread from start to end, so its result does not depend on
+/// the thread count.
+///
+/// Cases that share the step grid and record are integrated
+/// [`LANES`] at a time in the batched kernel, whose lanes are
+/// bit-identical to [`simulate`](crate::solve::simulate); `done` is called
+/// for the cases of a batch in case order when the batch finishes.
+///
+/// When `stop` is given and becomes true, cases not yet started are skipped
+/// (cases in flight finish and are reported).
+pub fn for_each_case<F>(
+    cases: &[Case],
+    threads: Option<usize>,
+    stop: Option<&AtomicBool>,
+    done: F,
+) -> Result<(), rayon::ThreadPoolBuildError>
+where
+    F: Fn(&Case, Result<Simulation, SimulationError>) + Sync,
+{
+    let cases: Vec<&Case> = cases.iter().collect();
+    run_batches(&cases, threads, stop, simulate_batch, done)
+}
+
+/// [`for_each_case`] keeping only the [`Summary`] of each case: memory per
+/// case in flight is one period of the folded record per channel and the
+/// Poincaré section, whatever the number of steps, and nothing is kept once
+/// `done` returns. The metrics of each summary equal those of the full
+/// simulation bit for bit.
+pub fn for_each_case_summary<F>(
+    cases: &[Case],
+    threads: Option<usize>,
+    stop: Option<&AtomicBool>,
+    done: F,
+) -> Result<(), rayon::ThreadPoolBuildError>
+where
+    F: Fn(&Case, Result<Summary, SimulationError>) + Sync,
+{
+    let cases: Vec<&Case> = cases.iter().collect();
+    run_batches(&cases, threads, stop, summarize_batch, done)
+}
+
+fn run_batches<T, B, F>(
+    cases: &[&Case],
+    threads: Option<usize>,
+    stop: Option<&AtomicBool>,
+    run: B,
+    done: F,
+) -> Result<(), rayon::ThreadPoolBuildError>
+where
+    T: Send,
+    B: Fn(&[BatchCase<'_>]) -> Result<Vec<Result<T, SimulationError>>, IncompatibleBatch> + Sync,
+    F: Fn(&Case, Result<T, SimulationError>) + Sync,
+{
+    let pool = crate::pool::build(threads)?;
+    let lanes: Vec<BatchCase<'_>> = cases
+        .iter()
+        .map(|c| BatchCase::new(&c.pair, &c.solver))
+        .collect();
+    let batches = plan_batches(&lanes, LANES);
+    pool.install(|| {
+        batches.par_iter().with_max_len(1).for_each(|batch| {
+            if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                return;
+            }
+            let chunk: Vec<BatchCase<'_>> = batch.iter().map(|&i| lanes[i]).collect();
+            let results = run(&chunk).expect("batches are planned from compatible cases");
+            for (&i, result) in batch.iter().zip(results) {
+                done(cases[i], result);
+            }
+        })
+    });
+    Ok(())
+}
