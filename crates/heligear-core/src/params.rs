@@ -10,8 +10,8 @@ use std::f64::consts::PI;
 
 /// How a body is held in one direction (transverse or axial).
 ///
-/// The support's formula is its force on the body; the force law
-/// ([`crate::model::force`]) reads it through [`stiffness`](Self::stiffness),
+/// The support's formula is its force on the body; the force law (the
+/// model's `force` module) reads it through [`stiffness`](Self::stiffness),
 /// [`damping`](Self::damping) and [`is_rigid`](Self::is_rigid). A bearing
 /// model (a nonlinear or load-dependent stiffness) is a new variant here.
 ///

@@ -3,7 +3,7 @@
 //! A sink takes each typed [`Outcome`] as it finishes (from the worker
 //! threads, in completion order), keeps what an interruption must not lose,
 //! and makes its files final when the study has run. The run itself
-//! ([`crate::run`]) knows no file format; a new format is one file here and
+//! (the `run` module) knows no file format; a new format is one file here and
 //! one arm of [`Format`].
 
 mod csv;

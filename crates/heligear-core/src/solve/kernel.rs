@@ -107,7 +107,7 @@ pub(crate) struct StageMesh<const L: usize> {
 ///
 /// Public for benchmarks and for embedding; sweeps use it through
 /// [`simulate_batch`](crate::solve::simulate_batch) and
-/// [`summarize_batch`](crate::measures::summarize_batch).
+/// `summarize_batch` of the `measures` layer.
 ///
 /// ```
 /// use heligear_core::solve::{Kernel, LaneState};

@@ -7,7 +7,7 @@
 //! start of each period of the excitation, and yields one output per lane.
 //! [`FullRecorder`](super::record::FullRecorder) keeps every sample
 //! ([`Simulation`](super::Simulation)); the summary path's recorder keeps
-//! online measures only (in [`crate::measures`]).
+//! online measures only (in the `measures` layer).
 
 #![allow(clippy::needless_range_loop)]
 

@@ -8,7 +8,7 @@
 //!   bit-identical to the one-case path (the one-case path is the kernel
 //!   with one lane);
 //! - the summary path, which keeps no samples, lives with the measures it
-//!   computes ([`crate::measures`]).
+//!   computes (the `measures` layer).
 //!
 //! ```
 //! use heligear_core::solve::{simulate, simulate_batch, BatchCase};
@@ -85,7 +85,7 @@ pub enum InitialState {
 
 /// A finished simulation: the recorded steady state.
 ///
-/// Its measures (amplitudes, spectra) are in [`crate::measures`].
+/// Its measures (amplitudes, spectra) are in the `measures` layer.
 #[derive(Debug, Clone, Serialize)]
 pub struct Simulation {
     /// Mesh frequency, Hz.

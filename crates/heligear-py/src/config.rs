@@ -1,0 +1,234 @@
+//! `heligear.Config`: a config's TOML table with its overrides.
+
+use crate::convert::{from_toml, mapping_to_table, table_to_dict, to_toml};
+use crate::errors::{config_error, py_str_repr, short_repr, type_name};
+use heligear_core::{Config as CoreConfig, ConfigError as CoreConfigError};
+use pyo3::exceptions::PyKeyError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyMapping, PyString};
+use toml::Value;
+
+/// A heligear config: the TOML table of a file, text or dict, with any
+/// overrides applied, and the source name used in every message.
+///
+/// Build one with `heligear.load_config(path)`, `Config.from_toml(text)` or
+/// `Config.from_dict(d)`. Keys carry their units (`speed_rpm`,
+/// `face_width_mm`, ...); MODEL.md and configs/baseline.toml document them.
+/// Validation happens when the config is used (`validate`, `simulate`,
+/// `sweep`, `params`), exactly as the CLI validates after its `--set`
+/// overrides. Configs compare equal when their tables are equal, and pickle
+/// as their TOML text and source name.
+#[pyclass(module = "heligear", name = "Config")]
+pub(crate) struct PyConfig {
+    pub(crate) inner: CoreConfig,
+}
+
+impl PyConfig {
+    pub(crate) fn single_case(&self) -> CoreConfig {
+        without_sweep(&self.inner)
+    }
+}
+
+/// The config the CLI's `simulate` and `params` run: no `[sweep]`, no `[continuation]`.
+pub(crate) fn without_sweep(config: &CoreConfig) -> CoreConfig {
+    let mut t = config.table().clone();
+    t.remove("sweep");
+    t.remove("continuation");
+    CoreConfig::from_table(t, config.source_name())
+}
+
+pub(crate) fn split_path(path: &str) -> Option<Vec<&str>> {
+    let parts: Vec<&str> = path.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        None
+    } else {
+        Some(parts)
+    }
+}
+
+#[pymethods]
+impl PyConfig {
+    /// Parses TOML text. `source_name` stands for the file name in messages.
+    ///
+    /// Raises ConfigError for invalid TOML or empty text.
+    #[staticmethod]
+    #[pyo3(signature = (text, source_name = "<string>"))]
+    fn from_toml(py: Python<'_>, text: &str, source_name: &str) -> PyResult<Self> {
+        CoreConfig::from_toml_str(text, source_name)
+            .map(|inner| PyConfig { inner })
+            .map_err(|e| config_error(py, &e))
+    }
+
+    /// Builds a config from a dict shaped like the TOML file (nested dicts for
+    /// tables). Values may be bool, int, float, str, lists, dicts, numpy
+    /// arrays and numpy scalars. `source_name` stands for the file name in
+    /// messages.
+    ///
+    /// Raises ConfigError for any other type, None, integers beyond 64 bits,
+    /// non-string keys or an empty dict. Ranges and unknown keys are checked
+    /// when the config is used, with the CLI's messages.
+    #[staticmethod]
+    #[pyo3(signature = (d, source_name = "<dict>"))]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>, source_name: &str) -> PyResult<Self> {
+        let Ok(m) = d.cast::<PyMapping>() else {
+            let e = CoreConfigError::Parse {
+                source_name: source_name.to_string(),
+                message: format!(
+                    "expected a dict of the config's tables, got `{}` {}",
+                    type_name(d),
+                    short_repr(d)
+                ),
+            };
+            return Err(config_error(py, &e));
+        };
+        let table = mapping_to_table(m, "", source_name, 0).map_err(|e| config_error(py, &e))?;
+        if table.is_empty() {
+            // The same refusal as an empty file.
+            let e = CoreConfig::from_toml_str("", source_name).err();
+            if let Some(e) = e {
+                return Err(config_error(py, &e));
+            }
+        }
+        Ok(PyConfig {
+            inner: CoreConfig::from_table(table, source_name),
+        })
+    }
+
+    /// Where the config came from (a path, `<string>`, `<dict>` or the name given).
+    #[getter]
+    fn source_name(&self) -> String {
+        self.inner.source_name().to_string()
+    }
+
+    /// Sets the value at a dotted path, creating tables on the way:
+    /// `config.set("operating.speed_rpm", 3000)`.
+    ///
+    /// A str value is read exactly as the CLI reads the text after `=` in
+    /// `--set PATH=VALUE`: as a TOML value when it is one (`"3000"`,
+    /// `"[1, 2]"`, `"true"`), else as plain text (`"auto"`). Other values
+    /// are converted as in `from_dict`. Raises ConfigError with the CLI's
+    /// message for a malformed path; the value itself is validated when the
+    /// config is used.
+    fn set(&mut self, py: Python<'_>, path: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let result = if let Ok(text) = value.cast::<PyString>() {
+            self.inner.set(path, text.to_str()?)
+        } else {
+            let v = to_toml(value, path, self.inner.source_name(), 0)
+                .map_err(|e| config_error(py, &e))?;
+            self.inner.set_value(path, v)
+        };
+        result.map_err(|e| config_error(py, &e))
+    }
+
+    /// The value at a dotted path, as a Python value (tables as dicts).
+    ///
+    /// Raises KeyError when the path is not in the config.
+    fn get<'py>(&self, py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyAny>> {
+        let missing = || PyKeyError::new_err(path.to_string());
+        let parts = split_path(path).ok_or_else(missing)?;
+        let mut v = self.inner.table().get(parts[0]).ok_or_else(missing)?;
+        for p in &parts[1..] {
+            v = v.as_table().and_then(|t| t.get(*p)).ok_or_else(missing)?;
+        }
+        from_toml(py, v)
+    }
+
+    /// Removes the value at a dotted path (for example to give
+    /// `mesh.damping_n_s_per_m` in place of `mesh.damping_ratio`).
+    ///
+    /// Raises KeyError when the path is not in the config.
+    fn remove(&mut self, path: &str) -> PyResult<()> {
+        let missing = || PyKeyError::new_err(path.to_string());
+        let parts = split_path(path).ok_or_else(missing)?;
+        let mut table = self.inner.table().clone();
+        let mut t = &mut table;
+        for p in &parts[..parts.len() - 1] {
+            t = t
+                .get_mut(*p)
+                .and_then(Value::as_table_mut)
+                .ok_or_else(missing)?;
+        }
+        t.remove(parts[parts.len() - 1]).ok_or_else(missing)?;
+        self.inner = CoreConfig::from_table(table, self.inner.source_name());
+        Ok(())
+    }
+
+    /// Validates every case of the config (its `[sweep]` expanded) as the
+    /// CLI's `sweep` would, and returns the number of cases.
+    ///
+    /// Raises ConfigError with the CLI's message.
+    fn validate(&self, py: Python<'_>) -> PyResult<usize> {
+        let config = self.inner.clone();
+        py.detach(move || config.study().map(|s| s.cases.len()))
+            .map_err(|e| config_error(py, &e))
+    }
+
+    /// The config as TOML text.
+    fn to_toml(&self) -> String {
+        self.inner.to_toml_string()
+    }
+
+    /// The config as nested dicts (a copy: changing it leaves the config as it is).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        table_to_dict(py, self.inner.table())
+    }
+
+    /// An independent copy.
+    fn copy(&self) -> Self {
+        PyConfig {
+            inner: self.inner.clone(),
+        }
+    }
+
+    fn __copy__(&self) -> Self {
+        self.copy()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.copy()
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Config(source_name={})",
+            py_str_repr(self.inner.source_name())
+        )
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        let restore = py
+            .import("heligear._heligear")?
+            .getattr("_config_from_state")?;
+        Ok((
+            restore,
+            (
+                self.inner.to_toml_string(),
+                self.inner.source_name().to_string(),
+            ),
+        ))
+    }
+}
+
+/// Unpickles a Config (its TOML text and source name).
+#[pyfunction]
+pub(crate) fn _config_from_state(
+    py: Python<'_>,
+    text: &str,
+    source_name: &str,
+) -> PyResult<PyConfig> {
+    PyConfig::from_toml(py, text, source_name)
+}
+
+/// Reads a config file (TOML). Messages name the path as given, like the CLI's.
+///
+/// Raises ConfigError when the file cannot be read, is not UTF-8 or not TOML.
+#[pyfunction]
+pub(crate) fn load_config(py: Python<'_>, path: std::path::PathBuf) -> PyResult<PyConfig> {
+    CoreConfig::from_path(&path)
+        .map(|inner| PyConfig { inner })
+        .map_err(|e| config_error(py, &e))
+}

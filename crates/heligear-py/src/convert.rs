@@ -1,0 +1,200 @@
+//! Python values to TOML values and back, with every refusal a config
+//! error that names the key.
+
+use crate::errors::{invalid, short_repr, type_name};
+use heligear_core::ConfigError as CoreConfigError;
+use numpy::PyUntypedArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyMapping, PyString, PyTuple};
+use toml::{Table, Value};
+
+/// Deepest nesting of lists and dicts `Config.from_dict` accepts (a
+/// self-containing list would otherwise recurse without end).
+pub(crate) const MAX_DEPTH: usize = 64;
+
+/// Converts a Python value into a TOML value; `key` (dotted, with `[i]` for
+/// list items) and `source` name the value in messages.
+pub(crate) fn to_toml(
+    obj: &Bound<'_, PyAny>,
+    key: &str,
+    source: &str,
+    depth: usize,
+) -> Result<Value, CoreConfigError> {
+    if depth > MAX_DEPTH {
+        return Err(invalid(
+            source,
+            key,
+            String::new(),
+            format!("nested too deeply (more than {MAX_DEPTH} levels)"),
+        ));
+    }
+    if let Ok(b) = obj.cast::<PyBool>() {
+        return Ok(Value::Boolean(b.is_true()));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        return obj.extract::<i64>().map(Value::Integer).map_err(|_| {
+            invalid(
+                source,
+                key,
+                short_repr(obj),
+                "expected an integer that fits in 64 bits (TOML integers)".into(),
+            )
+        });
+    }
+    if let Ok(f) = obj.cast::<PyFloat>() {
+        return Ok(Value::Float(f.value()));
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        return s
+            .to_str()
+            .map(|s| Value::String(s.to_string()))
+            .map_err(|_| {
+                invalid(
+                    source,
+                    key,
+                    short_repr(obj),
+                    "expected text that is valid Unicode".into(),
+                )
+            });
+    }
+    if obj.is_none() {
+        return Err(invalid(
+            source,
+            key,
+            "None".into(),
+            "expected a value (TOML has no null; leave the key out instead)".into(),
+        ));
+    }
+    if let Ok(m) = obj.cast::<PyMapping>() {
+        return mapping_to_table(m, key, source, depth).map(Value::Table);
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let mut items = Vec::new();
+        for (i, item) in obj
+            .try_iter()
+            .map_err(|_| unsupported(obj, key, source))?
+            .enumerate()
+        {
+            let item = item.map_err(|_| unsupported(obj, key, source))?;
+            items.push(to_toml(&item, &format!("{key}[{i}]"), source, depth + 1)?);
+        }
+        return Ok(Value::Array(items));
+    }
+    // numpy arrays and scalars (np.int64, np.float32, np.bool_ ...): their
+    // Python equivalents via `tolist()` / `item()`.
+    if obj.cast::<PyUntypedArray>().is_ok() {
+        let list = obj
+            .call_method0("tolist")
+            .map_err(|_| unsupported(obj, key, source))?;
+        return to_toml(&list, key, source, depth + 1);
+    }
+    if obj.hasattr("dtype").unwrap_or(false) && obj.hasattr("item").unwrap_or(false) {
+        let item = obj
+            .call_method0("item")
+            .map_err(|_| unsupported(obj, key, source))?;
+        if !item.is(obj) {
+            return to_toml(&item, key, source, depth + 1);
+        }
+    }
+    Err(unsupported(obj, key, source))
+}
+
+pub(crate) fn unsupported(obj: &Bound<'_, PyAny>, key: &str, source: &str) -> CoreConfigError {
+    invalid(
+        source,
+        key,
+        short_repr(obj),
+        format!(
+            "unsupported Python type `{}` (expected bool, int, float, str, a list or a dict)",
+            type_name(obj)
+        ),
+    )
+}
+
+pub(crate) fn mapping_to_table(
+    m: &Bound<'_, PyMapping>,
+    key: &str,
+    source: &str,
+    depth: usize,
+) -> Result<Table, CoreConfigError> {
+    let items = m.items().map_err(|e| {
+        invalid(
+            source,
+            key,
+            String::new(),
+            format!("cannot read the mapping: {e}"),
+        )
+    })?;
+    let mut table = Table::new();
+    for item in items.iter() {
+        let (k, v): (Bound<'_, PyAny>, Bound<'_, PyAny>) = item.extract().map_err(|e| {
+            invalid(
+                source,
+                key,
+                String::new(),
+                format!("cannot read the mapping: {e}"),
+            )
+        })?;
+        let Ok(name) = k
+            .cast::<PyString>()
+            .map_err(|_| ())
+            .and_then(|s| s.to_str().map(str::to_string).map_err(|_| ()))
+        else {
+            return Err(invalid(
+                source,
+                key,
+                short_repr(&k),
+                format!("table keys must be strings, not `{}`", type_name(&k)),
+            ));
+        };
+        let child = if key.is_empty() {
+            name.clone()
+        } else {
+            format!("{key}.{name}")
+        };
+        let value = to_toml(&v, &child, source, depth + 1)?;
+        table.insert(name, value);
+    }
+    Ok(table)
+}
+
+pub(crate) fn from_toml<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::String(s) => PyString::new(py, s).into_any(),
+        Value::Integer(i) => i.into_pyobject(py)?.into_any(),
+        Value::Float(f) => PyFloat::new(py, *f).into_any(),
+        Value::Boolean(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Datetime(d) => PyString::new(py, &d.to_string()).into_any(),
+        Value::Array(a) => {
+            let list = PyList::empty(py);
+            for item in a {
+                list.append(from_toml(py, item)?)?;
+            }
+            list.into_any()
+        }
+        Value::Table(t) => table_to_dict(py, t)?.into_any(),
+    })
+}
+
+pub(crate) fn table_to_dict<'py>(py: Python<'py>, t: &Table) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in t {
+        d.set_item(k, from_toml(py, v)?)?;
+    }
+    Ok(d)
+}
+
+/// The value text of a number as the summary writes it, as f64.
+pub(crate) fn number(text: &str) -> Option<f64> {
+    let doc: Table = format!("v = {text}").parse().ok()?;
+    match doc.get("v")? {
+        Value::Integer(i) => Some(*i as f64),
+        Value::Float(f) => Some(*f),
+        _ => None,
+    }
+}
+
+/// A swept value as the summary row writes it (strings without their quotes).
+pub(crate) fn summary_text(text: &str) -> String {
+    text.trim_matches('"').to_string()
+}

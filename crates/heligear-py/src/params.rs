@@ -1,0 +1,48 @@
+//! The parameters and natural modes of a config's base case.
+
+use crate::config::PyConfig;
+use crate::errors::{config_error, HeligearError};
+use heligear_core::study::report::{parameter_report, ParameterReport};
+use pyo3::prelude::*;
+
+/// The report of the base case, as the CLI's `params`: the whole config
+/// (sweep included) validates first, then the base case is resolved alone.
+pub(crate) fn base_report(py: Python<'_>, config: &PyConfig) -> PyResult<ParameterReport> {
+    let whole = config.inner.clone();
+    let single = config.single_case();
+    let study = py
+        .detach(move || whole.study().and_then(|_| single.study()))
+        .map_err(|e| config_error(py, &e))?;
+    Ok(parameter_report(&study.cases[0], &study.reports[0]))
+}
+
+/// The parameters of the config's base case, as `heligear params --json`
+/// prints them: `resolved` (SI: kg, kg m^2, m, N/m, N s/m, rad, N m, rpm),
+/// `derived` (units in the key names), `nondimensional`,
+/// `modes`, `solver`, `step_note`.
+///
+/// Raises ConfigError with the CLI's message.
+#[pyfunction]
+pub(crate) fn params<'py>(
+    py: Python<'py>,
+    config: PyRef<'_, PyConfig>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let report = base_report(py, &config)?;
+    pythonize::pythonize(py, &report).map_err(|e| HeligearError::new_err(e.to_string()))
+}
+
+/// Natural modes of the linearised model of the base case (mean mesh
+/// stiffness, teeth in contact, no damping), lowest first: `frequency_hz`,
+/// mass-normalised `shape` in `[y_p, y_g, z_p, z_g, x]` (m/sqrt(kg)), energy
+/// shares, `dominant` direction and the pinion `resonance_speeds_rpm` at which
+/// mesh orders 1-3 meet the mode.
+///
+/// Raises ConfigError with the CLI's message.
+#[pyfunction]
+pub(crate) fn modes<'py>(
+    py: Python<'py>,
+    config: PyRef<'_, PyConfig>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let report = base_report(py, &config)?;
+    pythonize::pythonize(py, &report.modes).map_err(|e| HeligearError::new_err(e.to_string()))
+}

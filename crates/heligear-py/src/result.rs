@@ -1,0 +1,480 @@
+//! `heligear.Result`: one simulated case as read-only numpy arrays.
+
+use crate::config::PyConfig;
+use crate::convert::summary_text;
+use crate::errors::{integration_error, py_str_repr, HeligearError};
+use crate::pickle::{check_format, frozen, state_array, state_arrays, state_item, STATE_FORMAT};
+use crate::run::{run_study, Finished};
+use heligear_core::layout::SummarySchema;
+use heligear_core::{Case, Channel, Metrics};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// A numpy float64 vector held by a Python object.
+pub(crate) type Array1 = Py<PyArray1<f64>>;
+
+/// Names of the non-acceleration series of a result, in storage order.
+pub(crate) const SERIES: [&str; 6] = [
+    "time",
+    "mesh_force",
+    "mesh_deflection",
+    "transmission_error",
+    "pinion_angular_acceleration",
+    "gear_angular_acceleration",
+];
+
+pub(crate) fn channel_index(channel: &str) -> PyResult<usize> {
+    Channel::ALL
+        .iter()
+        .position(|c| c.name() == channel)
+        .ok_or_else(|| {
+            let names: Vec<&str> = Channel::ALL.iter().map(|c| c.name()).collect();
+            PyValueError::new_err(format!(
+                "unknown channel {}: expected one of {}",
+                py_str_repr(channel),
+                names.join(", ")
+            ))
+        })
+}
+
+/// The outcome of one simulated case: the recorded steady state as
+/// read-only numpy float64 arrays, its summary and its parameters.
+///
+/// Arrays are shared, not copied, on every access; take `numpy.array(x)` for
+/// a writable copy. Results pickle with all their arrays.
+#[pyclass(module = "heligear", name = "Result", frozen)]
+pub(crate) struct PyResult_ {
+    pub(crate) case: String,
+    pub(crate) values: Vec<(String, String)>,
+    pub(crate) header: Vec<String>,
+    pub(crate) row: String,
+    pub(crate) metrics: Vec<f64>,
+    pub(crate) mesh_frequency_hz: f64,
+    pub(crate) steps_per_mesh_period: usize,
+    pub(crate) recorded_mesh_periods: usize,
+    pub(crate) separation_fraction: f64,
+    pub(crate) backside_fraction: f64,
+    pub(crate) series: Vec<Py<PyArray1<f64>>>,
+    pub(crate) acceleration: Vec<Py<PyArray1<f64>>>,
+    pub(crate) poincare: Py<PyArray2<f64>>,
+    pub(crate) final_state: Py<PyArray1<f64>>,
+    pub(crate) spectrum_frequency: Py<PyArray1<f64>>,
+    pub(crate) spectrum_amplitude: Vec<Py<PyArray1<f64>>>,
+    pub(crate) amplitudes: Vec<[f64; 6]>,
+    pub(crate) parameters: Py<PyAny>,
+}
+
+impl PyResult_ {
+    pub(crate) fn build(
+        py: Python<'_>,
+        case: &Case,
+        header: &[String],
+        row: String,
+        metrics: Vec<f64>,
+        f: Finished,
+    ) -> PyResult<Self> {
+        let Finished {
+            sim,
+            spectra,
+            amplitudes,
+            report,
+        } = f;
+        let arr = |v: Vec<f64>| -> PyResult<Py<PyArray1<f64>>> {
+            Ok(frozen(PyArray1::from_vec(py, v))?.unbind())
+        };
+        let n_poincare = sim.poincare.len();
+        let flat: Vec<f64> = sim.poincare.iter().flatten().copied().collect();
+        let poincare = frozen(PyArray1::from_vec(py, flat).reshape([n_poincare, 10])?)?.unbind();
+        let mut spectrum_frequency = None;
+        let mut spectrum_amplitude = Vec::with_capacity(spectra.len());
+        for s in spectra {
+            if spectrum_frequency.is_none() {
+                spectrum_frequency = Some(arr(s.frequency_hz)?);
+            }
+            spectrum_amplitude.push(arr(s.amplitude)?);
+        }
+        let parameters = pythonize::pythonize(py, &report)
+            .map_err(|e| HeligearError::new_err(e.to_string()))?
+            .unbind();
+        let [a0, a1, a2, a3, a4] = sim.acceleration;
+        Ok(PyResult_ {
+            case: case.name.clone(),
+            values: case
+                .values
+                .iter()
+                .map(|v| (v.path.clone(), v.text.clone()))
+                .collect(),
+            header: header.to_vec(),
+            row,
+            metrics,
+            mesh_frequency_hz: sim.mesh_frequency_hz,
+            steps_per_mesh_period: sim.steps_per_mesh_period,
+            recorded_mesh_periods: sim.recorded_mesh_periods,
+            separation_fraction: sim.separation_fraction,
+            backside_fraction: sim.backside_fraction,
+            series: vec![
+                arr(sim.time)?,
+                arr(sim.mesh_force)?,
+                arr(sim.mesh_deflection)?,
+                arr(sim.transmission_error)?,
+                arr(sim.pinion_angular_acceleration)?,
+                arr(sim.gear_angular_acceleration)?,
+            ],
+            acceleration: vec![arr(a0)?, arr(a1)?, arr(a2)?, arr(a3)?, arr(a4)?],
+            poincare,
+            final_state: arr(sim.final_state.to_vec())?,
+            spectrum_frequency: spectrum_frequency
+                .ok_or_else(|| HeligearError::new_err("no spectrum"))?,
+            spectrum_amplitude,
+            amplitudes,
+            parameters,
+        })
+    }
+
+    pub(crate) fn series_at(&self, py: Python<'_>, i: usize) -> Py<PyArray1<f64>> {
+        self.series[i].clone_ref(py)
+    }
+
+    pub(crate) fn summary_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        summary_dict(
+            py,
+            &self.header,
+            &self.case,
+            "ok",
+            &self.values,
+            Some(&self.metrics),
+        )
+    }
+}
+
+pub(crate) fn summary_dict<'py>(
+    py: Python<'py>,
+    header: &[String],
+    case: &str,
+    status: &str,
+    values: &[(String, String)],
+    metrics: Option<&[f64]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item(&header[0], case)?;
+    d.set_item(&header[1], status)?;
+    for (path, v) in values {
+        d.set_item(path, summary_text(v))?;
+    }
+    let names = &header[2 + values.len()..];
+    for (k, name) in names.iter().enumerate() {
+        d.set_item(name, metrics.map_or(f64::NAN, |m| m[k]))?;
+    }
+    Ok(d)
+}
+
+#[pymethods]
+impl PyResult_ {
+    /// Case name, as in summary.csv (`case-000`).
+    #[getter]
+    fn case(&self) -> String {
+        self.case.clone()
+    }
+
+    /// The swept values of this case (empty for `simulate`), as summary.csv writes them.
+    #[getter]
+    fn values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (p, v) in &self.values {
+            d.set_item(p, summary_text(v))?;
+        }
+        Ok(d)
+    }
+
+    /// Sample times of the record, s (from the start of integration).
+    #[getter]
+    fn time(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.series_at(py, 0)
+    }
+
+    /// Accelerations by channel (`pinion_y`, `gear_y`, `pinion_z`, `gear_z`,
+    /// `torsional`), m/s^2; `torsional` is the dynamic transmission-error
+    /// acceleration `(x - e)''` along the line of action.
+    #[getter]
+    fn acceleration<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (c, a) in Channel::ALL.iter().zip(&self.acceleration) {
+            d.set_item(c.name(), a.clone_ref(py))?;
+        }
+        Ok(d)
+    }
+
+    /// Dynamic normal mesh force `F_n`, N.
+    #[getter]
+    fn mesh_force(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.series_at(py, 1)
+    }
+
+    /// Normal mesh deflection `delta_n`, m.
+    #[getter]
+    fn mesh_deflection(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.series_at(py, 2)
+    }
+
+    /// Dynamic transmission error `x - e` along the transverse line of action, m.
+    #[getter]
+    fn transmission_error(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.series_at(py, 3)
+    }
+
+    /// Pinion angular acceleration, rad/s^2.
+    #[getter]
+    fn pinion_angular_acceleration(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.series_at(py, 4)
+    }
+
+    /// Gear angular acceleration, rad/s^2.
+    #[getter]
+    fn gear_angular_acceleration(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.series_at(py, 5)
+    }
+
+    /// State `[y_p, y_g, z_p, z_g, x, and their velocities]` (m, m/s) at the
+    /// start of each recorded mesh period: a Poincaré section, shape (periods, 10).
+    #[getter]
+    fn poincare(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
+        self.poincare.clone_ref(py)
+    }
+
+    /// State at the end of the run (m, m/s), shape (10,).
+    #[getter]
+    fn final_state(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.final_state.clone_ref(py)
+    }
+
+    /// Share of recorded samples with the teeth apart.
+    #[getter]
+    fn separation_fraction(&self) -> f64 {
+        self.separation_fraction
+    }
+
+    /// Share of recorded samples in back-side contact.
+    #[getter]
+    fn backside_fraction(&self) -> f64 {
+        self.backside_fraction
+    }
+
+    /// Mesh frequency, Hz.
+    #[getter]
+    fn mesh_frequency_hz(&self) -> f64 {
+        self.mesh_frequency_hz
+    }
+
+    /// RK4 steps per mesh period (samples per period of the record).
+    #[getter]
+    fn steps_per_mesh_period(&self) -> usize {
+        self.steps_per_mesh_period
+    }
+
+    /// Recorded mesh periods.
+    #[getter]
+    fn recorded_mesh_periods(&self) -> usize {
+        self.recorded_mesh_periods
+    }
+
+    /// The CLI's summary.csv row as a dict: `case`, `status`, the swept
+    /// values (str), then the metrics (float): per channel `C_rms_g`,
+    /// `C_peak_g`, `C_mesh1_g`..`C_mesh3_g` in g, `separation_fraction`,
+    /// `backside_fraction`.
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.summary_dict(py)
+    }
+
+    /// The CLI's summary.csv line for this case, byte for byte (without the newline).
+    #[getter]
+    fn summary_row(&self) -> String {
+        self.row.trim_end_matches('\n').to_string()
+    }
+
+    /// Single-sided amplitude spectrum of a channel from 0 Hz to Nyquist:
+    /// `(frequency_hz, amplitude_m_s2)`. Mesh order k lies exactly on bin
+    /// `k * recorded_mesh_periods`.
+    fn spectrum(&self, py: Python<'_>, channel: &str) -> PyResult<(Array1, Array1)> {
+        let i = channel_index(channel)?;
+        Ok((
+            self.spectrum_frequency.clone_ref(py),
+            self.spectrum_amplitude[i].clone_ref(py),
+        ))
+    }
+
+    /// Amplitude measures of a channel over the record, m/s^2: `mean`, `rms`
+    /// (of the fluctuating part), `peak` (`max |a - mean|`) and `mesh1`..`mesh3`
+    /// (spectral amplitudes at mesh orders 1-3).
+    fn amplitudes<'py>(&self, py: Python<'py>, channel: &str) -> PyResult<Bound<'py, PyDict>> {
+        let a = self.amplitudes[channel_index(channel)?];
+        let d = PyDict::new(py);
+        for (name, v) in ["mean", "rms", "peak", "mesh1", "mesh2", "mesh3"]
+            .iter()
+            .zip(a)
+        {
+            d.set_item(name, v)?;
+        }
+        Ok(d)
+    }
+
+    /// The parameter report of the case, as `heligear params --json` prints
+    /// it: `resolved` (SI), `derived`, `nondimensional`, `modes`, `solver`,
+    /// `step_note`. A fresh copy on each access.
+    #[getter]
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("copy")?
+            .call_method1("deepcopy", (self.parameters.bind(py),))
+    }
+
+    fn __repr__(&self) -> String {
+        let torsional = Metrics::names()
+            .iter()
+            .position(|n| n == "torsional_rms_g")
+            .map(|i| self.metrics[i]);
+        format!(
+            "Result(case={}, samples={}, torsional_rms_g={})",
+            py_str_repr(&self.case),
+            self.recorded_mesh_periods * self.steps_per_mesh_period,
+            torsional.unwrap_or(f64::NAN)
+        )
+    }
+
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let restore = py
+            .import("heligear._heligear")?
+            .getattr("_result_from_state")?;
+        let d = PyDict::new(py);
+        d.set_item("format", STATE_FORMAT)?;
+        d.set_item("case", &self.case)?;
+        d.set_item("values", self.values.clone())?;
+        d.set_item("header", self.header.clone())?;
+        d.set_item("row", &self.row)?;
+        d.set_item("metrics", self.metrics.clone())?;
+        d.set_item("mesh_frequency_hz", self.mesh_frequency_hz)?;
+        d.set_item("steps_per_mesh_period", self.steps_per_mesh_period)?;
+        d.set_item("recorded_mesh_periods", self.recorded_mesh_periods)?;
+        d.set_item("separation_fraction", self.separation_fraction)?;
+        d.set_item("backside_fraction", self.backside_fraction)?;
+        for (name, a) in SERIES.iter().zip(&self.series) {
+            d.set_item(name, a.clone_ref(py))?;
+        }
+        d.set_item(
+            "acceleration",
+            self.acceleration
+                .iter()
+                .map(|a| a.clone_ref(py))
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item("poincare", self.poincare.clone_ref(py))?;
+        d.set_item("final_state", self.final_state.clone_ref(py))?;
+        d.set_item(
+            "spectrum_frequency_hz",
+            self.spectrum_frequency.clone_ref(py),
+        )?;
+        d.set_item(
+            "spectrum_amplitude",
+            self.spectrum_amplitude
+                .iter()
+                .map(|a| a.clone_ref(py))
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            "amplitudes",
+            self.amplitudes
+                .iter()
+                .map(|a| a.to_vec())
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item("parameters", self.parameters.clone_ref(py))?;
+        Ok((restore, (d,)))
+    }
+}
+
+/// Unpickles a Result.
+#[pyfunction]
+pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> PyResult<PyResult_> {
+    let d = state;
+    check_format(d)?;
+    let series = SERIES
+        .iter()
+        .map(|k| state_array(d, k))
+        .collect::<PyResult<Vec<_>>>()?;
+    let n = series[0].bind(py).shape()[0];
+    let acceleration = state_arrays(d, "acceleration", Channel::ALL.len())?;
+    let header: Vec<String> = state_item(d, "header")?;
+    let values: Vec<(String, String)> = state_item(d, "values")?;
+    let metrics: Vec<f64> = state_item(d, "metrics")?;
+    let amplitudes: Vec<[f64; 6]> = state_item(d, "amplitudes")?;
+    let lengths_ok = series
+        .iter()
+        .chain(&acceleration)
+        .all(|a| a.bind(py).shape()[0] == n)
+        && header.len() == 2 + values.len() + metrics.len()
+        && metrics.len() == Metrics::names().len()
+        && amplitudes.len() == Channel::ALL.len();
+    if !lengths_ok {
+        return Err(PyValueError::new_err(
+            "not a heligear state: inconsistent lengths",
+        ));
+    }
+    let poincare: Bound<'_, PyArray2<f64>> = state_item(d, "poincare")?;
+    Ok(PyResult_ {
+        case: state_item(d, "case")?,
+        values,
+        header,
+        row: state_item(d, "row")?,
+        metrics,
+        mesh_frequency_hz: state_item(d, "mesh_frequency_hz")?,
+        steps_per_mesh_period: state_item(d, "steps_per_mesh_period")?,
+        recorded_mesh_periods: state_item(d, "recorded_mesh_periods")?,
+        separation_fraction: state_item(d, "separation_fraction")?,
+        backside_fraction: state_item(d, "backside_fraction")?,
+        series,
+        acceleration,
+        poincare: frozen(poincare)?.unbind(),
+        final_state: state_array(d, "final_state")?,
+        spectrum_frequency: state_array(d, "spectrum_frequency_hz")?,
+        spectrum_amplitude: state_arrays(d, "spectrum_amplitude", Channel::ALL.len())?,
+        amplitudes,
+        parameters: state_item::<Bound<'_, PyDict>>(d, "parameters")?
+            .into_any()
+            .unbind(),
+    })
+}
+
+/// Simulates the config's base case (its `[sweep]` and `[continuation]`
+/// left out, as the CLI's `simulate` does), from static equilibrium through
+/// the transient to the recorded steady state. The GIL is released while it
+/// runs.
+///
+/// Raises ConfigError for an invalid config and IntegrationError when the
+/// integration diverges, both with the CLI's message.
+#[pyfunction]
+pub(crate) fn simulate(py: Python<'_>, config: PyRef<'_, PyConfig>) -> PyResult<PyResult_> {
+    let single = config.single_case();
+    drop(config);
+    let run = run_study(py, single, Some(1), true)?;
+    let header = SummarySchema::of(&run.study).header();
+    let case = &run.study.cases[0];
+    let Some(outcome) = run.outcomes.into_iter().next() else {
+        return Err(HeligearError::new_err("the config has no case"));
+    };
+    match outcome.result {
+        Ok(Some(f)) => PyResult_::build(
+            py,
+            case,
+            &header,
+            outcome.row,
+            outcome.metrics.unwrap_or_default(),
+            *f,
+        ),
+        Ok(None) => Err(HeligearError::new_err("the simulation was not kept")),
+        Err(e) => Err(integration_error(py, &e, &case.name)),
+    }
+}

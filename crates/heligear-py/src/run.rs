@@ -1,0 +1,181 @@
+//! Running a study with the GIL released: the core's
+//! [`run`](heligear_core::study::sweep::run), the very call the CLI makes,
+//! with Ctrl-C checked while it goes on.
+
+use crate::errors::{config_error, HeligearError};
+use heligear_core::layout::{csv, SummaryRecord, SummarySchema};
+use heligear_core::measures::spectrum::Spectrum;
+use heligear_core::study::outcome::{Outcome, RunKey};
+use heligear_core::study::report::{parameter_report, ParameterReport};
+use heligear_core::study::sweep::{self, RunOptions};
+use heligear_core::{
+    Channel, Config as CoreConfig, ConfigError as CoreConfigError, Simulation, SimulationError,
+    Study,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::Mutex;
+use std::time::Duration;
+
+/// How often a thread waiting for a run attaches to check for Ctrl-C.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// A finished simulation with everything a Result shows, computed on the
+/// worker thread.
+pub(crate) struct Finished {
+    pub(crate) sim: Simulation,
+    pub(crate) spectra: Vec<Spectrum>,
+    pub(crate) amplitudes: Vec<[f64; 6]>,
+    pub(crate) report: ParameterReport,
+}
+
+impl Finished {
+    fn new(study: &Study, case: usize, sim: Simulation) -> Self {
+        let spectra = Channel::ALL.iter().map(|&c| sim.spectrum(c)).collect();
+        let amplitudes = sim
+            .all_amplitudes()
+            .iter()
+            .map(|a| {
+                [
+                    a.mean,
+                    a.rms,
+                    a.peak,
+                    a.mesh_orders[0],
+                    a.mesh_orders[1],
+                    a.mesh_orders[2],
+                ]
+            })
+            .collect();
+        Finished {
+            sim,
+            spectra,
+            amplitudes,
+            report: parameter_report(&study.cases[case], &study.reports[case]),
+        }
+    }
+}
+
+/// One case's outcome: the summary row (with its newline), its metrics and
+/// either the finished simulation (when kept) or the error.
+pub(crate) struct CaseOutcome {
+    pub(crate) row: String,
+    pub(crate) metrics: Option<Vec<f64>>,
+    pub(crate) result: Result<Option<Box<Finished>>, SimulationError>,
+}
+
+enum RunFailure {
+    Config(CoreConfigError),
+    Unsupported(String),
+    Threads(String),
+    Interrupted(PyErr),
+}
+
+/// A validated study and the outcome of each of its cases, in case order.
+pub(crate) struct Run {
+    pub(crate) study: Study,
+    pub(crate) outcomes: Vec<CaseOutcome>,
+}
+
+/// Validates `config` and runs every case with the GIL released, through
+/// the core's study run (`keep`: the full simulations are kept; without it,
+/// the summary path, with the same metrics to the bit). Ctrl-C (any
+/// exception from a signal handler) skips the cases not started and is
+/// raised once those in flight finish.
+pub(crate) fn run_study(
+    py: Python<'_>,
+    config: CoreConfig,
+    jobs: Option<usize>,
+    keep: bool,
+) -> PyResult<Run> {
+    let result = py.detach(move || -> Result<Run, RunFailure> {
+        let study = config
+            .study_with_threads(jobs)
+            .map_err(RunFailure::Config)?;
+        if study.continuation.is_some() {
+            return Err(RunFailure::Unsupported(format!(
+                "{}: continuation sweeps are not available from Python yet; run them with the \
+                 CLI, or remove the [continuation] table (config.remove(\"continuation\")) to run \
+                 the cases independently",
+                study.source_name
+            )));
+        }
+        let schema = SummarySchema::of(&study);
+        let slots: Mutex<BTreeMap<RunKey, CaseOutcome>> = Mutex::new(BTreeMap::new());
+        let stop = AtomicBool::new(false);
+        let mut interrupt: Option<PyErr> = None;
+        let pool = std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel::<()>();
+            let worker = s.spawn(|| {
+                let options = RunOptions {
+                    threads: jobs,
+                    stop: Some(&stop),
+                    keep_records: keep,
+                };
+                let record = |outcome: Outcome| {
+                    let row = csv::summary_line(&schema, &SummaryRecord::of(&study, &outcome));
+                    let case = CaseOutcome {
+                        row,
+                        metrics: outcome.metrics().map(|m| m.values()),
+                        result: outcome.result.map(|m| {
+                            m.record
+                                .map(|sim| Box::new(Finished::new(&study, outcome.key.case, sim)))
+                        }),
+                    };
+                    slots
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .insert(outcome.key, case);
+                };
+                let r = sweep::run(&study, &Default::default(), &options, record);
+                drop(tx);
+                r
+            });
+            // The worker drops `tx` when it is done (or panics).
+            while let Err(RecvTimeoutError::Timeout) = rx.recv_timeout(SIGNAL_POLL) {
+                if interrupt.is_none() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        stop.store(true, Ordering::SeqCst);
+                        interrupt = Some(e);
+                    }
+                }
+            }
+            match worker.join() {
+                Ok(r) => r,
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        });
+        if let Some(e) = interrupt {
+            return Err(RunFailure::Interrupted(e));
+        }
+        pool.map_err(|e| RunFailure::Threads(e.to_string()))?;
+        let outcomes: Vec<CaseOutcome> = slots
+            .into_inner()
+            .unwrap_or_else(|p| p.into_inner())
+            .into_values()
+            .collect();
+        if outcomes.len() != study.cases.len() {
+            return Err(RunFailure::Threads("a case was not run".into()));
+        }
+        Ok(Run { study, outcomes })
+    });
+    result.map_err(|f| match f {
+        RunFailure::Config(e) => config_error(py, &e),
+        RunFailure::Unsupported(m) => HeligearError::new_err(m),
+        RunFailure::Threads(m) => HeligearError::new_err(format!("running the cases: {m}")),
+        RunFailure::Interrupted(e) => e,
+    })
+}
+
+/// The `jobs` argument: a positive thread count, or None for all cores.
+pub(crate) fn jobs_arg(jobs: Option<i64>) -> PyResult<Option<usize>> {
+    match jobs {
+        None => Ok(None),
+        Some(n) if n >= 1 => Ok(Some(n as usize)),
+        Some(n) => Err(PyValueError::new_err(format!(
+            "jobs must be a positive number of threads (or None for all cores), got {n}"
+        ))),
+    }
+}

@@ -1,0 +1,365 @@
+//! `heligear.Sweep`: the cases of a sweep and their summary.
+
+use crate::config::PyConfig;
+use crate::convert::{mapping_to_table, number, summary_text};
+use crate::errors::{config_error, invalid, py_str_repr, short_repr};
+use crate::pickle::{check_format, state_item, STATE_FORMAT};
+use crate::result::{summary_dict, PyResult_};
+use crate::run::{jobs_arg, run_study};
+use heligear_core::layout::SummarySchema;
+use heligear_core::{Config as CoreConfig, Metrics};
+use numpy::PyArray1;
+use pyo3::exceptions::{PyImportError, PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyMapping};
+use toml::Value;
+
+/// The cases of a sweep and their summary: the CLI's summary.csv as columns.
+///
+/// Failed cases do not raise: their `status` holds the message and their
+/// metrics are NaN. Sweeps pickle with their results.
+#[pyclass(module = "heligear", name = "Sweep", frozen)]
+pub(crate) struct PySweep {
+    pub(crate) sweep_paths: Vec<String>,
+    pub(crate) header: Vec<String>,
+    pub(crate) cases: Vec<String>,
+    pub(crate) values: Vec<Vec<(String, String)>>,
+    pub(crate) status: Vec<String>,
+    pub(crate) metrics: Vec<Option<Vec<f64>>>,
+    pub(crate) rows: Vec<String>,
+    pub(crate) results: Option<Vec<Option<Py<PyResult_>>>>,
+}
+
+impl PySweep {
+    /// Column `name` as f64 when it is numeric (metrics, numeric swept values).
+    fn column(&self, name: &str) -> Option<Vec<f64>> {
+        if let Some(k) = self.sweep_paths.iter().position(|p| p == name) {
+            return self.values.iter().map(|v| number(&v[k].1)).collect();
+        }
+        let k = Metrics::names().iter().position(|n| n == name)?;
+        Some(
+            self.metrics
+                .iter()
+                .map(|m| m.as_ref().map_or(f64::NAN, |m| m[k]))
+                .collect(),
+        )
+    }
+
+    fn numeric_columns(&self) -> Vec<(String, Vec<f64>)> {
+        self.header[2..]
+            .iter()
+            .filter_map(|name| self.column(name).map(|c| (name.clone(), c)))
+            .collect()
+    }
+}
+
+#[pymethods]
+impl PySweep {
+    /// The swept dotted paths, in config order (first varying slowest).
+    #[getter]
+    fn sweep_paths(&self) -> Vec<String> {
+        self.sweep_paths.clone()
+    }
+
+    /// Column names of summary.csv: `case`, `status`, the swept paths, the metrics.
+    #[getter]
+    fn header(&self) -> Vec<String> {
+        self.header.clone()
+    }
+
+    /// Case names, in sweep order.
+    #[getter]
+    fn cases(&self) -> Vec<String> {
+        self.cases.clone()
+    }
+
+    /// Per case `ok` or the CLI's message for a failed case.
+    #[getter]
+    fn status(&self) -> Vec<String> {
+        self.status.clone()
+    }
+
+    /// Per case the swept values, as summary.csv writes them.
+    #[getter]
+    fn values<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.values
+            .iter()
+            .map(|vals| {
+                let d = PyDict::new(py);
+                for (p, v) in vals {
+                    d.set_item(p, summary_text(v))?;
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// The numeric columns as numpy float64 arrays (fresh copies): the swept
+    /// paths whose values are all numbers, then every metric (accelerations
+    /// in g; NaN for failed cases).
+    #[getter]
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, c) in self.numeric_columns() {
+            d.set_item(name, PyArray1::from_vec(py, c))?;
+        }
+        Ok(d)
+    }
+
+    /// The summary rows as dicts (see `Result.summary`).
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        (0..self.cases.len())
+            .map(|i| {
+                summary_dict(
+                    py,
+                    &self.header,
+                    &self.cases[i],
+                    &self.status[i],
+                    &self.values[i],
+                    self.metrics[i].as_deref(),
+                )
+            })
+            .collect()
+    }
+
+    /// The CLI's summary.csv lines (without newlines), in case order.
+    #[getter]
+    fn rows(&self) -> Vec<String> {
+        self.rows
+            .iter()
+            .map(|r| r.trim_end_matches('\n').to_string())
+            .collect()
+    }
+
+    /// The text of the CLI's summary.csv for the same config, byte for byte.
+    fn to_csv(&self) -> String {
+        let mut text = self.header.join(",");
+        text.push('\n');
+        for r in &self.rows {
+            text.push_str(r);
+        }
+        text
+    }
+
+    /// Per case its Result, None for a failed case. Only when the sweep ran
+    /// with `keep_results=True` (else ValueError).
+    #[getter]
+    fn results(&self, py: Python<'_>) -> PyResult<Vec<Option<Py<PyResult_>>>> {
+        match &self.results {
+            Some(r) => Ok(r
+                .iter()
+                .map(|r| r.as_ref().map(|r| r.clone_ref(py)))
+                .collect()),
+            None => Err(PyValueError::new_err(
+                "this sweep kept no per-case results: run heligear.sweep(..., keep_results=True)",
+            )),
+        }
+    }
+
+    /// The summary as a pandas DataFrame, columns as in summary.csv (numeric
+    /// swept values as float). Needs pandas (not a dependency of heligear).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py.import("pandas").map_err(|e| {
+            PyImportError::new_err(format!(
+                "Sweep.to_pandas needs pandas (pip install pandas): {e}"
+            ))
+        })?;
+        let d = PyDict::new(py);
+        d.set_item("case", self.cases.clone())?;
+        d.set_item("status", self.status.clone())?;
+        for name in &self.header[2..] {
+            match self.column(name) {
+                Some(c) => d.set_item(name, PyArray1::from_vec(py, c))?,
+                None => {
+                    let k = self.sweep_paths.iter().position(|p| p == name).unwrap_or(0);
+                    d.set_item(
+                        name,
+                        self.values
+                            .iter()
+                            .map(|v| summary_text(&v[k].1))
+                            .collect::<Vec<_>>(),
+                    )?
+                }
+            }
+        }
+        pandas.getattr("DataFrame")?.call1((d,))
+    }
+
+    /// Numeric column `name` as a numpy float64 array (see `columns`).
+    fn __getitem__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        match self.column(name) {
+            Some(c) => Ok(PyArray1::from_vec(py, c)),
+            None => Err(PyKeyError::new_err(name.to_string())),
+        }
+    }
+
+    fn __len__(&self) -> usize {
+        self.cases.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let failed = self.status.iter().filter(|s| s.as_str() != "ok").count();
+        format!(
+            "Sweep(cases={}, failed={}, sweep_paths=[{}])",
+            self.cases.len(),
+            failed,
+            self.sweep_paths
+                .iter()
+                .map(|p| py_str_repr(p))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
+
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let restore = py
+            .import("heligear._heligear")?
+            .getattr("_sweep_from_state")?;
+        let d = PyDict::new(py);
+        d.set_item("format", STATE_FORMAT)?;
+        d.set_item("sweep_paths", self.sweep_paths.clone())?;
+        d.set_item("header", self.header.clone())?;
+        d.set_item("cases", self.cases.clone())?;
+        d.set_item("values", self.values.clone())?;
+        d.set_item("status", self.status.clone())?;
+        d.set_item("metrics", self.metrics.clone())?;
+        d.set_item("rows", self.rows.clone())?;
+        let results = self.results.as_ref().map(|r| {
+            r.iter()
+                .map(|r| r.as_ref().map(|r| r.clone_ref(py)))
+                .collect::<Vec<_>>()
+        });
+        d.set_item("results", results)?;
+        Ok((restore, (d,)))
+    }
+}
+
+/// Unpickles a Sweep.
+#[pyfunction]
+pub(crate) fn _sweep_from_state(state: &Bound<'_, PyDict>) -> PyResult<PySweep> {
+    let d = state;
+    check_format(d)?;
+    let s = PySweep {
+        sweep_paths: state_item(d, "sweep_paths")?,
+        header: state_item(d, "header")?,
+        cases: state_item(d, "cases")?,
+        values: state_item(d, "values")?,
+        status: state_item(d, "status")?,
+        metrics: state_item(d, "metrics")?,
+        rows: state_item(d, "rows")?,
+        results: state_item(d, "results")?,
+    };
+    let n = s.cases.len();
+    let m = Metrics::names().len();
+    let ok = s.header.len() == 2 + s.sweep_paths.len() + m
+        && [
+            s.values.len(),
+            s.status.len(),
+            s.metrics.len(),
+            s.rows.len(),
+        ]
+        .iter()
+        .all(|&l| l == n)
+        && s.values.iter().all(|v| v.len() == s.sweep_paths.len())
+        && s.metrics.iter().flatten().all(|v| v.len() == m)
+        && s.results.as_ref().is_none_or(|r| r.len() == n);
+    if !ok {
+        return Err(PyValueError::new_err(
+            "not a heligear state: inconsistent lengths",
+        ));
+    }
+    Ok(s)
+}
+
+/// Runs every case of a sweep in parallel (rayon, `jobs` threads; None for
+/// all cores) with the GIL released, as the CLI's `sweep` does.
+///
+/// `sweep` maps dotted paths to lists of values (`{"pitch_error.scale":
+/// [0, 1, 3]}`) and replaces the config's own `[sweep]` table; None runs
+/// the config's `[sweep]`. Cases expand with the first path varying
+/// slowest. Results do not depend on `jobs`. `keep_results=True` keeps each
+/// case's full Result (`Sweep.results`). Ctrl-C skips the cases not started
+/// and raises KeyboardInterrupt once those in flight finish.
+///
+/// Raises ConfigError (the CLI's message) when any case is invalid; a case
+/// that diverges does not raise (see `Sweep.status`).
+#[pyfunction]
+#[pyo3(signature = (config, sweep = None, *, jobs = None, keep_results = false))]
+pub(crate) fn sweep(
+    py: Python<'_>,
+    config: PyRef<'_, PyConfig>,
+    sweep: Option<&Bound<'_, PyAny>>,
+    jobs: Option<i64>,
+    keep_results: bool,
+) -> PyResult<PySweep> {
+    let jobs = jobs_arg(jobs)?;
+    let mut core = config.inner.clone();
+    drop(config);
+    if let Some(sweep) = sweep {
+        let source = core.source_name().to_string();
+        let Ok(m) = sweep.cast::<PyMapping>() else {
+            let e = invalid(
+                &source,
+                "sweep",
+                short_repr(sweep),
+                "expected a dict of PATH: [values]".into(),
+            );
+            return Err(config_error(py, &e));
+        };
+        let table = mapping_to_table(m, "sweep", &source, 0).map_err(|e| config_error(py, &e))?;
+        let mut t = core.table().clone();
+        t.insert("sweep".into(), Value::Table(table));
+        core = CoreConfig::from_table(t, &source);
+    }
+    let run = run_study(py, core, jobs, keep_results)?;
+    let header = SummarySchema::of(&run.study).header();
+    let n = run.study.cases.len();
+    let mut s = PySweep {
+        sweep_paths: run.study.sweep_paths.clone(),
+        header: header.clone(),
+        cases: Vec::with_capacity(n),
+        values: Vec::with_capacity(n),
+        status: Vec::with_capacity(n),
+        metrics: Vec::with_capacity(n),
+        rows: Vec::with_capacity(n),
+        results: keep_results.then(|| Vec::with_capacity(n)),
+    };
+    for (case, outcome) in run.study.cases.iter().zip(run.outcomes) {
+        s.cases.push(case.name.clone());
+        s.values.push(
+            case.values
+                .iter()
+                .map(|v| (v.path.clone(), v.text.clone()))
+                .collect(),
+        );
+        let result = match outcome.result {
+            Ok(f) => {
+                s.status.push("ok".into());
+                match f {
+                    Some(f) => {
+                        let m = outcome.metrics.clone().unwrap_or_default();
+                        Some(Py::new(
+                            py,
+                            PyResult_::build(py, case, &header, outcome.row.clone(), m, *f)?,
+                        )?)
+                    }
+                    None => None,
+                }
+            }
+            Err(e) => {
+                s.status.push(e.to_string());
+                None
+            }
+        };
+        if let Some(r) = s.results.as_mut() {
+            r.push(result);
+        }
+        s.metrics.push(outcome.metrics);
+        s.rows.push(outcome.row);
+    }
+    Ok(s)
+}
