@@ -1,4 +1,4 @@
-"""The heligear equations (MODEL.md sections 2-3) integrated with scipy's solve_ivp.
+"""The heligear equations (docs/model/02-equations.md) integrated with scipy's solve_ivp.
 
 Reads the resolved parameters of one case from `heligear params CONFIG --json`
 (so both sides integrate exactly the same model), integrates the transient and

@@ -157,7 +157,7 @@ fn params_shows_the_derived_values_of_model_section_8() {
     let d = &v["derived"];
     let close =
         |x: &serde_json::Value, want: f64, tol: f64| (x.as_f64().unwrap() - want).abs() <= tol;
-    // MODEL.md section 8: m_e 0.6105 kg, omega_n/(2 pi) 5535 Hz, F_m 5505 N,
+    // docs/model/09-baseline-and-validation.md: m_e 0.6105 kg, omega_n/(2 pi) 5535 Hz, F_m 5505 N,
     // static deflection 7.69 um; natural frequencies about 1614, 1808, 2546,
     // 2785, 7064 Hz (to the digits printed there).
     assert!(close(&d["equivalent_mass_kg"], 0.6104851, 1e-6));

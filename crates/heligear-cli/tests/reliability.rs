@@ -883,3 +883,58 @@ fn a_config_with_non_utf8_bytes_names_the_offset() {
         )
     );
 }
+
+#[test]
+fn resume_redoes_rows_that_are_tampered_with_contradict_their_case_or_lack_their_files() {
+    // A finished 6-case sweep, turned back into an interrupted one (its
+    // summary and analysis as partial files, run.json unfinished), with five
+    // kinds of damage to the rows. Each damaged case is redone; the folder
+    // ends as the uninterrupted run's, byte for byte.
+    let args = quick(&["--set", &scales(6, 2.0)]);
+    let reference = reference_run("tamper-reference", &args, 0);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("tampered");
+    let o = run(&with(args.clone(), &["--out", &path_str(&dir)]));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let mut rows: Vec<String> = whole_rows(&dir.join("summary.csv"));
+    let header = fs::read_to_string(dir.join("summary.csv"))
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    // case-000: a metric replaced by text; case-001: a metric beyond f64;
+    // case-002: a swept value that contradicts the case; case-003: its case
+    // folder deleted; case-004: a duplicate appended later with other numbers.
+    let field = |row: &str, k: usize, v: &str| {
+        let mut f: Vec<&str> = row.trim_end().split(',').collect();
+        f[k] = v;
+        format!("{}\n", f.join(","))
+    };
+    rows[0] = field(&rows[0], 5, "GARBAGE");
+    rows[1] = field(&rows[1], 5, "-1e999");
+    rows[2] = field(&rows[2], 2, "99");
+    fs::remove_dir_all(dir.join("cases").join("case-003")).unwrap();
+    let duplicate = field(&rows[4], 5, "1e0");
+    rows.push(duplicate);
+    let mut partial = format!("{header}\n");
+    partial.push_str(&rows.concat());
+    fs::write(dir.join("summary.partial.csv"), partial).unwrap();
+    fs::remove_file(dir.join("summary.csv")).unwrap();
+    fs::rename(dir.join("analysis.csv"), dir.join("analysis.partial.csv")).unwrap();
+    let mut meta = run_json(&dir);
+    meta["finished"] = false.into();
+    fs::write(dir.join("run.json"), meta.to_string()).unwrap();
+
+    let o = run(&with(args, &["--resume", &path_str(&dir)]));
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("1 of 6 cases already finished") && err.contains("rows could not be kept"),
+        "{err}"
+    );
+    for k in 0..5 {
+        assert!(dir.join("cases").join(format!("case-00{k}")).is_dir());
+    }
+    assert_same_as_reference(&dir, &reference);
+}

@@ -92,7 +92,7 @@ pub struct Body {
     pub axial: Support,
 }
 
-/// The resolved gear pair: every parameter of MODEL.md sections 2 to 5 in SI.
+/// The resolved gear pair: every parameter of docs/model (chapters 2 and 3) in SI.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GearPair {
     /// Driving pinion.
@@ -277,7 +277,7 @@ impl GearPair {
     }
 }
 
-/// The non-dimensional parameters of MODEL.md section 4.
+/// The non-dimensional parameters of docs/model/04-dimensionless.md.
 ///
 /// Index convention: first digit the body (1 pinion, 2 gear), second the
 /// direction (1 transverse, 2 axial, 0 the mesh).

@@ -1,6 +1,6 @@
 use heligear_core::{Case, Config};
 
-/// The lumped baseline of MODEL.md section 8 with overrides applied; the base
+/// The lumped baseline of docs/model/09-baseline-and-validation.md with overrides applied; the base
 /// case (no sweep).
 pub fn baseline_case(overrides: &[(&str, &str)]) -> Case {
     let text = include_str!("../../../configs/baseline-lumped.toml");

@@ -1,4 +1,4 @@
-//! The geometric baseline resolves to the values of MODEL.md section 8, and
+//! The geometric baseline resolves to the values of docs/model/09-baseline-and-validation.md, and
 //! the step-size guard.
 
 use crate::common::rel;
@@ -23,7 +23,7 @@ fn geometric_baseline_gives_every_derived_value_of_model_section_8() {
     let (case, report) = geometric(&[]).unwrap();
     let p = &case.pair;
     let g = report.geometry.as_ref().unwrap();
-    // Seven-digit lumped values of MODEL.md section 8: the match is to half
+    // Seven-digit lumped values of docs/model/09-baseline-and-validation.md: the match is to half
     // a unit of the seventh digit (relative 5e-7 or tighter).
     let checks = [
         ("m_p", p.pinion.mass, 1.486807),
@@ -44,7 +44,7 @@ fn geometric_baseline_gives_every_derived_value_of_model_section_8() {
             "{name}: {got} vs {want}"
         );
     }
-    // F_m = T_p / r_bp: MODEL.md's 5505.197 N is 200 N m over the rounded
+    // F_m = T_p / r_bp: the documented 5505.197 N is 200 N m over the rounded
     // 36.32931 mm (5505.1966); with the unrounded radius it is 5505.1963.
     assert!((p.mean_mesh_force() - 5505.197).abs() < 1e-3);
     // Four-digit values of the table.
@@ -58,7 +58,7 @@ fn geometric_baseline_gives_every_derived_value_of_model_section_8() {
     assert!((g.iso6336.mesh_stiffness - 18.46).abs() < 5e-3);
     let t = g.pitch_tolerance.as_ref().unwrap();
     // f_pT of the pinion, class 5, d = 77.65 mm: 6.28 um before rounding, 6.5 after.
-    let fpt_unrounded_um = 6.278; // 6.28 to the digits of MODEL.md
+    let fpt_unrounded_um = 6.278; // 6.28 to the digits of the baseline table
     assert!((t.pinion_um[0] - fpt_unrounded_um).abs() < 5e-3 && t.pinion_um[1] == 6.5);
     assert_eq!(p.excitation.pitch_error.amplitude, 6.5e-6);
     // Harmonics a_n/k_m, c_n/k_m of section 8 to 1e-8 absolute (the closed

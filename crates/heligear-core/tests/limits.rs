@@ -40,7 +40,7 @@ fn unloaded_perfect_gears_stay_at_rest() {
 fn contact_loss_fractions_match_the_recorded_mesh_deflection() {
     // Light load and a large pitch error: the teeth separate and strike the
     // back flank. The fractions are recounted here from the recorded
-    // deflection with the dead zone of MODEL.md section 3.
+    // deflection with the dead zone of docs/model/02-equations.md.
     let case = baseline_case(&[
         ("operating.pinion_torque_nm", "5"),
         ("pitch_error.scale", "11"),

@@ -33,7 +33,7 @@ fn without_mesh_stiffness_the_frequencies_are_the_bearing_frequencies() {
 fn baseline_natural_frequencies_and_mass_orthonormal_shapes() {
     let case = baseline_case(&[]);
     let ms = modes(&case.pair);
-    // MODEL.md section 8: about 1614, 1808, 2546, 2785, 7064 Hz (printed to
+    // docs/model/09-baseline-and-validation.md: about 1614, 1808, 2546, 2785, 7064 Hz (printed to
     // four digits: within half a unit of the last).
     for (m, want) in ms.iter().zip([1614.0, 1808.0, 2546.0, 2785.0, 7064.0]) {
         assert!(

@@ -13,7 +13,7 @@ use toml::Value;
 ///
 /// Build one with `heligear.load_config(path)`, `Config.from_toml(text)` or
 /// `Config.from_dict(d)`. Keys carry their units (`speed_rpm`,
-/// `face_width_mm`, ...); MODEL.md and configs/baseline.toml document them.
+/// `face_width_mm`, ...); docs/ and configs/baseline.toml document them.
 /// Validation happens when the config is used (`validate`, `simulate`,
 /// `sweep`, `params`), exactly as the CLI validates after its `--set`
 /// overrides. Configs compare equal when their tables are equal, and pickle

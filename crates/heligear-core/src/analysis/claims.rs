@@ -1,4 +1,4 @@
-//! The claims of the paper (MODEL.md section 7), each checked against a
+//! The claims of the paper (docs/model/09-baseline-and-validation.md), each checked against a
 //! finished pitch-error study with a verdict computed from the numbers.
 
 use super::{estimate_error, steps, Step};
@@ -101,7 +101,7 @@ fn list(v: &[f64]) -> String {
         .join(", ")
 }
 
-/// Every claim of MODEL.md section 7 checked on `points` (sorted by scale;
+/// Every claim of docs/model/09-baseline-and-validation.md checked on `points` (sorted by scale;
 /// scale 0 is the perfect pair and scale 1 the nominal error).
 pub fn paper_claims(points: &[ScalePoint]) -> Vec<Claim> {
     let mut out = Vec::new();

@@ -1,10 +1,10 @@
 //! Gear blanks as cylinders: mass, polar moment of inertia, and the equivalent
-//! mass of a pair along the line of action (MODEL.md sections 2 and 8).
+//! mass of a pair along the line of action (docs/model/02-equations.md and 09-baseline-and-validation.md).
 
 use super::{positive, GeometryError};
 
 /// Shape of a gear blank, modelled as a cylinder of the given outer radius and
-/// face width (MODEL.md section 8 uses solid discs on the reference diameter).
+/// face width (docs/model/09-baseline-and-validation.md uses solid discs on the reference diameter).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Blank {
     /// Solid cylinder.
@@ -50,7 +50,7 @@ pub fn mass_and_inertia(
     Ok((mass, mass * (r * r + r_i * r_i) / 2.0))
 }
 
-/// Equivalent mass along the line of action, kg (MODEL.md section 2):
+/// Equivalent mass along the line of action, kg (docs/model/02-equations.md):
 /// `m_e = 1 / (r_bp^2 / I_p + r_bg^2 / I_g)`, inertias in kg m^2, base radii in m.
 pub fn equivalent_mass(i_p: f64, i_g: f64, r_bp: f64, r_bg: f64) -> Result<f64, GeometryError> {
     positive("pinion polar inertia I_p", i_p, 1.0, "kg m^2")?;
@@ -78,7 +78,7 @@ mod tests {
             mass_and_inertia(&Blank::SolidDisc, g.reference_radii[0], 40e-3, 7850.0).unwrap();
         let (m_g, i_g) =
             mass_and_inertia(&Blank::SolidDisc, g.reference_radii[1], 40e-3, 7850.0).unwrap();
-        // MODEL.md 8 table (5 significant digits) and lumped values (7 digits):
+        // The baseline table (docs, chapter 9; 5 significant digits) and lumped values (7 digits):
         // m_p 1.486807, m_g 3.806225 kg, I_p 1.120468e-3, I_g 7.343100e-3 kg m^2.
         close(m_p, 1.4868, 5e-5);
         close(m_g, 3.8062, 5e-5);

@@ -1,5 +1,5 @@
 //! Total contact-line length of a perfect helical mesh and its Fourier series
-//! (MODEL.md section 5), the shape of the time-varying mesh stiffness
+//! (docs/model/03-excitation.md), the shape of the time-varying mesh stiffness
 //! `k(t) = lambda l(t)`.
 //!
 //! In the plane of action the zone of action is a rectangle `eps_a p_bt` long
@@ -49,7 +49,7 @@ fn check_ratios(eps_a: f64, eps_b: f64) -> Result<(), GeometryError> {
 /// `k(t) = k_m + sum [a_n cos(2 pi n t/T_z) + c_n sin(2 pi n t/T_z)]`:
 /// `a_n/k_m = 2 sinc(n eps_a) sinc(n eps_b) cos(pi n (eps_a + eps_b))`,
 /// `c_n/k_m = 2 sinc(n eps_a) sinc(n eps_b) sin(pi n (eps_a + eps_b))`
-/// (MODEL.md section 5). `eps_b = 0` is a spur mesh. Errors for `eps_a <= 0`,
+/// (docs/model/03-excitation.md). `eps_b = 0` is a spur mesh. Errors for `eps_a <= 0`,
 /// `eps_b < 0` or non-finite ratios.
 pub fn contact_line_harmonics(
     eps_a: f64,
@@ -152,7 +152,7 @@ mod tests {
 
     #[test]
     fn model_section_8_harmonics() {
-        // MODEL.md 8 lumped values (7 significant digits: +-1e-8 absolute). They
+        // The baseline table (docs, chapter 9) lumped values (7 significant digits: +-1e-8 absolute). They
         // follow from the unrounded baseline ratios (eps_a = 1.5857165...):
         // the 7-digit 1.585717 moves c_1 by 8e-8, so use the derived values.
         let a = [
@@ -178,7 +178,7 @@ mod tests {
             close(h[n].0, a[n], 1e-8);
             close(h[n].1, c[n], 1e-8);
         }
-        // MODEL.md 8 table: magnitudes 0.0341, 0.0087, 0.0071, 0.0061, 0.0010 (+-5e-5).
+        // The baseline table (docs, chapter 9): magnitudes 0.0341, 0.0087, 0.0071, 0.0061, 0.0010 (+-5e-5).
         for (n, m) in [0.0341, 0.0087, 0.0071, 0.0061, 0.0010].iter().enumerate() {
             close(h[n].0.hypot(h[n].1), *m, 5e-5);
         }

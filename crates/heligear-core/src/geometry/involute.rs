@@ -367,7 +367,7 @@ mod tests {
 
     const DEG: f64 = PI / 180.0;
 
-    /// MODEL.md section 8 baseline pair.
+    /// The baseline pair (docs/model/09-baseline-and-validation.md).
     fn baseline() -> PairGeometry {
         PairGeometry::new(3e-3, [25, 40], 20.0 * DEG, 15.0 * DEG, 40e-3)
     }
@@ -379,10 +379,10 @@ mod tests {
     #[test]
     fn baseline_matches_model_section_8() {
         let g = derive(&baseline()).unwrap();
-        // MODEL.md 8 table: 20.647 deg, 14.076 deg (3 decimals, so +-5e-4 deg).
+        // The baseline table (docs, chapter 9): 20.647 deg, 14.076 deg (3 decimals, so +-5e-4 deg).
         close(g.transverse_pressure_angle / DEG, 20.647, 5e-4);
         close(g.base_helix_angle / DEG, 14.076, 5e-4);
-        // MODEL.md 8 lumped values, 7 digits: 14.07610 deg.
+        // The baseline table (docs, chapter 9) lumped values, 7 digits: 14.07610 deg.
         close(g.base_helix_angle / DEG, 14.07610, 5e-6);
         // Base radii: table 36.329 / 58.127 mm; lumped 36.32931 / 58.12690 mm.
         close(g.base_radii[0] * 1e3, 36.329, 5e-4);
@@ -407,7 +407,7 @@ mod tests {
             g.transverse_pressure_angle,
             1e-15,
         );
-        // Pinion reference diameter 77.65 mm (MODEL.md 8, ISO 1328 row).
+        // Pinion reference diameter 77.65 mm (docs, chapter 9, ISO 1328 row).
         close(2.0 * g.reference_radii[0] * 1e3, 77.65, 5e-3);
         // Tip/root radii by hand: r_a = r + 3 mm, r_f = r - 3.75 mm.
         close(g.tip_radii[0] - g.reference_radii[0], 3e-3, 1e-15);

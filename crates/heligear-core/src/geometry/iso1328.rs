@@ -1,4 +1,4 @@
-//! ISO 1328-1:2013 single pitch tolerance `f_pT` (MODEL.md section 5).
+//! ISO 1328-1:2013 single pitch tolerance `f_pT` (docs/model/05-standards.md).
 //!
 //! `f_pT = (0.001 d + 0.4 m_n + 5) sqrt(2)^(A - 5)` um with `d` and `m_n` in
 //! mm and `A` the flank tolerance class (ISO 1328-1:2013, tolerance formula
@@ -170,7 +170,7 @@ mod tests {
 
     #[test]
     fn worked_check_d100_m3() {
-        // MODEL.md 5 worked check: 6.3, 8.9, 12.6 um for classes 5, 6, 7
+        // The worked check (docs, chapter 5): 6.3, 8.9, 12.6 um for classes 5, 6, 7
         // (1 decimal, hence +-0.05 um).
         for (class, want) in [(5, 6.3), (6, 8.9), (7, 12.6)] {
             let f = single_pitch_tolerance(&gear(100.0, 3.0), class).unwrap();
@@ -191,9 +191,9 @@ mod tests {
     }
 
     #[test]
-    #[allow(clippy::approx_constant)] // 6.28 um is MODEL.md's value, not 2 pi.
+    #[allow(clippy::approx_constant)] // 6.28 um is the documented value, not 2 pi.
     fn baseline_pinion_class_5() {
-        // MODEL.md 8: d = 77.65 mm, class 5: 6.28 um unrounded, 6.5 um rounded.
+        // The baseline table (docs, chapter 9): d = 77.65 mm, class 5: 6.28 um unrounded, 6.5 um rounded.
         let pair = PairGeometry::new(3e-3, [25, 40], 20.0 * PI / 180.0, 15.0 * PI / 180.0, 40e-3);
         let g = ToleranceGear::of_member(&pair, 0).unwrap();
         let f = single_pitch_tolerance(&g, 5).unwrap();

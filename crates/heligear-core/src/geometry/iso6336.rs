@@ -1,4 +1,4 @@
-//! ISO 6336-1 method B mean mesh stiffness (MODEL.md section 5).
+//! ISO 6336-1 method B mean mesh stiffness (docs/model/05-standards.md).
 //!
 //! ISO 6336-1:2006 clause 9 (tooth stiffness parameters `c'` and `c_gamma`),
 //! method B, for steel/steel external gears. The standard works in mm and
@@ -102,12 +102,12 @@ pub fn basic_rack_factor(dedendum_coefficient: f64, normal_pressure_angle: f64) 
         * (1.0 - 0.02 * (20.0 - normal_pressure_angle.to_degrees()))
 }
 
-/// ISO 6336-1 method B mean mesh stiffness of the pair (MODEL.md section 5).
+/// ISO 6336-1 method B mean mesh stiffness of the pair (docs/model/05-standards.md).
 ///
 /// `q' = 0.04723 + 0.15551/z_n1 + 0.25791/z_n2 - 0.00635 x_1 - 0.11654 x_1/z_n1
 /// - 0.00193 x_2 - 0.24188 x_2/z_n2 + 0.00529 x_1^2 + 0.00182 x_2^2` (mm um/N).
 /// When the two members have different `h_fP/m_n`, `C_B` is the mean of the
-/// two members' factors (as ISO 6336-1:2019 does); equal racks give MODEL.md's
+/// two members' factors (as ISO 6336-1:2019 does); equal racks give the documented
 /// single `C_B`.
 ///
 /// Checks (errors), beyond those of [`derive()`]:
@@ -253,7 +253,7 @@ mod tests {
     #[test]
     fn baseline_matches_model_section_8() {
         let s = mean_mesh_stiffness(&baseline(), &StiffnessInputs::new(200.0)).unwrap();
-        // MODEL.md 8: z_n 27.51, 44.01 (2 decimals, +-5e-3).
+        // The baseline table (docs, chapter 9): z_n 27.51, 44.01 (2 decimals, +-5e-3).
         close(s.virtual_teeth[0], 27.51, 5e-3);
         close(s.virtual_teeth[1], 44.01, 5e-3);
         // c'_th 17.02, c' 12.83, c_gamma_alpha 18.46 N/(mm um) (+-5e-3).

@@ -1,5 +1,5 @@
 //! Helical gear pair geometry and the standard-based quantities heligear
-//! derives from it (MODEL.md sections 5 and 8).
+//! derives from it (docs/model/05-standards.md and 09-baseline-and-validation.md).
 //!
 //! * [`involute`](mod@involute): involute helical pair geometry (ISO 21771 relations):
 //!   pressure angles, radii, base pitch, contact ratios, with validation

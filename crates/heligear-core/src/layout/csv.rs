@@ -62,7 +62,7 @@ pub fn number(v: f64) -> String {
 }
 
 /// One line of the summary table (with its newline): case, status,
-/// [branch,] the swept values, the metrics (empty for a failed run).
+/// \[branch,\] the swept values, the metrics (empty for a failed run).
 pub fn summary_line(schema: &SummarySchema, r: &SummaryRecord) -> String {
     let mut line = String::with_capacity(600);
     line.push_str(&r.name);

@@ -2,7 +2,7 @@
 //! channel, spectra, the contact regime and the periodicity, and the
 //! metrics of a summary row.
 //!
-//! - [`stats`]: online sums and the record folded over the excitation's
+//! - `stats`: online sums and the record folded over the excitation's
 //!   period, one sample at a time (the full path replays its record through
 //!   the same code, so both paths give the same bits);
 //! - [`spectrum`]: single-sided amplitude spectra;

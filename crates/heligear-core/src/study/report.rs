@@ -44,7 +44,7 @@ pub struct ParameterReport {
     pub resolved: GearPair,
     /// Derived values.
     pub derived: Derived,
-    /// Non-dimensional set (MODEL.md section 4).
+    /// Non-dimensional set (docs/model/04-dimensionless.md).
     pub nondimensional: Nondimensional,
     /// Natural modes of the linearised model, lowest first.
     pub modes: Vec<Mode>,

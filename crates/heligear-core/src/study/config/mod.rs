@@ -2,11 +2,11 @@
 //!
 //! Two stages. The TOML table (after any `--set` overrides) is deserialized
 //! into `Raw*` structs that mirror the file, with unknown keys refused; those
-//! are then validated and resolved into SI [`GearPair`] values, one per case
+//! are then validated and resolved into SI [`GearPair`](crate::GearPair) values, one per case
 //! of the `[sweep]` table. Every message names the source, the key and the
 //! value.
 //!
-//! - [`raw`](mod@raw): the file's shape and serde's messages made plain;
+//! - `raw`: the file's shape and serde's messages made plain;
 //! - `check`: single values checked under their keys, and the upper bounds;
 //! - `expand`: dotted paths, `[sweep]` and `[continuation]`, and the
 //!   expansion into the cases of a [`Study`];

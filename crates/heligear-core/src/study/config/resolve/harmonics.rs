@@ -120,7 +120,7 @@ pub(crate) fn resolve_harmonics(
 }
 
 /// Relative stiffness harmonics `(a_n/k_m, c_n/k_m)` of a perfect helical
-/// gear from the contact-line closed form of MODEL.md section 5:
+/// gear from the contact-line closed form of docs/model/03-excitation.md:
 /// `l(t)/l_m = 1 + sum 2 sinc(n eps_a) sinc(n eps_b) cos(2 pi n t/T_z - pi n (eps_a + eps_b))`.
 pub fn contact_line_coefficients(eps_a: f64, eps_b: f64, harmonics: usize) -> (Vec<f64>, Vec<f64>) {
     let sinc = |u: f64| {
