@@ -9,7 +9,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Coordinates of the mode shapes.
-pub const COORDINATES: [&str; 5] = ["y_p", "y_g", "z_p", "z_g", "x"];
+pub use crate::vocab::COORDINATES;
 
 /// One natural mode.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -100,6 +100,9 @@ impl std::fmt::Display for Channel {
 /// Index of `x = r_bp theta_p - r_bg theta_g` in the state.
 pub const X: usize = 4;
 
+/// The five coordinates of the model, in state order.
+pub const COORDINATES: [&str; 5] = ["y_p", "y_g", "z_p", "z_g", "x"];
+
 /// Names of the state entries `[y_p, y_g, z_p, z_g, x, and their
 /// velocities]`, for messages.
 pub const STATE_NAMES: [&str; 10] = [

@@ -184,16 +184,6 @@ pub(crate) fn table_to_dict<'py>(py: Python<'py>, t: &Table) -> PyResult<Bound<'
     Ok(d)
 }
 
-/// The value text of a number as the summary writes it, as f64.
-pub(crate) fn number(text: &str) -> Option<f64> {
-    let doc: Table = format!("v = {text}").parse().ok()?;
-    match doc.get("v")? {
-        Value::Integer(i) => Some(*i as f64),
-        Value::Float(f) => Some(*f),
-        _ => None,
-    }
-}
-
 /// A swept value as the summary row writes it (strings without their quotes).
 pub(crate) fn summary_text(text: &str) -> String {
     text.trim_matches('"').to_string()

@@ -1,12 +1,13 @@
 //! `heligear.Sweep`: the cases of a sweep and their summary.
 
 use crate::config::PyConfig;
-use crate::convert::{mapping_to_table, number, summary_text};
+use crate::convert::{mapping_to_table, summary_text};
 use crate::errors::{config_error, invalid, py_str_repr, short_repr};
 use crate::pickle::{check_format, state_item, STATE_FORMAT};
 use crate::result::{summary_dict, PyResult_};
 use crate::run::{jobs_arg, run_study};
 use heligear_core::layout::SummarySchema;
+use heligear_core::study::SweptValue;
 use heligear_core::{Config as CoreConfig, Metrics};
 use numpy::PyArray1;
 use pyo3::exceptions::{PyImportError, PyKeyError, PyValueError};
@@ -24,6 +25,9 @@ pub(crate) struct PySweep {
     pub(crate) header: Vec<String>,
     pub(crate) cases: Vec<String>,
     pub(crate) values: Vec<Vec<(String, String)>>,
+    /// The swept values as numbers (None where a value is not one), from
+    /// the core's cases; not pickled (recomputed from `values`).
+    pub(crate) numbers: Vec<Vec<Option<f64>>>,
     pub(crate) status: Vec<String>,
     pub(crate) metrics: Vec<Option<Vec<f64>>>,
     pub(crate) rows: Vec<String>,
@@ -34,7 +38,7 @@ impl PySweep {
     /// Column `name` as f64 when it is numeric (metrics, numeric swept values).
     fn column(&self, name: &str) -> Option<Vec<f64>> {
         if let Some(k) = self.sweep_paths.iter().position(|p| p == name) {
-            return self.values.iter().map(|v| number(&v[k].1)).collect();
+            return self.numbers.iter().map(|v| v[k]).collect();
         }
         let k = Metrics::names().iter().position(|n| n == name)?;
         Some(
@@ -248,11 +252,22 @@ pub(crate) fn _sweep_from_state(state: &Bound<'_, PyDict>) -> PyResult<PySweep> 
         header: state_item(d, "header")?,
         cases: state_item(d, "cases")?,
         values: state_item(d, "values")?,
+        numbers: Vec::new(),
         status: state_item(d, "status")?,
         metrics: state_item(d, "metrics")?,
         rows: state_item(d, "rows")?,
         results: state_item(d, "results")?,
     };
+    let mut s = s;
+    s.numbers = s
+        .values
+        .iter()
+        .map(|v| {
+            v.iter()
+                .map(|(p, t)| SweptValue::from_text(p, t).number)
+                .collect()
+        })
+        .collect();
     let n = s.cases.len();
     let m = Metrics::names().len();
     let ok = s.header.len() == 2 + s.sweep_paths.len() + m
@@ -323,6 +338,7 @@ pub(crate) fn sweep(
         header: header.clone(),
         cases: Vec::with_capacity(n),
         values: Vec::with_capacity(n),
+        numbers: Vec::with_capacity(n),
         status: Vec::with_capacity(n),
         metrics: Vec::with_capacity(n),
         rows: Vec::with_capacity(n),
@@ -330,6 +346,8 @@ pub(crate) fn sweep(
     };
     for (case, outcome) in run.study.cases.iter().zip(run.outcomes) {
         s.cases.push(case.name.clone());
+        s.numbers
+            .push(case.values.iter().map(|v| v.number).collect());
         s.values.push(
             case.values
                 .iter()

@@ -16,7 +16,7 @@ pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure
         any = true;
         let csv = Csv::read(&path)?;
         let mut y: Vec<f64> = csv
-            .numbers("x_m")?
+            .numbers(heligear_core::vocab::STATE_COLUMNS[heligear_core::vocab::X])?
             .into_iter()
             .filter(|v| v.is_finite())
             .map(|v| v * 1e6)
@@ -76,7 +76,11 @@ pub(super) fn poincare_section_figure(run: &Run, cases: &[&CaseRow]) -> Result<O
         let csv = Csv::read(&path)?;
         series.push(Series {
             label: c.label(),
-            x: csv.numbers("x_m")?.iter().map(|v| v * 1e6).collect(),
+            x: csv
+                .numbers(heligear_core::vocab::STATE_COLUMNS[heligear_core::vocab::X])?
+                .iter()
+                .map(|v| v * 1e6)
+                .collect(),
             y: csv.numbers("x_m_s")?.iter().map(|v| v * 1e3).collect(),
             style: Style::Points,
         });

@@ -116,6 +116,13 @@ impl SweptValue {
         }
     }
 
+    /// The swept value of `path` written as `text` in TOML (as
+    /// [`text`](Self::text) holds it); text that is not a TOML value is a
+    /// string.
+    pub fn from_text(path: &str, text: &str) -> Self {
+        SweptValue::new(path, &config::parse_value(text))
+    }
+
     /// The value as summaries and labels show it: strings without their quotes.
     pub fn label(&self) -> &str {
         self.text.trim_matches('"')

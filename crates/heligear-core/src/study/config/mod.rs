@@ -19,7 +19,8 @@ pub mod resolve;
 
 use crate::error::ConfigError;
 use crate::study::Study;
-use expand::{parse_value, set_path};
+pub(crate) use expand::parse_value;
+use expand::set_path;
 use toml::{Table, Value};
 
 pub use check::value_text;
