@@ -61,6 +61,15 @@ fn runs() -> Vec<Golden> {
             args: summary,
             code: 0,
         },
+        // The same files from one thread: the seven cases in one batch, in
+        // the 8-lane kernel on a CPU with AVX-512 (the 4-lane one on two
+        // threads above).
+        Golden {
+            name: "baseline-lumped-summary",
+            config: "configs/baseline-lumped.toml",
+            args: &["--summary-only", "--jobs", "1"],
+            code: 0,
+        },
         Golden {
             name: "speed-sweep-summary",
             config: "configs/speed-sweep.toml",
@@ -150,8 +159,8 @@ fn every_config_writes_the_committed_golden_outputs_byte_for_byte() {
     let golden_root = root().join("tests/golden");
     let tmp = tempfile::tempdir().unwrap();
     let mut failures = Vec::new();
-    for run in runs() {
-        let out = tmp.path().join(run.name);
+    for (k, run) in runs().into_iter().enumerate() {
+        let out = tmp.path().join(format!("{k}-{}", run.name));
         let o = Command::new(env!("CARGO_BIN_EXE_heligear"))
             .arg("sweep")
             .arg(run.config)

@@ -9,7 +9,7 @@ use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criteri
 use heligear_core::integrate::{rk4_grid_step, GridSystem};
 use heligear_core::measures::summarize_batch;
 use heligear_core::model::GearPairModel;
-use heligear_core::solve::{BatchCase, Kernel, LaneState, LANES};
+use heligear_core::solve::{lanes, BatchCase, Kernel, LaneState, LANES};
 use heligear_core::study::sweep::{for_each_case, for_each_case_summary};
 use heligear_core::{simulate, simulate_summary};
 use std::time::Duration;
@@ -89,13 +89,14 @@ fn bench_case_and_sweep(c: &mut Criterion) {
     g.bench_function("one-case/simulate_summary", |b| {
         b.iter(|| simulate_summary(&case.pair, &case.solver).unwrap())
     });
-    let lanes: Vec<BatchCase> = base[..LANES]
-        .iter()
+    let width = lanes();
+    let batch: Vec<BatchCase> = (0..width)
+        .map(|l| &base[l % base.len()])
         .map(|c| BatchCase::new(&c.pair, &c.solver))
         .collect();
-    g.throughput(Throughput::Elements(steps * LANES as u64));
-    g.bench_function(BenchmarkId::new("batched/summarize_batch", LANES), |b| {
-        b.iter(|| summarize_batch(&lanes).unwrap())
+    g.throughput(Throughput::Elements(steps * width as u64));
+    g.bench_function(BenchmarkId::new("batched/summarize_batch", width), |b| {
+        b.iter(|| summarize_batch(&batch).unwrap())
     });
     g.finish();
 

@@ -9,8 +9,8 @@ mod common;
 
 use common::{models, studies};
 use heligear_core::layout::{csv, SummaryRecord, SummarySchema};
-use heligear_core::measures::summarize_batch;
-use heligear_core::solve::{BatchCase, Kernel, LaneState, LANES};
+use heligear_core::measures::summarize_batch_in;
+use heligear_core::solve::{instruction_set, lanes, BatchCase, Kernel, LaneState};
 use heligear_core::study::outcome::Outcome;
 use heligear_core::study::sweep::{for_each_case, for_each_case_summary, run, RunOptions};
 use heligear_core::{simulate, simulate_summary, Case};
@@ -58,6 +58,20 @@ fn kernel_ns<const L: usize>(cases: &[Case], reps: usize) -> f64 {
     t * 1e9 / (periods * 256 * L) as f64
 }
 
+/// One timed run of the kernel alone, ns per step per case.
+fn kernel_once<const L: usize>(cases: &[Case]) -> f64 {
+    let m = models::<L>(cases);
+    let k = Kernel::new(&m);
+    let periods = 400;
+    let mut y: LaneState<L> = k.static_equilibrium(&m);
+    let t = Instant::now();
+    for _ in 0..periods {
+        k.period(&mut y);
+    }
+    black_box(y);
+    t.elapsed().as_secs_f64() * 1e9 / (periods * 256 * L) as f64
+}
+
 fn main() {
     let reps: usize = std::env::args()
         .skip(1)
@@ -92,14 +106,70 @@ fn main() {
         );
         return;
     }
+    // `kernels`: the kernel alone at each width, alternating, fastest of
+    // repeated runs (the figure of a quiet machine).
+    if std::env::args().any(|a| a == "kernels") {
+        let mut best = [f64::INFINITY; 5];
+        for _ in 0..reps {
+            let t = [
+                kernel_once::<1>(&base[1..]),
+                kernel_once::<2>(&base),
+                kernel_once::<4>(&base),
+                kernel_once::<8>(&base),
+                kernel_once::<16>(&base),
+            ];
+            for (b, t) in best.iter_mut().zip(t) {
+                *b = b.min(t);
+            }
+        }
+        for (l, b) in [1, 2, 4, 8, 16].iter().zip(best) {
+            println!("| kernel only, {l} lanes, fastest of {reps} | {b:.2} ns/step/case |");
+        }
+        return;
+    }
+    // `summaries`: whole baseline cases on the summary path, one case and 8
+    // in the 4- and 8-lane kernels, alternating, fastest of repeated runs.
+    if std::env::args().any(|a| a == "summaries") {
+        let eight: Vec<BatchCase> = (0..8)
+            .map(|l| &base[l % base.len()])
+            .map(|c| BatchCase::new(&c.pair, &c.solver))
+            .collect();
+        let mut best = [f64::INFINITY; 3];
+        for _ in 0..reps {
+            let once = |f: &dyn Fn()| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            };
+            let t = [
+                once(&|| drop(black_box(simulate_summary(&case.pair, &case.solver)))),
+                once(&|| drop(black_box(summarize_batch_in(&eight, 4)))) / 8.0,
+                once(&|| drop(black_box(summarize_batch_in(&eight, 8)))) / 8.0,
+            ];
+            for (b, t) in best.iter_mut().zip(t) {
+                *b = b.min(t);
+            }
+        }
+        let n = steps(case);
+        for (what, b) in ["one case", "8 cases, 4 lanes", "8 cases, 8 lanes"]
+            .iter()
+            .zip(best)
+        {
+            println!(
+                "| summary path, {what}, fastest of {reps} | {:.2} ns/step/case |",
+                b * 1e9 / n
+            );
+        }
+        return;
+    }
     // `profile-batch` / `profile-one`: one run only, for `valgrind --tool=callgrind`.
     if let Some(mode) = std::env::args().find(|a| a.starts_with("profile")) {
-        let lanes: Vec<BatchCase> = base[..LANES]
-            .iter()
+        let batch: Vec<BatchCase> = (0..lanes())
+            .map(|l| &base[l % base.len()])
             .map(|c| BatchCase::new(&c.pair, &c.solver))
             .collect();
         match mode.as_str() {
-            "profile-batch" => drop(black_box(summarize_batch(&lanes).unwrap())),
+            "profile-batch" => drop(black_box(summarize_batch_in(&batch, lanes()).unwrap())),
             _ => drop(black_box(
                 simulate_summary(&case.pair, &case.solver).unwrap(),
             )),
@@ -107,7 +177,11 @@ fn main() {
         return;
     }
     let n = steps(case);
-    println!("heligear throughput, median of {reps} runs");
+    println!(
+        "heligear throughput, median of {reps} runs; kernel on {} ({} lanes per batch)",
+        instruction_set(),
+        lanes()
+    );
     println!("| measure | value |");
     println!("|---|---|");
     println!(
@@ -126,6 +200,10 @@ fn main() {
         "| kernel only, 8 lanes | {:.1} ns/step/case |",
         kernel_ns::<8>(&base, reps)
     );
+    println!(
+        "| kernel only, 16 lanes | {:.1} ns/step/case |",
+        kernel_ns::<16>(&base, reps)
+    );
     let t = time(reps, || {
         black_box(simulate_summary(&case.pair, &case.solver).unwrap());
     });
@@ -142,15 +220,21 @@ fn main() {
         t * 1e9 / n,
         t * 1e3
     );
-    let lanes: Vec<BatchCase> = base[..LANES]
-        .iter()
+    // Eight baseline cases (the seven scales and the first again), in the
+    // 4-lane and the 8-lane kernel.
+    let eight: Vec<BatchCase> = (0..8)
+        .map(|l| &base[l % base.len()])
         .map(|c| BatchCase::new(&c.pair, &c.solver))
         .collect();
-    let t = time(reps, || drop(black_box(summarize_batch(&lanes).unwrap())));
-    println!(
-        "| {LANES} baseline cases, summarize_batch | {:.1} ns/step/case |",
-        t * 1e9 / (n * LANES as f64)
-    );
+    for width in [4, 8] {
+        let t = time(reps, || {
+            drop(black_box(summarize_batch_in(&eight, width).unwrap()))
+        });
+        println!(
+            "| 8 baseline cases, summarize_batch, {width} lanes | {:.1} ns/step/case |",
+            t * 1e9 / (n * 8.0)
+        );
+    }
     let total: f64 = sweep.iter().map(steps).sum();
     let t = time(reps.min(5), || {
         for c in &sweep {

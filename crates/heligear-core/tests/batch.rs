@@ -6,11 +6,13 @@
 #![allow(clippy::needless_range_loop)]
 
 use heligear_core::integrate::rk4_grid_step;
-use heligear_core::measures::{simulate_summary_from, spectrum, summarize_batch};
+use heligear_core::measures::{
+    simulate_summary_from, spectrum, summarize_batch, summarize_batch_in,
+};
 use heligear_core::model::{GearPairModel, State, X};
 use heligear_core::solve::{
-    check_state, plan_batches, simulate_batch, simulate_from, BatchCase, IncompatibleBatch,
-    InitialState, Simulation, SolverSettings, LANES,
+    check_state, plan_batches, simulate_batch, simulate_batch_in, simulate_from, BatchCase,
+    IncompatibleBatch, InitialState, Simulation, SolverSettings, LANES,
 };
 use heligear_core::study::sweep::{for_each_case, for_each_case_summary};
 use heligear_core::{Case, Channel, Config, GearPair, SimulationError};
@@ -201,8 +203,10 @@ fn batched_lanes_are_bit_identical_to_one_case_path() {
         .zip(&initial)
         .map(|(c, i)| reference(&c.pair, &c.solver, *i).unwrap())
         .collect();
-    // Every batch width the dispatcher uses: 1, 2, LANES, and a padded one.
-    for width in [1, 2, 3, LANES, cases.len()] {
+    // Every kernel width (1, 2, 4 and 8 lanes, in the AVX2 and AVX-512
+    // copies where the CPU has them) and the padded chunks (3 in the 4-lane
+    // kernel, 5 and 7 in the 8-lane one).
+    for width in [1, 2, 3, 4, 5, 7, 8] {
         let batch: Vec<BatchCase> = cases
             .iter()
             .zip(&initial)
@@ -212,12 +216,19 @@ fn batched_lanes_are_bit_identical_to_one_case_path() {
                 initial: i,
             })
             .collect();
-        let mut got = Vec::new();
-        for chunk in batch.chunks(width) {
-            got.extend(simulate_batch(chunk).unwrap());
-        }
+        let got = simulate_batch_in(&batch, width).unwrap();
         for (k, (g, r)) in got.iter().zip(&one).enumerate() {
             assert_same(g.as_ref().unwrap(), r, &format!("width {width}, lane {k}"));
+        }
+        let summaries = summarize_batch_in(&batch, width).unwrap();
+        for (k, (s, r)) in summaries.iter().zip(&one).enumerate() {
+            let s = s.as_ref().unwrap();
+            assert_eq!(
+                bits(&s.metrics().values()),
+                bits(&r.metrics().values()),
+                "summary, width {width}, lane {k}"
+            );
+            assert_eq!(bits(&s.final_state), bits(&r.final_state));
         }
     }
 }
@@ -275,6 +286,14 @@ fn a_diverging_lane_fails_alone_with_the_one_case_error() {
         .map(|c| BatchCase::new(&c.pair, &c.solver))
         .collect();
     let got = simulate_batch(&batch).unwrap();
+    // The 8-lane kernel too (its four last lanes repeat the fourth case).
+    for (g, w) in got.iter().zip(simulate_batch_in(&batch, 8).unwrap()) {
+        match (g, w) {
+            (Ok(g), Ok(w)) => assert_same(g, &w, "8 lanes"),
+            (Err(g), Err(w)) => assert_eq!(g, &w),
+            _ => panic!("the 8-lane kernel disagrees on a failure"),
+        }
+    }
     for (c, g) in cases[..LANES].iter().zip(&got) {
         let r = reference(&c.pair, &c.solver, InitialState::StaticEquilibrium);
         match (g, &r) {

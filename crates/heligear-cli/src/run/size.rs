@@ -28,7 +28,7 @@ pub(crate) fn check_size(study: &Study, args: &RunArgs, summary_path: bool) -> R
     let lanes = if study.continuation.is_some() {
         1
     } else {
-        heligear_core::solve::LANES
+        heligear_core::solve::lanes()
     };
     let in_flight = study.cases.len().min(threads * lanes) as f64;
     // The summary path keeps no samples: one mesh period of the folded

@@ -25,7 +25,9 @@ use std::f64::consts::PI;
 
 pub use metrics::{ChannelMetrics, Measure, Metrics};
 pub use regime::{classify_impact, classify_period, Impact, Periodicity, Regime};
-pub use summary::{simulate_summary, simulate_summary_from, summarize_batch, Summary};
+pub use summary::{
+    simulate_summary, simulate_summary_from, summarize_batch, summarize_batch_in, Summary,
+};
 
 /// Amplitude measures of one channel over the record, m/s^2.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

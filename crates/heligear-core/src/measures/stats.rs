@@ -81,8 +81,15 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
             for l in 0..L {
                 let v = a[c][l];
                 self.sum[c][l] += v;
-                self.max[c][l] = self.max[c][l].max(v);
-                self.min[c][l] = self.min[c][l].min(v);
+                // Compare-selects rather than f64::max/min, whose NaN
+                // fix-ups cost three instructions each: the extremes start
+                // at -inf/+inf and take only non-NaN samples, so they are
+                // never NaN and give the same values (a NaN sample, which
+                // the divergence check never lets through, would be skipped
+                // by both).
+                let (hi, lo) = (self.max[c][l], self.min[c][l]);
+                self.max[c][l] = if v > hi { v } else { hi };
+                self.min[c][l] = if v < lo { v } else { lo };
                 let d = v - self.shift[c][l];
                 self.period1[c][l] += d;
                 self.period2[c][l] += d * d;

@@ -14,9 +14,9 @@ use crate::error::SimulationError;
 use crate::model::GearPairModel;
 use crate::params::GearPair;
 use crate::solve::kernel::{Lane, LaneState, StageMesh};
-use crate::solve::lanes::Recorder;
+use crate::solve::lanes::{Recorder, RecorderFamily};
 use crate::solve::{
-    one_lane, run_batch, BatchCase, IncompatibleBatch, InitialState, SolverSettings, LANES,
+    lanes, one_lane, run_batch, BatchCase, IncompatibleBatch, InitialState, SolverSettings,
 };
 use crate::vocab::Channel;
 use serde::Serialize;
@@ -91,12 +91,29 @@ pub fn simulate_summary_from(
 }
 
 /// Summaries of a batch of compatible cases (amplitudes and contact shares,
-/// no time series), each bit-identical to [`simulate_summary_from`] and to
-/// the measures of the full simulation.
+/// no time series), [`lanes`] at a time, each bit-identical to
+/// [`simulate_summary_from`] and to the measures of the full simulation.
 pub fn summarize_batch(
     cases: &[BatchCase<'_>],
 ) -> Result<Vec<Result<Summary, SimulationError>>, IncompatibleBatch> {
-    run_batch::<SummaryRecorder<1>, SummaryRecorder<2>, SummaryRecorder<LANES>, _>(cases)
+    summarize_batch_in(cases, lanes())
+}
+
+/// [`summarize_batch`] integrating `width` cases together (1, 2, 4 or 8):
+/// every width gives the same bits.
+pub fn summarize_batch_in(
+    cases: &[BatchCase<'_>],
+    width: usize,
+) -> Result<Vec<Result<Summary, SimulationError>>, IncompatibleBatch> {
+    run_batch::<Summaries>(cases, width)
+}
+
+/// The summary recorders, of every width.
+struct Summaries;
+
+impl RecorderFamily for Summaries {
+    type Output = Summary;
+    type At<const L: usize> = SummaryRecorder<L>;
 }
 
 /// Keeps the online measures of the five acceleration channels
@@ -121,6 +138,7 @@ pub(crate) struct SummaryRecorder<const L: usize> {
 
 impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
     type Output = Summary;
+    const READS_STATE: bool = false;
 
     fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self {
         let spp = solver.steps_per_mesh_period;

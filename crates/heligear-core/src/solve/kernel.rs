@@ -18,9 +18,57 @@ use crate::excitation::MeshInputs;
 use crate::model::force::{self, Coefficients};
 use crate::model::GearPairModel;
 
-/// Lanes of the wide kernel that sweeps use (cases integrated together on
-/// one core). Four `f64` lanes fill two 128-bit or one 256-bit vector.
+/// Lanes of the kernel on a CPU with AVX2 (and the most without AVX-512):
+/// four `f64` fill one 256-bit vector.
 pub const LANES: usize = 4;
+
+/// Lanes of the kernel on a CPU with AVX-512: eight `f64` fill one 512-bit
+/// vector, and its 32 vector registers hold a whole stage of the state.
+pub const WIDE_LANES: usize = 8;
+
+/// The lanes a batch of this CPU integrates together: [`WIDE_LANES`] with
+/// AVX-512, else [`LANES`].
+pub fn lanes() -> usize {
+    if has_avx512() {
+        WIDE_LANES
+    } else {
+        LANES
+    }
+}
+
+/// The vector instructions the kernel runs on this CPU: `avx512f`, `avx2`
+/// or `sse2`.
+pub fn instruction_set() -> &'static str {
+    if has_avx512() {
+        "avx512f"
+    } else if has_avx2() {
+        "avx2"
+    } else {
+        "sse2"
+    }
+}
+
+pub(crate) fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+pub(crate) fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
 
 /// Per-lane values, one array entry per lane.
 pub(crate) type Lane<const L: usize> = [f64; L];
@@ -249,12 +297,17 @@ impl<const L: usize> Kernel<L> {
         (a1, mesh)
     }
 
-    /// Integrates one whole period of the excitation in place (in the AVX2
-    /// copy of the kernel for more than two lanes, when the CPU has it).
+    /// Integrates one whole period of the excitation in place (in the
+    /// AVX-512 copy of the kernel for eight lanes or more, the AVX2 one for
+    /// more than two, when the CPU has them).
     pub fn period(&self, y: &mut LaneState<L>) {
         #[cfg(target_arch = "x86_64")]
         {
-            if L > 2 && std::arch::is_x86_feature_detected!("avx2") {
+            if L >= WIDE_LANES && has_avx512() {
+                // SAFETY: the CPU supports AVX-512F, checked just above.
+                return unsafe { self.period_avx512(y) };
+            }
+            if L > 2 && has_avx2() {
                 // SAFETY: the CPU supports AVX2, checked just above.
                 return unsafe { self.period_avx2(y) };
             }
@@ -267,6 +320,14 @@ impl<const L: usize> Kernel<L> {
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     unsafe fn period_avx2(&self, y: &mut LaneState<L>) {
+        self.steps_inline(0, self.period_steps, y)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn period_avx512(&self, y: &mut LaneState<L>) {
         self.steps_inline(0, self.period_steps, y)
     }
 

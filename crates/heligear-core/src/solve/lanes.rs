@@ -20,12 +20,15 @@ use crate::model::{GearPairModel, State};
 pub(crate) trait Recorder<const L: usize>: Sized {
     /// What one lane yields at the end.
     type Output;
+    /// Whether [`sample`](Self::sample) reads the state at the step's start.
+    const READS_STATE: bool;
     /// A recorder for the lanes' models and solver settings.
     fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self;
     /// Called at the start of each recorded period of the excitation.
     fn cycle_start(&mut self, y: &LaneState<L>);
-    /// One recorded sample: state at step start, first-stage accelerations
-    /// (torsional already less `e''`), mesh state, pitch error at the step.
+    /// One recorded sample: state at step start (zeros unless
+    /// `READS_STATE`), first-stage accelerations (torsional already less
+    /// `e''`), mesh state, pitch error at the step.
     #[allow(clippy::too_many_arguments)]
     fn sample(
         &mut self,
@@ -45,6 +48,14 @@ pub(crate) trait Recorder<const L: usize>: Sized {
     ) -> Self::Output;
 }
 
+/// A recorder for every kernel width: `At<L>` records `L` lanes.
+pub(crate) trait RecorderFamily {
+    /// What one lane yields.
+    type Output;
+    /// The recorder of `L` lanes.
+    type At<const L: usize>: Recorder<L, Output = Self::Output>;
+}
+
 fn lane_state<const L: usize>(y: &LaneState<L>, l: usize) -> State {
     State::from(std::array::from_fn::<f64, 10, _>(|i| y[i][l]))
 }
@@ -52,17 +63,22 @@ fn lane_state<const L: usize>(y: &LaneState<L>, l: usize) -> State {
 /// Runs `cases` (1..=L of them; missing lanes repeat the last case and are
 /// dropped) through the L-lane kernel.
 ///
-/// Wide batches run in a copy of the kernel compiled for AVX2 when the CPU
-/// has it (4 lanes per instruction instead of SSE2's 2). The copy has no
-/// fused multiply-add (the `fma` feature is not enabled and Rust never
-/// contracts `a * b + c`), so its lanes round exactly as the SSE2 and the
-/// scalar code do.
+/// Wide batches run in a copy of the kernel compiled for the CPU's vector
+/// instructions: AVX-512 for eight lanes (8 per instruction), AVX2 for four
+/// (4 per instruction instead of SSE2's 2). Rust never contracts `a * b + c`
+/// into a fused multiply-add (AVX-512 brings the `fma` feature along, but
+/// only `mul_add` would use it), so every copy rounds each lane exactly as
+/// the SSE2 and the scalar code do.
 pub(crate) fn run_lanes<const L: usize, R: Recorder<L>>(
     cases: &[BatchCase<'_>],
 ) -> Vec<Result<R::Output, SimulationError>> {
     #[cfg(target_arch = "x86_64")]
     {
-        if L > 2 && std::arch::is_x86_feature_detected!("avx2") {
+        if L >= super::kernel::WIDE_LANES && super::kernel::has_avx512() {
+            // SAFETY: the CPU supports AVX-512F, checked just above.
+            return unsafe { run_lanes_avx512::<L, R>(cases) };
+        }
+        if L > 2 && super::kernel::has_avx2() {
             // SAFETY: the CPU supports AVX2, checked just above.
             return unsafe { run_lanes_avx2::<L, R>(cases) };
         }
@@ -72,10 +88,19 @@ pub(crate) fn run_lanes<const L: usize, R: Recorder<L>>(
 
 #[cfg(target_arch = "x86_64")]
 /// # Safety
-/// The CPU must support AVX2 (an `unsafe fn` rather than a safe
-/// `#[target_feature]` one, which needs Rust 1.86 and the MSRV is older).
+/// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
 unsafe fn run_lanes_avx2<const L: usize, R: Recorder<L>>(
+    cases: &[BatchCase<'_>],
+) -> Vec<Result<R::Output, SimulationError>> {
+    run_lanes_impl::<L, R>(cases)
+}
+
+#[cfg(target_arch = "x86_64")]
+/// # Safety
+/// The CPU must support AVX-512F.
+#[target_feature(enable = "avx512f")]
+unsafe fn run_lanes_avx512<const L: usize, R: Recorder<L>>(
     cases: &[BatchCase<'_>],
 ) -> Vec<Result<R::Output, SimulationError>> {
     run_lanes_impl::<L, R>(cases)
@@ -153,7 +178,9 @@ fn run_lanes_impl<const L: usize, R: Recorder<L>>(
         let offset = ((solver.transient_mesh_periods + period) % cycle) * spp;
         for p in 0..spp {
             let q = offset + p;
-            let start = y;
+            // The state at the step's start, for a recorder that reads it
+            // (a copy of the batch's state per step otherwise saved).
+            let start = if R::READS_STATE { y } else { [[0.0; L]; 10] };
             let (mut acc, mesh) = kernel.step_with_mesh(q, &mut y);
             for l in 0..L {
                 acc[4][l] -= kernel.error_acceleration[q][l];

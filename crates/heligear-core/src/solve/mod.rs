@@ -37,7 +37,7 @@ use lanes::run_lanes;
 use record::FullRecorder;
 use serde::Serialize;
 
-pub use kernel::{Kernel, LaneState, LANES};
+pub use kernel::{instruction_set, lanes, Kernel, LaneState, LANES, WIDE_LANES};
 
 /// Fixed-step RK4 settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -261,34 +261,41 @@ pub(crate) fn check_compatible(cases: &[BatchCase<'_>]) -> Result<(), Incompatib
     }
 }
 
-/// Runs compatible cases through the kernel `LANES` at a time with the
-/// recorder `R` of each width.
-pub(crate) fn run_batch<R1, R2, R4, T>(
+/// Runs compatible cases through the kernel `width` at a time (1, 2, 4 or
+/// 8; a chunk of 3 runs padded in the 4-lane kernel, one of 5 to 7 in the
+/// 8-lane one) with the recorder `R` of each width.
+pub(crate) fn run_batch<F: lanes::RecorderFamily>(
     cases: &[BatchCase<'_>],
-) -> Result<Vec<Result<T, SimulationError>>, IncompatibleBatch>
-where
-    R1: lanes::Recorder<1, Output = T>,
-    R2: lanes::Recorder<2, Output = T>,
-    R4: lanes::Recorder<LANES, Output = T>,
-{
+    width: usize,
+) -> Result<Vec<Result<F::Output, SimulationError>>, IncompatibleBatch> {
     check_compatible(cases)?;
     let mut out = Vec::with_capacity(cases.len());
-    for chunk in cases.chunks(LANES) {
+    for chunk in cases.chunks(width.clamp(1, WIDE_LANES)) {
         match chunk.len() {
-            1 => out.extend(run_lanes::<1, R1>(chunk)),
-            2 => out.extend(run_lanes::<2, R2>(chunk)),
-            _ => out.extend(run_lanes::<LANES, R4>(chunk)),
+            1 => out.extend(run_lanes::<1, F::At<1>>(chunk)),
+            2 => out.extend(run_lanes::<2, F::At<2>>(chunk)),
+            3 | 4 => out.extend(run_lanes::<LANES, F::At<LANES>>(chunk)),
+            _ => out.extend(run_lanes::<WIDE_LANES, F::At<WIDE_LANES>>(chunk)),
         }
     }
     Ok(out)
 }
 
-/// Full simulations of a batch of compatible cases, each bit-identical to
-/// [`simulate_from`] of the same case.
+/// Full simulations of a batch of compatible cases, [`lanes`] at a time,
+/// each bit-identical to [`simulate_from`] of the same case.
 pub fn simulate_batch(
     cases: &[BatchCase<'_>],
 ) -> Result<Vec<Result<Simulation, SimulationError>>, IncompatibleBatch> {
-    run_batch::<FullRecorder<1>, FullRecorder<2>, FullRecorder<LANES>, _>(cases)
+    simulate_batch_in(cases, lanes())
+}
+
+/// [`simulate_batch`] integrating `width` cases together (1, 2, 4 or 8):
+/// every width gives the same bits; this chooses which kernel runs them.
+pub fn simulate_batch_in(
+    cases: &[BatchCase<'_>],
+    width: usize,
+) -> Result<Vec<Result<Simulation, SimulationError>>, IncompatibleBatch> {
+    run_batch::<record::Full>(cases, width)
 }
 
 /// Checks a state for divergence: every entry finite and every displacement

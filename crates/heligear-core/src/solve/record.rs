@@ -6,6 +6,14 @@ use super::{Simulation, SolverSettings};
 use crate::model::GearPairModel;
 use crate::vocab::X;
 
+/// The full recorders, of every width.
+pub(crate) struct Full;
+
+impl super::lanes::RecorderFamily for Full {
+    type Output = Simulation;
+    type At<const L: usize> = FullRecorder<L>;
+}
+
 /// Keeps everything [`Simulation`] holds.
 pub(crate) struct FullRecorder<const L: usize> {
     sims: [Simulation; L],
@@ -15,6 +23,7 @@ pub(crate) struct FullRecorder<const L: usize> {
 
 impl<const L: usize> Recorder<L> for FullRecorder<L> {
     type Output = Simulation;
+    const READS_STATE: bool = true;
 
     fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self {
         let spp = solver.steps_per_mesh_period;

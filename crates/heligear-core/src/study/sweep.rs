@@ -11,7 +11,9 @@ use super::outcome::{Outcome, RunKey};
 use super::{Case, Study};
 use crate::error::SimulationError;
 use crate::measures::{summarize_batch, Summary};
-use crate::solve::{plan_batches, simulate_batch, BatchCase, IncompatibleBatch, Simulation, LANES};
+use crate::solve::{
+    lanes, plan_batches, simulate_batch, BatchCase, IncompatibleBatch, Simulation, LANES,
+};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -38,7 +40,7 @@ pub type Finished = BTreeMap<RunKey, Option<[f64; 10]>>;
 /// Runs every run of `study` not in `finished`, calling `done` from the
 /// worker as each finishes.
 ///
-/// A plain sweep is integrated [`LANES`] compatible cases at a time in the
+/// A plain sweep is integrated [`lanes`]`()` compatible cases at a time in the
 /// batched kernel (each lane bit-identical to the case run alone); `done`
 /// is called for the cases of a batch in case order when the batch
 /// finishes. A continuation runs its chains in parallel, each in order on
@@ -94,7 +96,7 @@ where
 /// the thread count.
 ///
 /// Cases that share the step grid and record are integrated
-/// [`LANES`] at a time in the batched kernel, whose lanes are
+/// [`lanes`]`()` at a time in the batched kernel, whose lanes are
 /// bit-identical to [`simulate`](crate::solve::simulate); `done` is called
 /// for the cases of a batch in case order when the batch finishes.
 ///
@@ -131,6 +133,19 @@ where
     run_batches(&cases, threads, stop, summarize_batch, done)
 }
 
+/// The lanes of a sweep's batches: the CPU's widest kernel ([`lanes`]), or
+/// the 4-lane one when the wide batches would be too few to keep every
+/// thread busy (7 cases on 2 threads run as 4 + 3 in parallel rather than 7
+/// in one 8-lane batch on one thread). Every width gives the same bits.
+fn batch_width(cases: usize, threads: usize) -> usize {
+    let wide = lanes();
+    if wide > LANES && cases.div_ceil(wide) < threads {
+        LANES
+    } else {
+        wide
+    }
+}
+
 fn run_batches<T, B, F>(
     cases: &[&Case],
     threads: Option<usize>,
@@ -144,17 +159,20 @@ where
     F: Fn(&Case, Result<T, SimulationError>) + Sync,
 {
     let pool = crate::pool::build(threads)?;
-    let lanes: Vec<BatchCase<'_>> = cases
+    let batch_cases: Vec<BatchCase<'_>> = cases
         .iter()
         .map(|c| BatchCase::new(&c.pair, &c.solver))
         .collect();
-    let batches = plan_batches(&lanes, LANES);
+    let batches = plan_batches(
+        &batch_cases,
+        batch_width(cases.len(), pool.current_num_threads()),
+    );
     pool.install(|| {
         batches.par_iter().with_max_len(1).for_each(|batch| {
             if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
                 return;
             }
-            let chunk: Vec<BatchCase<'_>> = batch.iter().map(|&i| lanes[i]).collect();
+            let chunk: Vec<BatchCase<'_>> = batch.iter().map(|&i| batch_cases[i]).collect();
             let results = run(&chunk).expect("batches are planned from compatible cases");
             for (&i, result) in batch.iter().zip(results) {
                 done(cases[i], result);
