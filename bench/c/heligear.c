@@ -1,4 +1,4 @@
-/* The heligear equations (MODEL.md sections 2-3) in plain C, fixed-step RK4,
+/* The heligear equations (docs/model/02-equations.md) in plain C, fixed-step RK4,
  * for the ns/step comparison. Parameters come from params.h, which run.sh
  * generates from `heligear params CONFIG --json`.
  *
