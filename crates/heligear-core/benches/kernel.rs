@@ -28,13 +28,13 @@ fn bench_rhs_and_step(c: &mut Criterion) {
         b.iter(|| model.derivative_on_grid(black_box(3), black_box(&y)))
     });
     let m1 = models::<1>(&base[1..]);
-    let k1 = Kernel::new(&m1);
+    let k1: Kernel<1> = Kernel::new(&m1);
     let y1: LaneState<1> = k1.static_equilibrium(&m1);
     g.bench_function("one-case/kernel", |b| {
         b.iter(|| k1.accelerations(black_box(3), black_box(&y1)))
     });
     let m4 = models::<LANES>(&base);
-    let k4 = Kernel::new(&m4);
+    let k4: Kernel<4> = Kernel::new(&m4);
     let y4 = k4.static_equilibrium(&m4);
     g.throughput(Throughput::Elements(LANES as u64));
     g.bench_function("batched/kernel", |b| {

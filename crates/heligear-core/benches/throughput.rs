@@ -46,7 +46,7 @@ fn steps(case: &Case) -> f64 {
 
 fn kernel_ns<const L: usize>(cases: &[Case], reps: usize) -> f64 {
     let m = models::<L>(cases);
-    let k = Kernel::new(&m);
+    let k = Kernel::<L, 1>::new(&m);
     let periods = 400;
     let t = time(reps, || {
         let mut y: LaneState<L> = k.static_equilibrium(&m);
@@ -61,7 +61,7 @@ fn kernel_ns<const L: usize>(cases: &[Case], reps: usize) -> f64 {
 /// One timed run of the kernel alone, ns per step per case.
 fn kernel_once<const L: usize>(cases: &[Case]) -> f64 {
     let m = models::<L>(cases);
-    let k = Kernel::new(&m);
+    let k = Kernel::<L, 1>::new(&m);
     let periods = 400;
     let mut y: LaneState<L> = k.static_equilibrium(&m);
     let t = Instant::now();

@@ -96,6 +96,80 @@ impl PitchError {
     }
 }
 
+/// Per-tooth pitch deviations: the error each tooth pair brings to the mesh,
+/// over the hunting-tooth cycle.
+///
+/// Pair `k` enters the zone of action at mesh period `k` (time `k T_z`) and
+/// meshes pinion tooth `k mod z_p` with gear tooth `k mod z_g`; the same
+/// pair of teeth meets again after `lcm(z_p, z_g)` mesh periods. Its
+/// stiffness is its share of the mesh stiffness `k(t)`, in proportion to its
+/// contact-line length among the pairs in the zone, and its error is that of
+/// its two teeth.
+///
+/// **Sign.** A cumulative pitch deviation is negative when the tooth's
+/// working flank lies behind its nominal place (material missing): the pair
+/// meets its mate late, so a negative deviation opens that pair's mesh.
+/// Both members count alike, so the pair's opening along the transverse
+/// line of action is `-(F_p,pinion + F_p,gear)`, the `e` of the sinusoidal
+/// pitch error for that pair.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ToothErrors {
+    /// Cumulative pitch deviation `F_p,i` of each pinion tooth (`z_p`
+    /// values, from tooth 0), m, along the transverse line of action.
+    pub pinion: Vec<f64>,
+    /// Cumulative pitch deviation of each gear tooth (`z_g` values), m.
+    pub gear: Vec<f64>,
+    /// Transverse contact ratio `eps_a`: with `eps_b`, how long each pair
+    /// stays in the zone and its share of the contact lines.
+    pub transverse_contact_ratio: f64,
+    /// Overlap ratio `eps_b`.
+    pub overlap_ratio: f64,
+}
+
+impl ToothErrors {
+    /// The hunting-tooth cycle, `lcm(z_p, z_g)` mesh periods.
+    pub fn cycle_mesh_periods(&self) -> usize {
+        lcm(self.pinion.len().max(1), self.gear.len().max(1))
+    }
+
+    /// Pairs that can be in the zone at once: `ceil(eps_a + eps_b)` (at
+    /// least two).
+    pub fn slots(&self) -> usize {
+        ((self.transverse_contact_ratio + self.overlap_ratio).ceil() as usize).max(2)
+    }
+
+    /// Opening error of pair `k` (entered at mesh period `k`) along the
+    /// transverse line of action, m: `-(F_p,pinion + F_p,gear)` of its teeth.
+    pub fn pair_error(&self, k: usize) -> f64 {
+        -(self.pinion[k % self.pinion.len()] + self.gear[k % self.gear.len()])
+    }
+
+    /// Shares of the mesh stiffness of the pairs that entered `0, 1, ...,
+    /// slots - 1` periods ago, at phase `s` (fraction of a mesh period, `0 <=
+    /// s <= 1`) of the current period: each pair's contact-line length over
+    /// the sum of all of them. They sum to one.
+    pub fn shares(&self, s: f64) -> Vec<f64> {
+        let (ea, eb) = (self.transverse_contact_ratio, self.overlap_ratio);
+        let lines: Vec<f64> = (0..self.slots())
+            .map(|m| crate::geometry::pair_contact_line_length(ea, eb, s + m as f64))
+            .collect();
+        let total: f64 = lines.iter().sum();
+        lines.iter().map(|l| l / total).collect()
+    }
+}
+
+/// Least common multiple.
+pub fn lcm(a: usize, b: usize) -> usize {
+    fn gcd(a: usize, b: usize) -> usize {
+        if b == 0 {
+            a
+        } else {
+            gcd(b, a % b)
+        }
+    }
+    a / gcd(a, b) * b
+}
+
 /// The time-dependent inputs of the force law at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeshInputs {
@@ -112,16 +186,29 @@ pub struct MeshInputs {
 pub struct Excitation {
     /// Mesh stiffness along the normal line of action.
     pub mesh_stiffness: MeshStiffness,
-    /// Pitch error.
+    /// Pitch error of the mesh (the sinusoid and its mesh harmonics, or a
+    /// transmission error resampled into them), common to every pair.
     pub pitch_error: PitchError,
+    /// Per-tooth pitch deviations, when given: each tooth pair then carries
+    /// its own share of the stiffness and its own error.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tooth_errors: Option<ToothErrors>,
 }
 
 impl Excitation {
-    /// Mesh periods after which the excitation repeats. The Fourier
-    /// stiffness and the sinusoidal pitch error with its mesh harmonics
-    /// repeat every mesh period.
+    /// Mesh periods after which the excitation repeats: the hunting-tooth
+    /// cycle with per-tooth errors; otherwise one (the Fourier stiffness and
+    /// the pitch error with its mesh harmonics repeat every mesh period).
     pub fn period_mesh_periods(&self) -> usize {
-        1
+        self.tooth_errors
+            .as_ref()
+            .map_or(1, ToothErrors::cycle_mesh_periods)
+    }
+
+    /// Terms of the mesh force: one (`k(t) f(delta_n)`) without per-tooth
+    /// errors, else the pairs that can be in the zone at once.
+    pub fn slots(&self) -> usize {
+        self.tooth_errors.as_ref().map_or(1, ToothErrors::slots)
     }
 
     /// Mesh inputs at mesh phase `Omega t` (radians), for mesh frequency
@@ -167,6 +254,12 @@ impl Excitation {
     /// enter through `sin(a + phi) = sin a cos phi + cos a sin phi`. The
     /// values agree with [`at_phase`](Self::at_phase) to a few units in the
     /// last place (the test `table_agrees_with_the_direct_evaluation`).
+    ///
+    /// The stiffness and the pitch error repeat every mesh period, so the
+    /// grid covers one (`2 spp + 1` points, the last equal to the first).
+    /// With per-tooth errors the table also holds each pair's share of the
+    /// stiffness on that grid, and each mesh period's pair errors over the
+    /// hunting-tooth cycle.
     pub fn tabulate(&self, steps_per_mesh_period: usize, mesh_frequency: f64) -> ExcitationTable {
         let spp = steps_per_mesh_period;
         let period = self.period_mesh_periods();
@@ -176,7 +269,7 @@ impl Excitation {
         let k = &self.mesh_stiffness;
         let w = mesh_frequency;
         let terms = self.pitch_error.terms();
-        let points = (0..=grid * period)
+        let points: Vec<MeshInputs> = (0..=grid)
             .map(|j| {
                 // The mesh-periodic terms repeat every `grid` half steps.
                 let j = j % grid;
@@ -204,7 +297,29 @@ impl Excitation {
             })
             .collect();
         let w2 = w * w;
-        let error_acceleration = (0..spp * period)
+        let slots = self.slots();
+        let (slot_stiffness, openings) = match &self.tooth_errors {
+            None => (Vec::new(), Vec::new()),
+            Some(t) => {
+                // Shares at the half steps of a period; the end of a period
+                // is the start of the next (with its pairs moved up a slot).
+                let stiffness = (0..=grid)
+                    .flat_map(|j| {
+                        let k = points[j].stiffness;
+                        t.shares((j % grid) as f64 / grid as f64)
+                            .into_iter()
+                            .map(move |s| k * s)
+                    })
+                    .collect();
+                let openings = (0..period)
+                    .flat_map(|n| {
+                        (0..slots).map(move |m| t.pair_error((n + period - m % period) % period))
+                    })
+                    .collect();
+                (stiffness, openings)
+            }
+        };
+        let error_acceleration = (0..spp)
             .map(|p| {
                 let mut acc = -0.0;
                 for &(n, a, cphi, sphi) in &terms {
@@ -218,20 +333,29 @@ impl Excitation {
         ExcitationTable {
             steps_per_mesh_period: spp,
             period_mesh_periods: period,
+            slots,
             points,
+            slot_stiffness,
+            openings,
             error_acceleration,
         }
     }
 }
 
-/// An [`Excitation`] on the RK4 half-step grid of one period of the
-/// excitation: `2 s + 1` points for `s` steps per period (the last equal
-/// to the first), and `e''` at the `s` full steps.
+/// An [`Excitation`] on the RK4 half-step grid of one mesh period: `2 s + 1`
+/// points for `s` steps per mesh period (the last equal to the first), `e''`
+/// at the `s` full steps, and with per-tooth errors each pair's stiffness at
+/// the points and each mesh period's pair errors over the cycle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExcitationTable {
     steps_per_mesh_period: usize,
     period_mesh_periods: usize,
+    slots: usize,
     points: Vec<MeshInputs>,
+    /// `[point][slot]`: the stiffness of the pair in each slot, N/m.
+    slot_stiffness: Vec<f64>,
+    /// `[mesh period][slot]`: the opening error of the pair in each slot, m.
+    openings: Vec<f64>,
     error_acceleration: Vec<f64>,
 }
 
@@ -241,7 +365,8 @@ impl ExcitationTable {
         self.steps_per_mesh_period
     }
 
-    /// Mesh periods the table covers (one period of the excitation).
+    /// Mesh periods of one period of the excitation (the cycle of the pair
+    /// errors).
     pub fn period_mesh_periods(&self) -> usize {
         self.period_mesh_periods
     }
@@ -251,16 +376,42 @@ impl ExcitationTable {
         self.steps_per_mesh_period * self.period_mesh_periods
     }
 
-    /// Mesh inputs at half-step grid point `j` (`0..=2 * period_steps()`).
+    /// Terms of the mesh force (1 without per-tooth errors).
+    pub fn slots(&self) -> usize {
+        self.slots
+    }
+
+    /// Mesh inputs at half-step grid point `j` of a mesh period (`0..=2 spp`).
     #[inline(always)]
     pub fn at(&self, j: usize) -> MeshInputs {
         self.points[j]
     }
 
-    /// `e''` at full step `p` of the period (grid point `2 p`), m/s^2.
+    /// Stiffness of the pair in `slot` at grid point `j`, N/m (per-tooth errors).
+    #[inline(always)]
+    pub fn slot_stiffness(&self, j: usize, slot: usize) -> f64 {
+        self.slot_stiffness[j * self.slots + slot]
+    }
+
+    /// Opening error of the pair in `slot` during mesh period `n` of the
+    /// cycle, m along the transverse line of action (per-tooth errors).
+    #[inline(always)]
+    pub fn opening(&self, n: usize, slot: usize) -> f64 {
+        self.openings[n * self.slots + slot]
+    }
+
+    /// `e''` at full step `p` of a mesh period (grid point `2 p`), m/s^2.
     #[inline(always)]
     pub fn error_acceleration(&self, p: usize) -> f64 {
         self.error_acceleration[p]
+    }
+
+    /// Bytes the table holds for one case.
+    pub fn bytes(&self) -> usize {
+        8 * (3 * self.points.len()
+            + self.slot_stiffness.len()
+            + self.openings.len()
+            + self.error_acceleration.len())
     }
 }
 
@@ -332,6 +483,7 @@ mod tests {
                 phase: 0.7,
                 higher_harmonics: vec![(2e-6, 0.3), (1e-6, -1.1)],
             },
+            tooth_errors: None,
         };
         let e = &ex.pitch_error;
         let error_scale = e.amplitude + 3e-6;

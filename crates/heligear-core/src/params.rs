@@ -212,6 +212,13 @@ impl GearPair {
                         .map(|&(a, phi)| (a / length, phi))
                         .collect(),
                 },
+                tooth_errors: self.excitation.tooth_errors.as_ref().map(|t| {
+                    crate::excitation::ToothErrors {
+                        pinion: t.pinion.iter().map(|v| v / length).collect(),
+                        gear: t.gear.iter().map(|v| v / length).collect(),
+                        ..t.clone()
+                    }
+                }),
             },
             mesh_damping: self.mesh_damping / damping,
             half_backlash: self.half_backlash / length,

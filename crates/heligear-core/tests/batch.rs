@@ -57,6 +57,7 @@ fn reference(
         gear_angular_acceleration: Vec::new(),
         separation_fraction: 0.0,
         backside_fraction: 0.0,
+        pair_contact_fractions: Vec::new(),
         poincare: Vec::new(),
         final_state: [0.0; 10],
     };

@@ -101,6 +101,24 @@ pub fn contact_line_length(eps_a: f64, eps_b: f64, t_over_tz: f64) -> Result<f64
     Ok(total / (eps_a * eps_b))
 }
 
+/// Contact-line length of one tooth pair `tau` mesh periods after it
+/// entered the zone of action, relative to the mean total `l_m`: the line of
+/// [`contact_line_length`] that entered `tau` periods ago (a trapezoid in
+/// `tau`, the convolution of `[0, eps_a]` and `[0, eps_b]`, lasting
+/// `eps_a + eps_b` periods; for a spur mesh the indicator of `[0, eps_a)`).
+/// The lines of every pair in the zone sum to [`contact_line_length`]. Zero
+/// outside the pair's engagement. The ratios are assumed checked.
+pub fn pair_contact_line_length(eps_a: f64, eps_b: f64, tau: f64) -> f64 {
+    if tau < 0.0 {
+        return 0.0;
+    }
+    if eps_b == 0.0 {
+        return if tau < eps_a { 1.0 / eps_a } else { 0.0 };
+    }
+    let c = tau - eps_b;
+    (eps_b.min(eps_a - c) - (-c).max(0.0)).max(0.0) / (eps_a * eps_b)
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::involute::{derive, PairGeometry};
@@ -108,6 +126,26 @@ mod tests {
 
     fn close(got: f64, want: f64, tol: f64) {
         assert!((got - want).abs() <= tol, "got {got}, want {want} +- {tol}");
+    }
+
+    #[test]
+    fn the_pairs_in_the_zone_sum_to_the_total_contact_line() {
+        // Helical (the baseline's ratios), an integer overlap ratio, and
+        // spur: the pairs that entered 0, 1, 2, ... periods ago add up to
+        // the direct sum of the lines, to rounding.
+        for (ea, eb) in [(1.585717, 1.098462), (1.4, 2.0), (1.6, 0.0)] {
+            for j in 0..200 {
+                let s = j as f64 / 200.0;
+                let pairs: f64 = (0..8)
+                    .map(|m| pair_contact_line_length(ea, eb, s + m as f64))
+                    .sum();
+                close(pairs, contact_line_length(ea, eb, s).unwrap(), 1e-12);
+            }
+            // One pair's engagement lasts eps_a + eps_b periods.
+            assert_eq!(pair_contact_line_length(ea, eb, -1e-9), 0.0);
+            assert_eq!(pair_contact_line_length(ea, eb, ea + eb + 1e-9), 0.0);
+            assert!(pair_contact_line_length(ea, eb, 0.5 * (ea + eb)) > 0.0);
+        }
     }
 
     /// Discrete Fourier coefficients (mean, [(a_n, c_n)]) of `contact_line_length`

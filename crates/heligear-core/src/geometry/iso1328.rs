@@ -1,10 +1,12 @@
-//! ISO 1328-1:2013 single pitch tolerance `f_pT` (docs/model/05-standards.md).
+//! ISO 1328-1:2013 single pitch tolerance `f_pT` and total cumulative pitch
+//! tolerance `F_pT` (docs/model/05-standards.md).
 //!
-//! `f_pT = (0.001 d + 0.4 m_n + 5) sqrt(2)^(A - 5)` um with `d` and `m_n` in
-//! mm and `A` the flank tolerance class (ISO 1328-1:2013, tolerance formula
-//! for single pitch deviation), rounded as the standard prescribes (above 10 um to
-//! the nearest 1 um, 5 to 10 um to the nearest 0.5 um, below 5 um to the
-//! nearest 0.1 um).
+//! `f_pT = (0.001 d + 0.4 m_n + 5) sqrt(2)^(A - 5)` um and
+//! `F_pT = (0.002 d + 0.55 sqrt(d) + 0.7 m_n + 12) sqrt(2)^(A - 5)` um, with
+//! `d` and `m_n` in mm and `A` the flank tolerance class (ISO 1328-1:2013,
+//! tolerance formulas for single and for total cumulative pitch deviation),
+//! each rounded as the standard prescribes (above 10 um to the nearest 1 um,
+//! 5 to 10 um to the nearest 0.5 um, below 5 um to the nearest 0.1 um).
 
 use super::involute::{derive, PairGeometry};
 use super::{in_range, GeometryError};
@@ -77,6 +79,39 @@ pub fn single_pitch_tolerance(
     gear: &ToleranceGear,
     class: u32,
 ) -> Result<SinglePitchTolerance, GeometryError> {
+    let (d, mn) = check_scope(gear, class)?;
+    // ISO 1328-1:2013: f_pT = (0.001 d + 0.4 m_n + 5) sqrt(2)^(A-5) um.
+    let f_um = (0.001 * d + 0.4 * mn + 5.0) * class_step(class);
+    Ok(SinglePitchTolerance {
+        unrounded: f_um * 1e-6,
+        rounded: round_tolerance_um(f_um) * 1e-6,
+    })
+}
+
+/// ISO 1328-1:2013 total cumulative pitch tolerance `F_pT` for flank
+/// tolerance class `class` (1..=11), with the scope checks of
+/// [`single_pitch_tolerance`]: the largest allowed range of the cumulative
+/// pitch deviations `F_p,i` over the gear.
+pub fn cumulative_pitch_tolerance(
+    gear: &ToleranceGear,
+    class: u32,
+) -> Result<SinglePitchTolerance, GeometryError> {
+    let (d, mn) = check_scope(gear, class)?;
+    // ISO 1328-1:2013: F_pT = (0.002 d + 0.55 sqrt(d) + 0.7 m_n + 12) sqrt(2)^(A-5) um.
+    let f_um = (0.002 * d + 0.55 * d.sqrt() + 0.7 * mn + 12.0) * class_step(class);
+    Ok(SinglePitchTolerance {
+        unrounded: f_um * 1e-6,
+        rounded: round_tolerance_um(f_um) * 1e-6,
+    })
+}
+
+/// `sqrt(2)^(A - 5)`: the step between tolerance classes.
+fn class_step(class: u32) -> f64 {
+    std::f64::consts::SQRT_2.powi(class as i32 - 5)
+}
+
+/// The scope checks of ISO 1328-1:2013; `(d, m_n)` in mm.
+fn check_scope(gear: &ToleranceGear, class: u32) -> Result<(f64, f64), GeometryError> {
     let lo = |v: f64| v * (1.0 - SCOPE_SLACK);
     let hi = |v: f64| v * (1.0 + SCOPE_SLACK);
     in_range(
@@ -141,12 +176,7 @@ pub fn single_pitch_tolerance(
         false,
         "[0, 45]",
     )?;
-    // ISO 1328-1:2013: f_pT = (0.001 d + 0.4 m_n + 5) sqrt(2)^(A-5) um.
-    let f_um = (0.001 * d + 0.4 * mn + 5.0) * std::f64::consts::SQRT_2.powi(class as i32 - 5);
-    Ok(SinglePitchTolerance {
-        unrounded: f_um * 1e-6,
-        rounded: round_tolerance_um(f_um) * 1e-6,
-    })
+    Ok((d, mn))
 }
 
 #[cfg(test)]
@@ -188,6 +218,20 @@ mod tests {
         close(r[0], 6.5, 1e-9);
         close(r[1], 9.0, 1e-9);
         close(r[2], 13.0, 1e-9);
+    }
+
+    #[test]
+    fn cumulative_worked_check_d100_m3() {
+        // F_pT class 5 at d = 100 mm, m_n = 3 mm: 0.2 + 5.5 + 2.1 + 12 = 19.8
+        // um, rounded to 20 um (above 10 um: nearest 1 um); class 6 is 19.8
+        // sqrt(2) = 28.0 um -> 28 um; the same scope as f_pT.
+        let c5 = cumulative_pitch_tolerance(&gear(100.0, 3.0), 5).unwrap();
+        close(c5.unrounded * 1e6, 19.8, 1e-9);
+        close(c5.rounded * 1e6, 20.0, 1e-9);
+        let c6 = cumulative_pitch_tolerance(&gear(100.0, 3.0), 6).unwrap();
+        close(c6.unrounded * 1e6, 19.8 * std::f64::consts::SQRT_2, 1e-9);
+        close(c6.rounded * 1e6, 28.0, 1e-9);
+        assert!(cumulative_pitch_tolerance(&gear(4.0, 3.0), 5).is_err());
     }
 
     #[test]

@@ -22,10 +22,13 @@ pub mod iso1328;
 pub mod iso6336;
 
 pub use blank::{equivalent_mass, mass_and_inertia, Blank};
-pub use contact_lines::{contact_line_harmonics, contact_line_length, sinc};
+pub use contact_lines::{
+    contact_line_harmonics, contact_line_length, pair_contact_line_length, sinc,
+};
 pub use involute::{derive, inverse_involute, involute, DerivedGeometry, PairGeometry};
 pub use iso1328::{
-    round_tolerance_um, single_pitch_tolerance, SinglePitchTolerance, ToleranceGear,
+    cumulative_pitch_tolerance, round_tolerance_um, single_pitch_tolerance, SinglePitchTolerance,
+    ToleranceGear,
 };
 pub use iso6336::{
     basic_rack_factor, gear_blank_factor, mean_mesh_stiffness, MeshStiffness, StiffnessInputs,

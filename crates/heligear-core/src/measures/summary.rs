@@ -15,6 +15,7 @@ use crate::model::GearPairModel;
 use crate::params::GearPair;
 use crate::solve::kernel::{Lane, LaneState, StageMesh};
 use crate::solve::lanes::{Recorder, RecorderFamily};
+use crate::solve::Contact;
 use crate::solve::{
     lanes, one_lane, run_batch, BatchCase, IncompatibleBatch, InitialState, SolverSettings,
 };
@@ -41,6 +42,9 @@ pub struct Summary {
     pub separation_fraction: f64,
     /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
     pub backside_fraction: f64,
+    /// With per-tooth errors, each tooth pair's share of its time in the
+    /// zone that it carries load ([`Contact`]); empty otherwise.
+    pub pair_contact_fractions: Vec<f64>,
     /// State at the end of the run (for continuation).
     pub final_state: [f64; 10],
     /// State once per period of the excitation over the record (a Poincaré section).
@@ -127,9 +131,6 @@ impl RecorderFamily for Summaries {
 pub(crate) struct SummaryRecorder<const L: usize> {
     stats: RecordStats<5, L>,
     basis: MeshOrderBasis,
-    half_backlash: Lane<L>,
-    apart: [usize; L],
-    back: [usize; L],
     recorded_mesh_periods: usize,
     steps_per_mesh_period: usize,
     period_mesh_periods: usize,
@@ -146,9 +147,6 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         SummaryRecorder {
             stats: RecordStats::new(spp * period),
             basis: MeshOrderBasis::new(spp, period, solver.recorded_mesh_periods),
-            half_backlash: std::array::from_fn(|l| models[l].pair().half_backlash),
-            apart: [0; L],
-            back: [0; L],
             recorded_mesh_periods: solver.recorded_mesh_periods,
             steps_per_mesh_period: spp,
             period_mesh_periods: period,
@@ -171,19 +169,19 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         _step: u64,
         _y: &LaneState<L>,
         acceleration: &[Lane<L>; 5],
-        mesh: &StageMesh<L>,
+        _mesh: &StageMesh<L>,
         _error: &Lane<L>,
     ) {
         self.stats.push(acceleration);
-        for l in 0..L {
-            let (d, b) = (mesh.deflection[l], self.half_backlash[l]);
-            self.apart[l] += (d.abs() <= b) as usize;
-            self.back[l] += (d < -b) as usize;
-        }
     }
 
-    fn finish(&mut self, l: usize, models: &[GearPairModel; L], final_state: [f64; 10]) -> Summary {
-        let nf = self.stats.len() as f64;
+    fn finish(
+        &mut self,
+        l: usize,
+        models: &[GearPairModel; L],
+        final_state: [f64; 10],
+        contact: Contact,
+    ) -> Summary {
         let whole = self.stats.len() == self.steps_per_mesh_period * self.recorded_mesh_periods
             && self
                 .recorded_mesh_periods
@@ -197,8 +195,9 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
             recorded_mesh_periods: self.recorded_mesh_periods,
             period_mesh_periods: self.period_mesh_periods,
             amplitudes,
-            separation_fraction: self.apart[l] as f64 / nf,
-            backside_fraction: self.back[l] as f64 / nf,
+            separation_fraction: contact.separation_fraction,
+            backside_fraction: contact.backside_fraction,
+            pair_contact_fractions: contact.pair_contact_fractions,
             final_state,
             poincare: std::mem::take(&mut self.poincare[l]),
         }

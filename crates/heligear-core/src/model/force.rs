@@ -103,7 +103,34 @@ pub fn mesh_deflection(c: &Coefficients, ex: &MeshInputs, y: &[f64; 10]) -> (f64
 /// The normal mesh force `F_n = k(t) f(delta_n) + c_m delta_n'`, N.
 #[inline(always)]
 pub fn mesh_force(c: &Coefficients, ex: &MeshInputs, deflection: f64, rate: f64) -> f64 {
-    ex.stiffness * backlash(deflection, c.half_backlash) + c.mesh_damping * rate
+    mesh_force_in::<1>(c, &[ex.stiffness], &[0.0], deflection, rate)
+}
+
+/// The normal mesh force of `S` tooth pairs, N:
+/// `sum_m k_m f(delta_n - o_m) + c_m delta_n'`, pair `m` with stiffness
+/// `k_m` and opening `o_m` along the normal line of action (its pitch error
+/// there). With one term (`S = 1`)
+/// the opening is not used: `k(t) f(delta_n) + c_m delta_n'`, the paper's
+/// mesh. The sum starts from the first term, so that one term is exactly
+/// that product.
+#[inline(always)]
+pub fn mesh_force_in<const S: usize>(
+    c: &Coefficients,
+    stiffness: &[f64; S],
+    opening: &[f64; S],
+    deflection: f64,
+    rate: f64,
+) -> f64 {
+    let b = c.half_backlash;
+    let mut f = if S == 1 {
+        stiffness[0] * backlash(deflection, b)
+    } else {
+        stiffness[0] * backlash(deflection - opening[0], b)
+    };
+    for (k, o) in stiffness.iter().zip(opening).skip(1) {
+        f += k * backlash(deflection - o, b);
+    }
+    f + c.mesh_damping * rate
 }
 
 /// Acceleration of a support coordinate `q` (velocity `v`) under the
@@ -136,8 +163,23 @@ pub struct Rhs {
 /// Accelerations of a state under the mesh inputs `ex`.
 #[inline(always)]
 pub fn accelerations(c: &Coefficients, ex: &MeshInputs, y: &[f64; 10]) -> Rhs {
+    accelerations_in::<1>(c, ex, &[ex.stiffness], &[0.0], y)
+}
+
+/// Accelerations of a state whose mesh force has `S` tooth-pair terms
+/// ([`mesh_force_in`]): `ex` gives the error and its rate common to every
+/// pair, `stiffness` and `opening` each pair's own (`S = 1`: the paper's
+/// mesh, `stiffness = [k(t)]`).
+#[inline(always)]
+pub fn accelerations_in<const S: usize>(
+    c: &Coefficients,
+    ex: &MeshInputs,
+    stiffness: &[f64; S],
+    opening: &[f64; S],
+    y: &[f64; 10],
+) -> Rhs {
     let (deflection, rate) = mesh_deflection(c, ex, y);
-    let force = mesh_force(c, ex, deflection, rate);
+    let force = mesh_force_in(c, stiffness, opening, deflection, rate);
     let fy = force * c.cos_b;
     let fz = force * c.sin_b;
     // -F_n d(delta_n)/dq for q = y_p, y_g, z_p, z_g.

@@ -124,19 +124,22 @@ impl<const L: usize> LaneCoefficients<L> {
     }
 }
 
-/// Excitation at one half-step grid point, one entry per lane.
+/// Excitation at one half-step grid point, one entry per lane: the error
+/// and its rate common to the mesh, and the stiffness of each of the `S`
+/// terms of the mesh force (`S = 1`: `k(t)`; with per-tooth errors, the
+/// share of each pair in the zone).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct GridPoint<const L: usize> {
-    stiffness: Lane<L>,
+pub(crate) struct GridPoint<const L: usize, const S: usize> {
+    pub(crate) stiffness: [Lane<L>; S],
     pub(crate) error: Lane<L>,
     error_rate: Lane<L>,
 }
 
-impl<const L: usize> GridPoint<L> {
+impl<const L: usize, const S: usize> GridPoint<L, S> {
     #[inline(always)]
     fn lane(&self, l: usize) -> MeshInputs {
         MeshInputs {
-            stiffness: self.stiffness[l],
+            stiffness: self.stiffness[0][l],
             error: self.error[l],
             error_rate: self.error_rate[l],
         }
@@ -150,8 +153,11 @@ pub(crate) struct StageMesh<const L: usize> {
     pub(crate) force: Lane<L>,
 }
 
-/// The RK4 kernel of `L` lanes: right-hand-side coefficients and the
-/// excitation grid of one period of the excitation, lane-minor.
+/// The RK4 kernel of `L` lanes and `S` terms of the mesh force: the
+/// right-hand-side coefficients, the excitation grid of one mesh period and
+/// the pair openings of each mesh period of the excitation's cycle,
+/// lane-minor. `S = 1` is the paper's mesh; `S > 1` the tooth pairs of
+/// per-tooth pitch deviations.
 ///
 /// Public for benchmarks and for embedding; sweeps use it through
 /// [`simulate_batch`](crate::solve::simulate_batch) and
@@ -166,42 +172,64 @@ pub(crate) struct StageMesh<const L: usize> {
 /// let study = Config::from_toml_str(text, "baseline-lumped.toml").unwrap().study().unwrap();
 /// let models: [GearPairModel; 2] =
 ///     std::array::from_fn(|l| GearPairModel::new(&study.cases[l].pair, 256));
-/// let kernel = Kernel::new(&models);
+/// let kernel: Kernel<2> = Kernel::new(&models);
 /// let mut y: LaneState<2> = kernel.static_equilibrium(&models);
 /// kernel.period(&mut y);
 /// assert!(y[4][0].is_finite() && y[4][1].is_finite());
 /// ```
 #[derive(Debug, Clone)]
-pub struct Kernel<const L: usize> {
+pub struct Kernel<const L: usize, const S: usize = 1> {
     coef: LaneCoefficients<L>,
     /// `h / 2` as `0.5 * h`, `h` and the weight `h / 6`, as in `rk4_grid_step`.
     half: Lane<L>,
     step: Lane<L>,
     sixth: Lane<L>,
-    pub(crate) grid: Vec<GridPoint<L>>,
-    /// `e''` at the full steps of a period, for the torsional channel.
+    pub(crate) grid: Vec<GridPoint<L, S>>,
+    /// Per mesh period of the cycle: each term's opening along the normal
+    /// line of action (`e_pair cos(beta_b)`), m (zeros for `S = 1`).
+    pub(crate) openings: Vec<[Lane<L>; S]>,
+    /// `e''` at the full steps of a mesh period, for the torsional channel.
     pub(crate) error_acceleration: Vec<Lane<L>>,
     steps_per_mesh_period: usize,
-    period_steps: usize,
+    cycle: usize,
 }
 
-impl<const L: usize> Kernel<L> {
+impl<const L: usize, const S: usize> Kernel<L, S> {
     /// Builds the kernel from one model per lane (all with the grid of lane
-    /// 0: the same steps per mesh period and excitation period).
+    /// 0: the same steps per mesh period, excitation period and terms).
     pub fn new(models: &[GearPairModel; L]) -> Self {
         let table = models[0].table();
-        let period_steps = table.period_steps();
+        let spp = table.steps_per_mesh_period();
+        let cycle = table.period_mesh_periods();
+        assert_eq!(table.slots(), S, "the kernel's terms are the excitation's");
         let lane = |f: &dyn Fn(&GearPairModel) -> f64| -> Lane<L> {
             std::array::from_fn(|l| f(&models[l]))
         };
-        let grid = (0..=2 * period_steps)
+        let grid = (0..=2 * spp)
             .map(|j| GridPoint {
-                stiffness: lane(&|m| m.tabulated(j).stiffness),
+                stiffness: std::array::from_fn(|m| {
+                    if S == 1 {
+                        lane(&|md| md.tabulated(j).stiffness)
+                    } else {
+                        lane(&|md| md.table().slot_stiffness(j, m))
+                    }
+                }),
                 error: lane(&|m| m.tabulated(j).error),
                 error_rate: lane(&|m| m.tabulated(j).error_rate),
             })
             .collect();
-        let error_acceleration = (0..period_steps)
+        let openings = (0..if S == 1 { 1 } else { cycle })
+            .map(|n| {
+                std::array::from_fn(|m| {
+                    if S == 1 {
+                        [0.0; L]
+                    } else {
+                        lane(&|md| md.table().opening(n, m) * md.coefficients().cos_b)
+                    }
+                })
+            })
+            .collect();
+        let error_acceleration = (0..spp)
             .map(|p| lane(&|m| m.table().error_acceleration(p)))
             .collect();
         Kernel {
@@ -210,9 +238,10 @@ impl<const L: usize> Kernel<L> {
             step: lane(&|m| m.step()),
             sixth: lane(&|m| m.step() / 6.0),
             grid,
+            openings,
             error_acceleration,
-            steps_per_mesh_period: table.steps_per_mesh_period(),
-            period_steps,
+            steps_per_mesh_period: spp,
+            cycle,
         }
     }
 
@@ -229,15 +258,21 @@ impl<const L: usize> Kernel<L> {
     }
 
     /// Accelerations (entries 5..10 of the derivative; entries 0..5 are the
-    /// velocities of `y`) at half-step grid point `j`, for benchmarks.
+    /// velocities of `y`) at half-step grid point `j` of the first mesh
+    /// period, for benchmarks.
     pub fn accelerations(&self, j: usize, y: &LaneState<L>) -> [[f64; L]; 5] {
-        self.rhs(&self.grid[j], y).0
+        self.rhs(&self.grid[j], &self.openings[0], y).0
     }
 
-    /// Accelerations at grid point `g`, and the mesh state: the force law
-    /// of [`force::accelerations`], lane by lane.
+    /// Accelerations at grid point `g` with the pair openings `o`, and the
+    /// mesh state: the force law of [`force::accelerations_in`], lane by lane.
     #[inline(always)]
-    fn rhs(&self, g: &GridPoint<L>, y: &LaneState<L>) -> ([Lane<L>; 5], StageMesh<L>) {
+    fn rhs(
+        &self,
+        g: &GridPoint<L, S>,
+        o: &[Lane<L>; S],
+        y: &LaneState<L>,
+    ) -> ([Lane<L>; 5], StageMesh<L>) {
         let mut a = [[0.0; L]; 5];
         let mut mesh = StageMesh {
             deflection: [0.0; L],
@@ -245,7 +280,19 @@ impl<const L: usize> Kernel<L> {
         };
         for l in 0..L {
             let state: [f64; 10] = std::array::from_fn(|i| y[i][l]);
-            let r = force::accelerations(&self.coef.lane(l), &g.lane(l), &state);
+            let r = if S == 1 {
+                force::accelerations(&self.coef.lane(l), &g.lane(l), &state)
+            } else {
+                let stiffness: [f64; S] = std::array::from_fn(|m| g.stiffness[m][l]);
+                let opening: [f64; S] = std::array::from_fn(|m| o[m][l]);
+                force::accelerations_in(
+                    &self.coef.lane(l),
+                    &g.lane(l),
+                    &stiffness,
+                    &opening,
+                    &state,
+                )
+            };
             for i in 0..5 {
                 a[i][l] = r.acceleration[i];
             }
@@ -255,33 +302,45 @@ impl<const L: usize> Kernel<L> {
         (a, mesh)
     }
 
-    /// One RK4 step `p` of the excitation period (grid points `2p`, `2p + 1`,
-    /// `2p + 2`), in place.
+    /// One RK4 step `p` of the first mesh period of the cycle (grid points
+    /// `2p`, `2p + 1`, `2p + 2`), in place.
     pub fn step(&self, p: usize, y: &mut LaneState<L>) {
-        self.step_with_mesh(p, y);
+        self.step_with_mesh(p, 0, y);
     }
 
-    /// [`Kernel::step`], returning the first stage's accelerations and mesh state.
+    /// RK4 step `p` of mesh period `n` of the cycle, in place, returning the
+    /// first stage's accelerations and mesh state. With tooth pairs the last
+    /// step of a period ends on the first point of the next, whose pairs
+    /// have moved up a slot (the same force, the same pairs: the period's
+    /// last grid point is never read for them).
     #[inline(always)]
     pub(crate) fn step_with_mesh(
         &self,
         p: usize,
+        n: usize,
         y: &mut LaneState<L>,
     ) -> ([Lane<L>; 5], StageMesh<L>) {
-        let (g0, g1, g2) = (
-            &self.grid[2 * p],
-            &self.grid[2 * p + 1],
-            &self.grid[2 * p + 2],
-        );
+        let (g0, g1) = (&self.grid[2 * p], &self.grid[2 * p + 1]);
+        // One term reads no openings (its only entry, zero, stands in).
+        let o = if S == 1 {
+            &self.openings[0]
+        } else {
+            &self.openings[n]
+        };
+        let (g2, o2) = if S > 1 && p + 1 == self.steps_per_mesh_period {
+            (&self.grid[0], &self.openings[(n + 1) % self.cycle])
+        } else {
+            (&self.grid[2 * p + 2], o)
+        };
         // k_s = [velocities of stage s, accelerations of stage s]; the
         // velocities of stage 1 are those of y itself.
-        let (a1, mesh) = self.rhs(g0, y);
+        let (a1, mesh) = self.rhs(g0, o, y);
         let y2 = stage_state(y, y, &a1, &self.half);
-        let (a2, _) = self.rhs(g1, &y2);
+        let (a2, _) = self.rhs(g1, o, &y2);
         let y3 = stage_state(y, &y2, &a2, &self.half);
-        let (a3, _) = self.rhs(g1, &y3);
+        let (a3, _) = self.rhs(g1, o, &y3);
         let y4 = stage_state(y, &y3, &a3, &self.step);
-        let (a4, _) = self.rhs(g2, &y4);
+        let (a4, _) = self.rhs(g2, o2, &y4);
         for i in 0..5 {
             for l in 0..L {
                 // Position entries: k_s = velocity of stage s.
@@ -312,7 +371,7 @@ impl<const L: usize> Kernel<L> {
                 return unsafe { self.period_avx2(y) };
             }
         }
-        self.steps_inline(0, self.period_steps, y)
+        self.cycle_inline(y)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -320,7 +379,7 @@ impl<const L: usize> Kernel<L> {
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     unsafe fn period_avx2(&self, y: &mut LaneState<L>) {
-        self.steps_inline(0, self.period_steps, y)
+        self.cycle_inline(y)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -328,21 +387,26 @@ impl<const L: usize> Kernel<L> {
     /// The CPU must support AVX-512F.
     #[target_feature(enable = "avx512f")]
     unsafe fn period_avx512(&self, y: &mut LaneState<L>) {
-        self.steps_inline(0, self.period_steps, y)
-    }
-
-    /// Integrates mesh period `m` of the excitation period (`m` below
-    /// [`period_mesh_periods`](Self::period_mesh_periods)) in place.
-    #[inline(always)]
-    pub(crate) fn mesh_period_inline(&self, m: usize, y: &mut LaneState<L>) {
-        let spp = self.steps_per_mesh_period;
-        self.steps_inline(m * spp, (m + 1) * spp, y)
+        self.cycle_inline(y)
     }
 
     #[inline(always)]
-    fn steps_inline(&self, from: usize, to: usize, y: &mut LaneState<L>) {
-        for p in from..to {
-            self.step_with_mesh(p, y);
+    fn cycle_inline(&self, y: &mut LaneState<L>) {
+        if S == 1 {
+            // One term: the excitation repeats every mesh period. One flat
+            // loop keeps the register allocation of the paper's kernel.
+            return self.mesh_period_inline(0, y);
+        }
+        for n in 0..self.cycle {
+            self.mesh_period_inline(n, y);
+        }
+    }
+
+    /// Integrates mesh period `n` of the excitation's cycle in place.
+    #[inline(always)]
+    pub(crate) fn mesh_period_inline(&self, n: usize, y: &mut LaneState<L>) {
+        for p in 0..self.steps_per_mesh_period {
+            self.step_with_mesh(p, n, y);
         }
     }
 
@@ -353,7 +417,7 @@ impl<const L: usize> Kernel<L> {
 
     /// Mesh periods in one period of the excitation.
     pub fn period_mesh_periods(&self) -> usize {
-        self.period_steps / self.steps_per_mesh_period.max(1)
+        self.cycle
     }
 }
 

@@ -11,6 +11,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
+use super::contact::{Contact, ContactCounts};
 use super::kernel::{Kernel, Lane, LaneState, StageMesh};
 use super::{check_state, BatchCase, InitialState, SolverSettings};
 use crate::error::SimulationError;
@@ -39,12 +40,13 @@ pub(crate) trait Recorder<const L: usize>: Sized {
         mesh: &StageMesh<L>,
         error: &Lane<L>,
     );
-    /// The result of lane `l`, with its final state.
+    /// The result of lane `l`, with its final state and contact shares.
     fn finish(
         &mut self,
         l: usize,
         models: &[GearPairModel; L],
         final_state: [f64; 10],
+        contact: Contact,
     ) -> Self::Output;
 }
 
@@ -61,7 +63,7 @@ fn lane_state<const L: usize>(y: &LaneState<L>, l: usize) -> State {
 }
 
 /// Runs `cases` (1..=L of them; missing lanes repeat the last case and are
-/// dropped) through the L-lane kernel.
+/// dropped) through the kernel of `L` lanes and `S` mesh-force terms.
 ///
 /// Wide batches run in a copy of the kernel compiled for the CPU's vector
 /// instructions: AVX-512 for eight lanes (8 per instruction), AVX2 for four
@@ -69,45 +71,45 @@ fn lane_state<const L: usize>(y: &LaneState<L>, l: usize) -> State {
 /// into a fused multiply-add (AVX-512 brings the `fma` feature along, but
 /// only `mul_add` would use it), so every copy rounds each lane exactly as
 /// the SSE2 and the scalar code do.
-pub(crate) fn run_lanes<const L: usize, R: Recorder<L>>(
+pub(crate) fn run_lanes<const L: usize, const S: usize, R: Recorder<L>>(
     cases: &[BatchCase<'_>],
 ) -> Vec<Result<R::Output, SimulationError>> {
     #[cfg(target_arch = "x86_64")]
     {
         if L >= super::kernel::WIDE_LANES && super::kernel::has_avx512() {
             // SAFETY: the CPU supports AVX-512F, checked just above.
-            return unsafe { run_lanes_avx512::<L, R>(cases) };
+            return unsafe { run_lanes_avx512::<L, S, R>(cases) };
         }
         if L > 2 && super::kernel::has_avx2() {
             // SAFETY: the CPU supports AVX2, checked just above.
-            return unsafe { run_lanes_avx2::<L, R>(cases) };
+            return unsafe { run_lanes_avx2::<L, S, R>(cases) };
         }
     }
-    run_lanes_impl::<L, R>(cases)
+    run_lanes_impl::<L, S, R>(cases)
 }
 
 #[cfg(target_arch = "x86_64")]
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-unsafe fn run_lanes_avx2<const L: usize, R: Recorder<L>>(
+unsafe fn run_lanes_avx2<const L: usize, const S: usize, R: Recorder<L>>(
     cases: &[BatchCase<'_>],
 ) -> Vec<Result<R::Output, SimulationError>> {
-    run_lanes_impl::<L, R>(cases)
+    run_lanes_impl::<L, S, R>(cases)
 }
 
 #[cfg(target_arch = "x86_64")]
 /// # Safety
 /// The CPU must support AVX-512F.
 #[target_feature(enable = "avx512f")]
-unsafe fn run_lanes_avx512<const L: usize, R: Recorder<L>>(
+unsafe fn run_lanes_avx512<const L: usize, const S: usize, R: Recorder<L>>(
     cases: &[BatchCase<'_>],
 ) -> Vec<Result<R::Output, SimulationError>> {
-    run_lanes_impl::<L, R>(cases)
+    run_lanes_impl::<L, S, R>(cases)
 }
 
 #[inline(always)]
-fn run_lanes_impl<const L: usize, R: Recorder<L>>(
+fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
     cases: &[BatchCase<'_>],
 ) -> Vec<Result<R::Output, SimulationError>> {
     assert!(!cases.is_empty() && cases.len() <= L);
@@ -115,7 +117,7 @@ fn run_lanes_impl<const L: usize, R: Recorder<L>>(
     let spp = solver.steps_per_mesh_period;
     let case = |l: usize| &cases[l.min(cases.len() - 1)];
     let models: [GearPairModel; L] = std::array::from_fn(|l| GearPairModel::new(case(l).pair, spp));
-    let kernel = Kernel::<L>::new(&models);
+    let kernel = Kernel::<L, S>::new(&models);
     // The excitation repeats every `cycle` mesh periods: mesh period `m`
     // of the run is mesh period `m % cycle` of the kernel's table.
     let cycle = kernel.period_mesh_periods();
@@ -171,28 +173,31 @@ fn run_lanes_impl<const L: usize, R: Recorder<L>>(
         }
     }
     let mut rec = R::new(&models, &solver);
+    let mut contact = ContactCounts::new(
+        std::array::from_fn(|l| models[l].pair().half_backlash),
+        cycle,
+        S > 1,
+    );
     for period in 0..solver.recorded_mesh_periods {
         if period % cycle == 0 {
             rec.cycle_start(&y);
         }
-        let offset = ((solver.transient_mesh_periods + period) % cycle) * spp;
+        let n = (solver.transient_mesh_periods + period) % cycle;
         for p in 0..spp {
-            let q = offset + p;
             // The state at the step's start, for a recorder that reads it
             // (a copy of the batch's state per step otherwise saved).
             let start = if R::READS_STATE { y } else { [[0.0; L]; 10] };
-            let (mut acc, mesh) = kernel.step_with_mesh(q, &mut y);
+            let (mut acc, mesh) = kernel.step_with_mesh(p, n, &mut y);
             for l in 0..L {
-                acc[4][l] -= kernel.error_acceleration[q][l];
+                acc[4][l] -= kernel.error_acceleration[p][l];
             }
-            rec.sample(
-                &models,
-                step + p as u64,
-                &start,
-                &acc,
-                &mesh,
-                &kernel.grid[2 * q].error,
-            );
+            let g = &kernel.grid[2 * p];
+            if S == 1 {
+                contact.mesh(&mesh.deflection);
+            } else {
+                contact.pairs(n, g, &kernel.openings[n], &mesh.deflection);
+            }
+            rec.sample(&models, step + p as u64, &start, &acc, &mesh, &g.error);
         }
         step += spp as u64;
         if check(
@@ -207,7 +212,7 @@ fn run_lanes_impl<const L: usize, R: Recorder<L>>(
     (0..cases.len())
         .map(|l| match status[l].take() {
             Some(e) => Err(e),
-            None => Ok(rec.finish(l, &models, lane_state(&y, l).into())),
+            None => Ok(rec.finish(l, &models, lane_state(&y, l).into(), contact.finish(l))),
         })
         .collect()
 }

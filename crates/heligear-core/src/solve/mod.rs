@@ -25,6 +25,7 @@
 //! assert_eq!(batch[3].as_ref().unwrap().acceleration, one.acceleration);
 //! ```
 
+pub mod contact;
 pub mod kernel;
 pub(crate) mod lanes;
 pub(crate) mod record;
@@ -37,6 +38,7 @@ use lanes::run_lanes;
 use record::FullRecorder;
 use serde::Serialize;
 
+pub use contact::Contact;
 pub use kernel::{instruction_set, lanes, Kernel, LaneState, LANES, WIDE_LANES};
 
 /// Fixed-step RK4 settings.
@@ -116,6 +118,9 @@ pub struct Simulation {
     pub separation_fraction: f64,
     /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
     pub backside_fraction: f64,
+    /// With per-tooth errors, each tooth pair's share of its time in the
+    /// zone that it carries load ([`Contact`]); empty otherwise.
+    pub pair_contact_fractions: Vec<f64>,
     /// State once per period of the excitation over the record (a Poincaré
     /// section), taken at the start of each recorded period.
     pub poincare: Vec<[f64; 10]>,
@@ -140,6 +145,7 @@ impl Simulation {
             gear_angular_acceleration: Vec::new(),
             separation_fraction: 0.0,
             backside_fraction: 0.0,
+            pair_contact_fractions: Vec::new(),
             poincare: Vec::new(),
             final_state: [0.0; 10],
         }
@@ -176,9 +182,17 @@ pub(crate) fn one_lane<R: lanes::Recorder<1>>(
         solver,
         initial,
     };
-    run_lanes::<1, R>(std::slice::from_ref(&case))
-        .pop()
-        .expect("one lane gives one result")
+    let one = std::slice::from_ref(&case);
+    match pair.excitation.slots() {
+        1 => run_lanes::<1, 1, R>(one),
+        2 => run_lanes::<1, 2, R>(one),
+        3 => run_lanes::<1, 3, R>(one),
+        4 => run_lanes::<1, 4, R>(one),
+        5 => run_lanes::<1, 5, R>(one),
+        _ => run_lanes::<1, MAX_SLOTS, R>(one),
+    }
+    .pop()
+    .expect("one lane gives one result")
 }
 
 /// One case of a batch: parameters, solver settings and initial state.
@@ -212,7 +226,12 @@ pub fn compatible(a: &BatchCase<'_>, b: &BatchCase<'_>) -> bool {
         && s.transient_mesh_periods == t.transient_mesh_periods
         && s.recorded_mesh_periods == t.recorded_mesh_periods
         && a.pair.excitation.period_mesh_periods() == b.pair.excitation.period_mesh_periods()
+        && a.pair.excitation.slots() == b.pair.excitation.slots()
 }
+
+/// The most tooth pairs in the zone at once that the kernel integrates
+/// (`ceil(eps_a + eps_b) <= 6`); resolving a case checks it.
+pub const MAX_SLOTS: usize = 6;
 
 /// Error of a batch whose cases cannot be integrated together.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -225,7 +244,7 @@ impl std::fmt::Display for IncompatibleBatch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "case {} of the batch has other steps per mesh period, transient or recorded periods, or another excitation period, than case 0",
+            "case {} of the batch has other steps per mesh period, transient or recorded periods, or another excitation period or number of tooth pairs, than case 0",
             self.case
         )
     }
@@ -263,22 +282,50 @@ pub(crate) fn check_compatible(cases: &[BatchCase<'_>]) -> Result<(), Incompatib
 
 /// Runs compatible cases through the kernel `width` at a time (1, 2, 4 or
 /// 8; a chunk of 3 runs padded in the 4-lane kernel, one of 5 to 7 in the
-/// 8-lane one) with the recorder `R` of each width.
+/// 8-lane one) with the recorder `R` of each width. Tooth-pair kernels
+/// (per-tooth errors) come in widths 1, 4 and 8.
 pub(crate) fn run_batch<F: lanes::RecorderFamily>(
     cases: &[BatchCase<'_>],
     width: usize,
 ) -> Result<Vec<Result<F::Output, SimulationError>>, IncompatibleBatch> {
     check_compatible(cases)?;
+    let Some(first) = cases.first() else {
+        return Ok(Vec::new());
+    };
+    let slots = first.pair.excitation.slots();
     let mut out = Vec::with_capacity(cases.len());
     for chunk in cases.chunks(width.clamp(1, WIDE_LANES)) {
-        match chunk.len() {
-            1 => out.extend(run_lanes::<1, F::At<1>>(chunk)),
-            2 => out.extend(run_lanes::<2, F::At<2>>(chunk)),
-            3 | 4 => out.extend(run_lanes::<LANES, F::At<LANES>>(chunk)),
-            _ => out.extend(run_lanes::<WIDE_LANES, F::At<WIDE_LANES>>(chunk)),
+        match slots {
+            1 => out.extend(run_chunk::<F, 1>(chunk)),
+            2 => out.extend(run_pairs_chunk::<F, 2>(chunk)),
+            3 => out.extend(run_pairs_chunk::<F, 3>(chunk)),
+            4 => out.extend(run_pairs_chunk::<F, 4>(chunk)),
+            5 => out.extend(run_pairs_chunk::<F, 5>(chunk)),
+            _ => out.extend(run_pairs_chunk::<F, MAX_SLOTS>(chunk)),
         }
     }
     Ok(out)
+}
+
+fn run_chunk<F: lanes::RecorderFamily, const S: usize>(
+    chunk: &[BatchCase<'_>],
+) -> Vec<Result<F::Output, SimulationError>> {
+    match chunk.len() {
+        1 => run_lanes::<1, S, F::At<1>>(chunk),
+        2 => run_lanes::<2, S, F::At<2>>(chunk),
+        3 | 4 => run_lanes::<LANES, S, F::At<LANES>>(chunk),
+        _ => run_lanes::<WIDE_LANES, S, F::At<WIDE_LANES>>(chunk),
+    }
+}
+
+fn run_pairs_chunk<F: lanes::RecorderFamily, const S: usize>(
+    chunk: &[BatchCase<'_>],
+) -> Vec<Result<F::Output, SimulationError>> {
+    match chunk.len() {
+        1 => run_lanes::<1, S, F::At<1>>(chunk),
+        2..=4 => run_lanes::<LANES, S, F::At<LANES>>(chunk),
+        _ => run_lanes::<WIDE_LANES, S, F::At<WIDE_LANES>>(chunk),
+    }
 }
 
 /// Full simulations of a batch of compatible cases, [`lanes`] at a time,

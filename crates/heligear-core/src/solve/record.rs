@@ -1,5 +1,6 @@
 //! The full record of a run: every recorded sample of every output.
 
+use super::contact::Contact;
 use super::kernel::{Lane, LaneState, StageMesh};
 use super::lanes::Recorder;
 use super::{Simulation, SolverSettings};
@@ -17,8 +18,6 @@ impl super::lanes::RecorderFamily for Full {
 /// Keeps everything [`Simulation`] holds.
 pub(crate) struct FullRecorder<const L: usize> {
     sims: [Simulation; L],
-    apart: [usize; L],
-    back: [usize; L],
 }
 
 impl<const L: usize> Recorder<L> for FullRecorder<L> {
@@ -44,11 +43,10 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
                 gear_angular_acceleration: Vec::with_capacity(n),
                 separation_fraction: 0.0,
                 backside_fraction: 0.0,
+                pair_contact_fractions: Vec::new(),
                 poincare: Vec::with_capacity(solver.recorded_mesh_periods / cycle.max(1)),
                 final_state: [0.0; 10],
             }),
-            apart: [0; L],
-            back: [0; L],
         }
     }
 
@@ -82,12 +80,6 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
             let (ap, ag) = model.angular_accelerations(force);
             sim.pinion_angular_acceleration.push(ap);
             sim.gear_angular_acceleration.push(ag);
-            let b = model.pair().half_backlash;
-            if deflection.abs() <= b {
-                self.apart[l] += 1;
-            } else if deflection < -b {
-                self.back[l] += 1;
-            }
         }
     }
 
@@ -96,11 +88,12 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
         l: usize,
         _models: &[GearPairModel; L],
         final_state: [f64; 10],
+        contact: Contact,
     ) -> Simulation {
         let mut sim = std::mem::replace(&mut self.sims[l], Simulation::empty());
-        let n = sim.time.len();
-        sim.separation_fraction = self.apart[l] as f64 / n as f64;
-        sim.backside_fraction = self.back[l] as f64 / n as f64;
+        sim.separation_fraction = contact.separation_fraction;
+        sim.backside_fraction = contact.backside_fraction;
+        sim.pair_contact_fractions = contact.pair_contact_fractions;
         sim.final_state = final_state;
         sim
     }

@@ -104,6 +104,7 @@ pub(crate) fn resolve_dimensionless(
                 phase: first.1,
                 higher_harmonics: rest,
             },
+            tooth_errors: None,
         },
         mesh_damping: 2.0 * zeta,
         half_backlash: 1.0,

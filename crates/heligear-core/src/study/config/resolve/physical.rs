@@ -303,6 +303,7 @@ pub(crate) fn resolve(raw: &RawConfig, source: &str) -> Result<Resolved, ConfigE
         excitation: Excitation {
             mesh_stiffness,
             pitch_error,
+            tooth_errors: None,
         },
         mesh_damping: 0.0,
         half_backlash,
