@@ -228,6 +228,15 @@ impl GearPair {
         }
     }
 
+    /// With per-tooth errors, the tooth counts `(z_p, z_g)` whose shaft
+    /// orders the measures resolve; `None` otherwise.
+    pub fn shaft_teeth(&self) -> Option<[usize; 2]> {
+        self.excitation
+            .tooth_errors
+            .as_ref()
+            .map(|_| [self.pinion.teeth as usize, self.gear.teeth as usize])
+    }
+
     /// The non-dimensional parameter set: `b'` the half backlash, `omega_n
     /// = sqrt(k_m/m_e)`. Entries of a rigid support (and the mesh's ratios
     /// to a body held rigid in both directions) are `None`.

@@ -48,6 +48,7 @@ fn reference(
         steps_per_mesh_period: spp,
         recorded_mesh_periods: solver.recorded_mesh_periods,
         period_mesh_periods: 1,
+        shaft_teeth: None,
         time: Vec::new(),
         acceleration: Default::default(),
         mesh_force: Vec::new(),

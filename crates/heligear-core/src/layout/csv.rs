@@ -82,7 +82,7 @@ pub fn summary_line(schema: &SummarySchema, r: &SummaryRecord) -> String {
                 let _ = write!(line, ",{v:e}");
             }
         }
-        None => line.push_str(&",".repeat(Metrics::names().len())),
+        None => line.push_str(&",".repeat(schema.metric_names().len())),
     }
     line.push('\n');
     line
@@ -295,6 +295,7 @@ mod tests {
         let schema = SummarySchema {
             sweep_paths: vec!["pitch_error.scale".into()],
             branches: true,
+            shaft_orders: false,
         };
         let metrics = Metrics::from_values(&(0..27).map(|k| k as f64 * 0.37).collect::<Vec<_>>());
         let ok = SummaryRecord {

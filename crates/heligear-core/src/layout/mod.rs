@@ -139,6 +139,9 @@ pub struct SummarySchema {
     pub sweep_paths: Vec<String>,
     /// Whether rows carry a continuation branch.
     pub branches: bool,
+    /// Whether the metrics have the shaft block (per-tooth errors; every
+    /// case of a study has them or none does).
+    pub shaft_orders: bool,
 }
 
 impl SummarySchema {
@@ -147,7 +150,16 @@ impl SummarySchema {
         SummarySchema {
             sweep_paths: study.sweep_paths.clone(),
             branches: study.continuation.is_some(),
+            shaft_orders: study
+                .cases
+                .first()
+                .is_some_and(|c| c.pair.shaft_teeth().is_some()),
         }
+    }
+
+    /// The metric columns of this schema.
+    pub fn metric_names(&self) -> Vec<String> {
+        Metrics::names_for(self.shaft_orders)
     }
 
     /// The column names.
@@ -157,7 +169,7 @@ impl SummarySchema {
             h.push("branch".into());
         }
         h.extend(self.sweep_paths.iter().cloned());
-        h.extend(Metrics::names());
+        h.extend(self.metric_names());
         h
     }
 
@@ -172,7 +184,9 @@ impl SummarySchema {
         }
         let branches = header.get(2).map(String::as_str) == Some("branch");
         let first = 2 + usize::from(branches);
-        let metrics = Metrics::names();
+        // With the shaft block the header ends in its last column.
+        let shaft_orders = header.last().map(String::as_str) == Some("min_pair_contact_fraction");
+        let metrics = Metrics::names_for(shaft_orders);
         let paths = header.len().checked_sub(metrics.len())?;
         if paths < first || header[paths..] != metrics[..] {
             return None;
@@ -180,6 +194,7 @@ impl SummarySchema {
         Some(SummarySchema {
             sweep_paths: header[first..paths].to_vec(),
             branches,
+            shaft_orders,
         })
     }
 }
@@ -252,8 +267,10 @@ pub fn keys_by_name(study: &Study) -> std::collections::BTreeMap<String, RunKey>
 
 /// Parses the periodicity as `analysis.csv` writes it.
 pub fn parse_periodicity(text: &str) -> Option<Periodicity> {
-    if text == "aperiodic" {
-        return Some(Periodicity::Aperiodic);
+    match text {
+        "aperiodic" => return Some(Periodicity::Aperiodic),
+        "undetermined" => return Some(Periodicity::Undetermined),
+        _ => {}
     }
     text.strip_prefix("period-")?
         .parse()

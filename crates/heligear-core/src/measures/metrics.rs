@@ -18,6 +18,9 @@ pub struct ChannelMetrics {
     pub peak_g: f64,
     /// Single-sided spectral amplitude at mesh orders 1, 2, 3, g.
     pub mesh_g: [f64; 3],
+    /// With per-tooth errors, the amplitudes at the shaft orders and
+    /// sidebands, g, in [`ShaftMeasure::ALL`] order.
+    pub shaft_g: Option<[f64; 8]>,
 }
 
 /// The metrics of a finished case.
@@ -29,6 +32,83 @@ pub struct Metrics {
     pub separation_fraction: f64,
     /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
     pub backside_fraction: f64,
+    /// With per-tooth errors, the smallest share of a tooth pair's time in
+    /// the zone of action that it carries load.
+    pub min_pair_contact_fraction: Option<f64>,
+}
+
+/// A shaft-order measure of a channel (with per-tooth errors), one column
+/// per channel each: the single-sided spectral amplitude at a frequency
+/// that repeats once per revolution of the pinion or the gear.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShaftMeasure {
+    /// Pinion shaft order 1: the pinion's rotation frequency `f_p = f_m / z_p`.
+    Pinion1,
+    /// Pinion shaft order 2, `2 f_p`.
+    Pinion2,
+    /// Gear shaft order 1, `f_g = f_m / z_g`.
+    Gear1,
+    /// Gear shaft order 2, `2 f_g`.
+    Gear2,
+    /// Lower sideband of the mesh frequency at one pinion order, `f_m - f_p`.
+    Mesh1MinusPinion1,
+    /// Upper sideband, `f_m + f_p`.
+    Mesh1PlusPinion1,
+    /// Lower sideband at one gear order, `f_m - f_g`.
+    Mesh1MinusGear1,
+    /// Upper sideband, `f_m + f_g`.
+    Mesh1PlusGear1,
+}
+
+impl ShaftMeasure {
+    /// Every shaft measure, in the order of the columns.
+    pub const ALL: [ShaftMeasure; 8] = [
+        ShaftMeasure::Pinion1,
+        ShaftMeasure::Pinion2,
+        ShaftMeasure::Gear1,
+        ShaftMeasure::Gear2,
+        ShaftMeasure::Mesh1MinusPinion1,
+        ShaftMeasure::Mesh1PlusPinion1,
+        ShaftMeasure::Mesh1MinusGear1,
+        ShaftMeasure::Mesh1PlusGear1,
+    ];
+
+    /// `pinion1`, `pinion2`, `gear1`, `gear2`, `mesh1_minus_pinion1`,
+    /// `mesh1_plus_pinion1`, `mesh1_minus_gear1`, `mesh1_plus_gear1`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShaftMeasure::Pinion1 => "pinion1",
+            ShaftMeasure::Pinion2 => "pinion2",
+            ShaftMeasure::Gear1 => "gear1",
+            ShaftMeasure::Gear2 => "gear2",
+            ShaftMeasure::Mesh1MinusPinion1 => "mesh1_minus_pinion1",
+            ShaftMeasure::Mesh1PlusPinion1 => "mesh1_plus_pinion1",
+            ShaftMeasure::Mesh1MinusGear1 => "mesh1_minus_gear1",
+            ShaftMeasure::Mesh1PlusGear1 => "mesh1_plus_gear1",
+        }
+    }
+
+    /// The frequency of the measure in mesh orders, for tooth counts
+    /// `z_p`, `z_g`.
+    pub fn mesh_order(self, zp: usize, zg: usize) -> f64 {
+        let (p, g) = (1.0 / zp as f64, 1.0 / zg as f64);
+        match self {
+            ShaftMeasure::Pinion1 => p,
+            ShaftMeasure::Pinion2 => 2.0 * p,
+            ShaftMeasure::Gear1 => g,
+            ShaftMeasure::Gear2 => 2.0 * g,
+            ShaftMeasure::Mesh1MinusPinion1 => 1.0 - p,
+            ShaftMeasure::Mesh1PlusPinion1 => 1.0 + p,
+            ShaftMeasure::Mesh1MinusGear1 => 1.0 - g,
+            ShaftMeasure::Mesh1PlusGear1 => 1.0 + g,
+        }
+    }
+
+    /// The summary column of this measure of `channel`: `torsional_pinion1_g`.
+    pub fn column(self, channel: Channel) -> String {
+        format!("{}_{}_g", channel.name(), self.name())
+    }
 }
 
 /// One metric column: its name and unit.
@@ -105,25 +185,44 @@ impl ChannelMetrics {
             Measure::Mesh3 => self.mesh_g[2],
         }
     }
+
+    /// The value of a shaft measure, g (`NaN` without per-tooth errors).
+    pub fn shaft_value(&self, m: ShaftMeasure) -> f64 {
+        let i = ShaftMeasure::ALL.iter().position(|&x| x == m).unwrap_or(0);
+        self.shaft_g.map_or(f64::NAN, |s| s[i])
+    }
 }
+
+/// Metric columns without the shaft block.
+const BASE_COLUMNS: usize = 27;
+/// Metric columns with it: eight per channel and the pair contact share.
+const SHAFT_COLUMNS: usize = BASE_COLUMNS + 5 * 8 + 1;
 
 impl Metrics {
     /// Metrics from the amplitudes of the five channels (m/s^2) and the
-    /// contact shares.
+    /// contact shares (the pair shares with per-tooth errors).
     pub fn new(
         amplitudes: &[Amplitudes; 5],
         separation_fraction: f64,
         backside_fraction: f64,
+        min_pair_contact_fraction: Option<f64>,
     ) -> Self {
         Metrics {
             channels: amplitudes.map(|a| ChannelMetrics {
                 rms_g: a.rms / STANDARD_GRAVITY,
                 peak_g: a.peak / STANDARD_GRAVITY,
                 mesh_g: a.mesh_orders.map(|m| m / STANDARD_GRAVITY),
+                shaft_g: a.shaft_orders.map(|s| s.map(|m| m / STANDARD_GRAVITY)),
             }),
             separation_fraction,
             backside_fraction,
+            min_pair_contact_fraction,
         }
+    }
+
+    /// Whether these metrics hold the shaft block (per-tooth errors).
+    pub fn has_shaft_orders(&self) -> bool {
+        self.min_pair_contact_fraction.is_some()
     }
 
     /// The measures of one channel.
@@ -135,7 +234,15 @@ impl Metrics {
     /// C_mesh1_g, C_mesh2_g, C_mesh3_g`; then `separation_fraction,
     /// backside_fraction`.
     pub fn columns() -> Vec<MetricColumn> {
-        let mut out = Vec::with_capacity(27);
+        Self::columns_for(false)
+    }
+
+    /// [`columns`](Self::columns), followed with `shaft` (per-tooth errors)
+    /// by the shaft block: for each channel `C` the eight
+    /// [`ShaftMeasure`] columns `C_pinion1_g` .. `C_mesh1_plus_gear1_g`,
+    /// then `min_pair_contact_fraction`.
+    pub fn columns_for(shaft: bool) -> Vec<MetricColumn> {
+        let mut out = Vec::with_capacity(SHAFT_COLUMNS);
         for c in Channel::ALL {
             for m in Measure::ALL {
                 out.push(MetricColumn {
@@ -150,31 +257,62 @@ impl Metrics {
                 unit: "1",
             });
         }
+        if shaft {
+            for c in Channel::ALL {
+                for m in ShaftMeasure::ALL {
+                    out.push(MetricColumn {
+                        name: m.column(c),
+                        unit: "g",
+                    });
+                }
+            }
+            out.push(MetricColumn {
+                name: "min_pair_contact_fraction".into(),
+                unit: "1",
+            });
+        }
         out
     }
 
     /// The column names of [`columns`](Self::columns).
     pub fn names() -> Vec<String> {
-        Self::columns().into_iter().map(|c| c.name).collect()
+        Self::names_for(false)
     }
 
-    /// The values, in the order of [`columns`](Self::columns).
+    /// The column names of [`columns_for`](Self::columns_for).
+    pub fn names_for(shaft: bool) -> Vec<String> {
+        Self::columns_for(shaft)
+            .into_iter()
+            .map(|c| c.name)
+            .collect()
+    }
+
+    /// The values, in the order of [`columns_for`](Self::columns_for) (with
+    /// the shaft block when these metrics have it).
     pub fn values(&self) -> Vec<f64> {
-        let mut v = Vec::with_capacity(27);
+        let mut v = Vec::with_capacity(SHAFT_COLUMNS);
         for c in &self.channels {
             v.extend(Measure::ALL.map(|m| c.value(m)));
         }
         v.push(self.separation_fraction);
         v.push(self.backside_fraction);
+        if let Some(pairs) = self.min_pair_contact_fraction {
+            for c in &self.channels {
+                v.extend(ShaftMeasure::ALL.map(|m| c.shaft_value(m)));
+            }
+            v.push(pairs);
+        }
         v
     }
 
-    /// Metrics from values in the order of [`columns`](Self::columns), for
-    /// reading a summary back; `None` unless there is one value per column.
+    /// Metrics from values in the order of [`columns_for`](Self::columns_for),
+    /// with or without the shaft block, for reading a summary back; `None`
+    /// unless there is one value per column of either.
     pub fn from_values(v: &[f64]) -> Option<Metrics> {
-        if v.len() != 27 {
+        if v.len() != BASE_COLUMNS && v.len() != SHAFT_COLUMNS {
             return None;
         }
+        let shaft = v.len() == SHAFT_COLUMNS;
         Some(Metrics {
             channels: std::array::from_fn(|c| {
                 let m = &v[5 * c..5 * c + 5];
@@ -182,16 +320,20 @@ impl Metrics {
                     rms_g: m[0],
                     peak_g: m[1],
                     mesh_g: [m[2], m[3], m[4]],
+                    shaft_g: shaft.then(|| std::array::from_fn(|k| v[BASE_COLUMNS + 8 * c + k])),
                 }
             }),
             separation_fraction: v[25],
             backside_fraction: v[26],
+            min_pair_contact_fraction: shaft.then(|| v[SHAFT_COLUMNS - 1]),
         })
     }
 
     /// The value of a column by name.
     pub fn get(&self, name: &str) -> Option<f64> {
-        let k = Self::columns().iter().position(|c| c.name == name)?;
+        let k = Self::columns_for(self.has_shaft_orders())
+            .iter()
+            .position(|c| c.name == name)?;
         Some(self.values()[k])
     }
 }
@@ -208,5 +350,22 @@ mod tests {
         assert_eq!(m.get("torsional_mesh1_g"), Some(22.0));
         assert_eq!(m.channel(Channel::GearY).peak_g, 6.0);
         assert!(Metrics::from_values(&[0.0; 26]).is_none());
+    }
+
+    #[test]
+    fn shaft_block_reads_back_and_names_its_columns() {
+        let n = Metrics::columns_for(true).len();
+        assert_eq!(n, 68);
+        let v: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        let m = Metrics::from_values(&v).unwrap();
+        assert!(m.has_shaft_orders());
+        assert_eq!(m.values(), v);
+        assert_eq!(m.get("gear_y_pinion1_g"), Some(27.0 + 8.0));
+        assert_eq!(m.get("min_pair_contact_fraction"), Some(67.0));
+        assert_eq!(
+            m.channel(Channel::Torsional)
+                .shaft_value(ShaftMeasure::Mesh1PlusGear1),
+            27.0 + 4.0 * 8.0 + 7.0
+        );
     }
 }

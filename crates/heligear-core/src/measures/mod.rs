@@ -2,15 +2,18 @@
 //! channel, spectra, the contact regime and the periodicity, and the
 //! metrics of a summary row.
 //!
-//! - `stats`: online sums and the record folded over the excitation's
-//!   period, one sample at a time (the full path replays its record through
-//!   the same code, so both paths give the same bits);
+//! - `stats`: online sums and the record folded, one sample at a time (the
+//!   full path replays its record through the same code, so both paths give
+//!   the same bits);
+//! - [`orders`]: amplitudes at mesh orders, shaft orders and sidebands
+//!   from the folds;
 //! - [`spectrum`]: single-sided amplitude spectra;
 //! - [`regime`]: period-n and impact classification;
 //! - [`metrics`]: the typed numbers of a summary row;
 //! - [`summary`]: the summary path, which keeps no samples.
 
 pub mod metrics;
+pub mod orders;
 pub mod regime;
 pub mod spectrum;
 pub(crate) mod stats;
@@ -18,12 +21,11 @@ pub mod summary;
 
 use crate::solve::Simulation;
 use crate::vocab::Channel;
+use orders::RecordPlan;
 use serde::Serialize;
 use spectrum::{amplitude_spectrum_bins, Spectrum};
-use stats::RecordStats;
-use std::f64::consts::PI;
 
-pub use metrics::{ChannelMetrics, Measure, Metrics};
+pub use metrics::{ChannelMetrics, Measure, Metrics, ShaftMeasure};
 pub use regime::{classify_impact, classify_period, Impact, Periodicity, Regime};
 pub use summary::{
     simulate_summary, simulate_summary_from, summarize_batch, summarize_batch_in, Summary,
@@ -40,114 +42,48 @@ pub struct Amplitudes {
     pub peak: f64,
     /// Single-sided spectral amplitude at mesh orders 1, 2, 3.
     pub mesh_orders: [f64; 3],
+    /// With per-tooth errors, the single-sided spectral amplitudes at the
+    /// shaft orders and sidebands of [`orders::SHAFT_MEASURES`]: pinion
+    /// shaft orders 1, 2; gear shaft orders 1, 2; mesh order 1 minus and
+    /// plus one pinion shaft order; minus and plus one gear shaft order.
+    pub shaft_orders: Option<[f64; 8]>,
 }
 
-/// Amplitude measures of a record of `recorded` mesh periods of `spp`
-/// samples each, the excitation repeating every `period` mesh periods: the
-/// record replayed through the online measures of [`stats`] that the
-/// summary path runs during the integration, so both give the same bits.
-/// Mesh orders from [`MeshOrderBasis`] when the record holds exactly
-/// `recorded` whole periods.
-pub(crate) fn amplitudes_of(a: &[f64], spp: usize, period: usize, recorded: usize) -> Amplitudes {
-    let mut stats = RecordStats::<1, 1>::new(spp * period);
+/// Amplitude measures of a record under `plan`: the record replayed
+/// through the online measures of [`stats`] that the summary path runs
+/// during the integration, so both give the same bits. Spectral amplitudes
+/// when the record holds exactly the plan's whole periods.
+pub(crate) fn amplitudes_of(a: &[f64], plan: &RecordPlan) -> Amplitudes {
+    let mut stats = plan.stats::<1, 1>();
     for &v in a {
         stats.push(&[[v]]);
     }
-    stats.amplitudes(
-        0,
-        0,
-        whole_periods_basis(a.len(), spp, period, recorded).as_ref(),
-    )
+    plan.amplitudes(&stats, plan.bases(a.len()).as_ref(), 0, 0)
 }
 
-fn whole_periods_basis(
-    n: usize,
-    spp: usize,
-    period: usize,
-    recorded: usize,
-) -> Option<MeshOrderBasis> {
-    (spp >= 1 && spp * recorded == n && recorded.is_multiple_of(period.max(1)))
-        .then(|| MeshOrderBasis::new(spp, period, recorded))
-}
-
-/// Single-sided spectral amplitudes at mesh orders 1, 2, 3 of a record of
-/// `recorded` whole mesh periods of `spp` samples, folded over the
-/// excitation's period of `period` mesh periods.
-///
-/// Mesh order `k` is DFT bin `k * recorded` of the `n = spp * recorded`
-/// samples, and its kernel `exp(-2 pi i k m / spp)` repeats every mesh
-/// period (so every period of the excitation), so
-/// `X = sum_j fold[j] exp(-2 pi i k P j / (P spp))` with the record folded
-/// over its excitation periods (`fold[j] = sum_c a[c P spp + j]`, kept by
-/// [`stats`]): `n + 3 P spp` multiply-adds instead of five full FFTs.
-/// Mathematically the same bins as
-/// [`amplitude_spectrum`](spectrum::amplitude_spectrum); in floating point
-/// they differ from rustfft's by rounding only (the fold adds
-/// `recorded / P` terms and the sum `P spp`, so the error is below
-/// `(recorded + P spp) * 2^-52` times the mean `|a|`).
-#[derive(Debug, Clone)]
-pub(crate) struct MeshOrderBasis {
-    /// `cos(2 pi k P j / (P spp))` and `sin(...)` for `k = 1, 2, 3`,
-    /// `j < P spp`, from the reduced index `k P j mod P spp` so that every
-    /// angle is below `2 pi`.
-    cos: [Vec<f64>; 3],
-    sin: [Vec<f64>; 3],
-    /// Whether bin `k * recorded` exists (at most Nyquist) and its scale.
-    scale: [f64; 3],
-}
-
-impl MeshOrderBasis {
-    /// The basis of a record of `recorded` mesh periods of `spp` samples,
-    /// folded over `period` mesh periods.
-    pub(crate) fn new(spp: usize, period: usize, recorded: usize) -> Self {
-        let n = spp * recorded;
-        let fold = spp * period;
-        let table = |f: fn(f64) -> f64, k: usize| -> Vec<f64> {
-            (0..fold)
-                .map(|j| f(2.0 * PI * ((k * period * j) % fold) as f64 / fold as f64))
-                .collect()
-        };
-        MeshOrderBasis {
-            cos: std::array::from_fn(|i| table(f64::cos, i + 1)),
-            sin: std::array::from_fn(|i| table(f64::sin, i + 1)),
-            scale: std::array::from_fn(|i| {
-                let bin = (i + 1) * recorded;
-                if n == 0 || bin > n / 2 {
-                    0.0
-                } else if n.is_multiple_of(2) && bin == n / 2 {
-                    1.0 / n as f64
-                } else {
-                    2.0 / n as f64
-                }
-            }),
-        }
-    }
-
-    /// Amplitudes at mesh orders 1, 2, 3 of a folded record.
-    pub(crate) fn amplitudes(&self, fold: &[f64]) -> [f64; 3] {
-        std::array::from_fn(|i| {
-            if self.scale[i] == 0.0 {
-                return 0.0;
-            }
-            let (mut re, mut im) = (-0.0, -0.0);
-            for ((f, c), s) in fold.iter().zip(&self.cos[i]).zip(&self.sin[i]) {
-                re += f * c;
-                im += f * s;
-            }
-            re.hypot(im) * self.scale[i]
-        })
-    }
+/// The smallest of the pairs' contact shares (`NaN` when there is none).
+pub(crate) fn min_pair_contact(fractions: &[f64]) -> f64 {
+    fractions
+        .iter()
+        .copied()
+        .reduce(f64::min)
+        .unwrap_or(f64::NAN)
 }
 
 impl Simulation {
     /// Amplitude measures of a channel, m/s^2.
     pub fn amplitudes(&self, channel: Channel) -> Amplitudes {
-        amplitudes_of(
-            self.channel(channel),
-            self.steps_per_mesh_period,
-            self.period_mesh_periods,
-            self.recorded_mesh_periods,
-        )
+        amplitudes_of(self.channel(channel), &self.plan())
+    }
+
+    /// How the record is folded for its spectral measures.
+    pub(crate) fn plan(&self) -> RecordPlan {
+        RecordPlan {
+            spp: self.steps_per_mesh_period,
+            recorded: self.recorded_mesh_periods,
+            period: self.period_mesh_periods,
+            teeth: self.shaft_teeth,
+        }
     }
 
     /// [`amplitudes`](Self::amplitudes) of the five channels in
@@ -157,13 +93,13 @@ impl Simulation {
         if self.acceleration.iter().any(|a| a.len() != n) {
             return Channel::ALL.map(|c| self.amplitudes(c));
         }
-        let (spp, period) = (self.steps_per_mesh_period, self.period_mesh_periods);
-        let mut stats = RecordStats::<5, 1>::new(spp * period);
+        let plan = self.plan();
+        let mut stats = plan.stats::<5, 1>();
         for i in 0..n {
             stats.push(&std::array::from_fn(|c| [self.acceleration[c][i]]));
         }
-        let basis = whole_periods_basis(n, spp, period, self.recorded_mesh_periods);
-        std::array::from_fn(|c| stats.amplitudes(c, 0, basis.as_ref()))
+        let bases = plan.bases(n);
+        std::array::from_fn(|c| plan.amplitudes(&stats, bases.as_ref(), c, 0))
     }
 
     /// The metrics of the summary row of this simulation.
@@ -172,6 +108,8 @@ impl Simulation {
             &self.all_amplitudes(),
             self.separation_fraction,
             self.backside_fraction,
+            self.shaft_teeth
+                .map(|_| min_pair_contact(&self.pair_contact_fractions)),
         )
     }
 

@@ -22,13 +22,22 @@ pub enum Periodicity {
     /// No period up to [`MAX_PERIOD`] excitation periods within [`PERIOD_TOLERANCE`]
     /// (quasi-periodic, chaotic, or not settled).
     Aperiodic,
+    /// The record holds fewer than [`MIN_POINCARE_POINTS`] periods of the
+    /// excitation: too few to tell (with per-tooth errors one period is a
+    /// whole hunting-tooth cycle; record three or more to classify).
+    Undetermined,
 }
+
+/// Fewest Poincaré points the period test needs: period-1 is the first
+/// point repeating in the second and the third.
+pub const MIN_POINCARE_POINTS: usize = 3;
 
 impl std::fmt::Display for Periodicity {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Periodicity::Period(n) => write!(f, "period-{n}"),
             Periodicity::Aperiodic => f.write_str("aperiodic"),
+            Periodicity::Undetermined => f.write_str("undetermined"),
         }
     }
 }
@@ -59,6 +68,9 @@ impl std::fmt::Display for Impact {
 /// the smallest `n <= MAX_PERIOD` with `|P_{k+n} - P_k| <= tol * max|P|` over
 /// the displacements of every recorded point.
 pub fn classify_period(poincare: &[[f64; 10]]) -> Periodicity {
+    if poincare.len() < MIN_POINCARE_POINTS {
+        return Periodicity::Undetermined;
+    }
     let scale = poincare
         .iter()
         .flat_map(|p| p[..5].iter())
@@ -132,5 +144,7 @@ mod tests {
             })
             .collect();
         assert_eq!(classify_period(&ap), Periodicity::Aperiodic);
+        assert_eq!(classify_period(&p1[..2]), Periodicity::Undetermined);
+        assert_eq!(classify_period(&p1[..3]), Periodicity::Period(1));
     }
 }

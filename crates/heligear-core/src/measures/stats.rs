@@ -8,9 +8,11 @@
 //! floating-point operations in the same order, and Rust neither reorders nor
 //! fuses them.
 //!
-//! The record is folded over the period of the excitation (one mesh period
-//! for every excitation heligear has today), so memory is one such period
-//! of the fold per channel and lane, whatever the length of the record.
+//! The record is folded over the period its spectral measures need (one
+//! mesh period for the paper's excitation; with per-tooth errors one
+//! revolution of the pinion and, in a second fold, one of the gear), so
+//! memory is one such period per fold, channel and lane, whatever the
+//! length of the record.
 //!
 //! **RMS.** The variance is taken from sums shifted by the record's first
 //! sample `K`: `d = a - K`, `var = S2/n - (S1/n)^2` with `S1 = sum d` and
@@ -22,7 +24,7 @@
 //! model is a few RMS (about one digit). The test `rms_agrees_with_two_pass`
 //! bounds the difference from the two-pass variance.
 
-use super::{Amplitudes, MeshOrderBasis};
+use super::Amplitudes;
 
 /// Per-lane values.
 type Lane<const L: usize> = [f64; L];
@@ -48,11 +50,22 @@ pub(crate) struct RecordStats<const C: usize, const L: usize> {
     total2: [Lane<L>; C],
     /// `fold[j] = sum_p a[p spp + j]`, in period order from `-0.0`.
     fold: Vec<[Lane<L>; C]>,
+    /// A second fold over another period (the gear's revolution, with
+    /// per-tooth errors), with its position; empty when not kept.
+    fold2: Vec<[Lane<L>; C]>,
+    pos2: usize,
 }
 
 impl<const C: usize, const L: usize> RecordStats<C, L> {
     /// Empty measures for periods of `spp` samples (`spp >= 1`).
+    #[cfg(test)]
     pub(crate) fn new(spp: usize) -> Self {
+        Self::with_folds(spp, 0)
+    }
+
+    /// Empty measures folded over periods of `spp` samples and, when
+    /// `second > 0`, also over periods of `second` samples.
+    pub(crate) fn with_folds(spp: usize, second: usize) -> Self {
         let spp = spp.max(1);
         RecordStats {
             spp,
@@ -67,6 +80,8 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
             total1: [[-0.0; L]; C],
             total2: [[-0.0; L]; C],
             fold: vec![[[-0.0; L]; C]; spp],
+            fold2: vec![[[-0.0; L]; C]; second],
+            pos2: 0,
         }
     }
 
@@ -96,6 +111,18 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
                 fold[c][l] += v;
             }
         }
+        if !self.fold2.is_empty() {
+            let fold = &mut self.fold2[self.pos2];
+            for c in 0..C {
+                for l in 0..L {
+                    fold[c][l] += a[c][l];
+                }
+            }
+            self.pos2 += 1;
+            if self.pos2 == self.fold2.len() {
+                self.pos2 = 0;
+            }
+        }
         self.n += 1;
         self.pos += 1;
         if self.pos == self.spp {
@@ -116,14 +143,19 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
         self.n
     }
 
-    /// The measures of channel `c`, lane `l`. Mesh orders come from `basis`
-    /// when given (a record of whole periods), else they are 0.
-    pub(crate) fn amplitudes(
-        &self,
-        c: usize,
-        l: usize,
-        basis: Option<&MeshOrderBasis>,
-    ) -> Amplitudes {
+    /// The folded record of channel `c`, lane `l` (the first fold).
+    pub(crate) fn fold(&self, c: usize, l: usize) -> Vec<f64> {
+        self.fold.iter().map(|f| f[c][l]).collect()
+    }
+
+    /// The second fold of channel `c`, lane `l` (empty when not kept).
+    pub(crate) fn fold2(&self, c: usize, l: usize) -> Vec<f64> {
+        self.fold2.iter().map(|f| f[c][l]).collect()
+    }
+
+    /// Mean, RMS and peak of channel `c`, lane `l` (`NaN` for an empty
+    /// record); the spectral amplitudes are left at zero for the caller.
+    pub(crate) fn moments(&self, c: usize, l: usize) -> Amplitudes {
         let nf = self.n as f64;
         if self.n == 0 {
             return Amplitudes {
@@ -131,6 +163,7 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
                 rms: f64::NAN,
                 peak: f64::NAN,
                 mesh_orders: [0.0; 3],
+                shaft_orders: None,
             };
         }
         let mean = self.sum[c][l] / nf;
@@ -139,13 +172,6 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
         let m1 = (self.total1[c][l] + self.period1[c][l]) / nf;
         let m2 = (self.total2[c][l] + self.period2[c][l]) / nf;
         let var = (m2 - m1 * m1).max(0.0);
-        let mesh_orders = match basis {
-            Some(b) => {
-                let fold: Vec<f64> = self.fold.iter().map(|f| f[c][l]).collect();
-                b.amplitudes(&fold)
-            }
-            None => [0.0; 3],
-        };
         Amplitudes {
             mean,
             rms: var.sqrt(),
@@ -154,7 +180,8 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
             peak: (self.max[c][l] - mean)
                 .abs()
                 .max((mean - self.min[c][l]).abs()),
-            mesh_orders,
+            mesh_orders: [0.0; 3],
+            shaft_orders: None,
         }
     }
 }
@@ -214,7 +241,7 @@ mod tests {
             for v in a {
                 s.push(&[[*v]]);
             }
-            let got = s.amplitudes(0, 0, None);
+            let got = s.moments(0, 0);
             let (mean, rms) = two_pass(a);
             assert_eq!(got.mean, a.iter().sum::<f64>() / n as f64);
             // (spp + periods) * eps, times the cancellation 1 + (mean-K)^2/var.
@@ -245,7 +272,7 @@ mod tests {
             s[1][2] = *v;
             many.push(&s);
         }
-        let (x, y) = (one.amplitudes(0, 0, None), many.amplitudes(1, 2, None));
+        let (x, y) = (one.moments(0, 0), many.moments(1, 2));
         assert_eq!(x.mean.to_bits(), y.mean.to_bits());
         assert_eq!(x.rms.to_bits(), y.rms.to_bits());
         assert_eq!(x.peak.to_bits(), y.peak.to_bits());

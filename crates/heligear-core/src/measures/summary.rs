@@ -8,8 +8,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
+use super::orders::{Bases, RecordPlan};
 use super::stats::RecordStats;
-use super::{Amplitudes, MeshOrderBasis, Metrics, Regime};
+use super::{Amplitudes, Metrics, Regime};
 use crate::error::SimulationError;
 use crate::model::GearPairModel;
 use crate::params::GearPair;
@@ -36,6 +37,8 @@ pub struct Summary {
     pub recorded_mesh_periods: usize,
     /// Mesh periods after which the excitation repeats.
     pub period_mesh_periods: usize,
+    /// With per-tooth errors, `(z_p, z_g)` (the shaft orders are measured).
+    pub shaft_teeth: Option<[usize; 2]>,
     /// Amplitude measures of the five channels, in [`Channel::ALL`] order, m/s^2.
     pub amplitudes: [Amplitudes; 5],
     /// Share of recorded samples with the teeth apart (`|delta_n| <= b_n`).
@@ -64,6 +67,8 @@ impl Summary {
             &self.amplitudes,
             self.separation_fraction,
             self.backside_fraction,
+            self.shaft_teeth
+                .map(|_| super::min_pair_contact(&self.pair_contact_fractions)),
         )
     }
 
@@ -130,7 +135,8 @@ impl RecorderFamily for Summaries {
 /// operations in the same order.
 pub(crate) struct SummaryRecorder<const L: usize> {
     stats: RecordStats<5, L>,
-    basis: MeshOrderBasis,
+    plan: RecordPlan,
+    bases: Option<Bases>,
     recorded_mesh_periods: usize,
     steps_per_mesh_period: usize,
     period_mesh_periods: usize,
@@ -144,9 +150,16 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
     fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self {
         let spp = solver.steps_per_mesh_period;
         let period = models[0].table().period_mesh_periods();
+        let plan = RecordPlan {
+            spp,
+            recorded: solver.recorded_mesh_periods,
+            period,
+            teeth: models[0].pair().shaft_teeth(),
+        };
         SummaryRecorder {
-            stats: RecordStats::new(spp * period),
-            basis: MeshOrderBasis::new(spp, period, solver.recorded_mesh_periods),
+            stats: plan.stats(),
+            plan,
+            bases: plan.bases(spp * solver.recorded_mesh_periods),
             recorded_mesh_periods: solver.recorded_mesh_periods,
             steps_per_mesh_period: spp,
             period_mesh_periods: period,
@@ -182,18 +195,17 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         final_state: [f64; 10],
         contact: Contact,
     ) -> Summary {
-        let whole = self.stats.len() == self.steps_per_mesh_period * self.recorded_mesh_periods
-            && self
-                .recorded_mesh_periods
-                .is_multiple_of(self.period_mesh_periods.max(1));
-        let basis = whole.then_some(&self.basis);
+        // The bases hold for a record of all its samples.
+        let whole = self.stats.len() == self.steps_per_mesh_period * self.recorded_mesh_periods;
+        let bases = if whole { self.bases.as_ref() } else { None };
         let amplitudes: [Amplitudes; 5] =
-            std::array::from_fn(|c| self.stats.amplitudes(c, l, basis));
+            std::array::from_fn(|c| self.plan.amplitudes(&self.stats, bases, c, l));
         Summary {
             mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
             steps_per_mesh_period: self.steps_per_mesh_period,
             recorded_mesh_periods: self.recorded_mesh_periods,
             period_mesh_periods: self.period_mesh_periods,
+            shaft_teeth: self.plan.teeth,
             amplitudes,
             separation_fraction: contact.separation_fraction,
             backside_fraction: contact.backside_fraction,

@@ -28,22 +28,6 @@ pub struct Contact {
     pub pair_contact_fractions: Vec<f64>,
 }
 
-impl Contact {
-    /// The smallest share of a pair's time in the zone that it carries
-    /// load. Without per-tooth errors the mesh counts as one pair:
-    /// `1 - separation_fraction`.
-    pub fn min_pair_contact_fraction(&self) -> f64 {
-        if self.pair_contact_fractions.is_empty() {
-            1.0 - self.separation_fraction
-        } else {
-            self.pair_contact_fractions
-                .iter()
-                .copied()
-                .fold(f64::INFINITY, f64::min)
-        }
-    }
-}
-
 /// Contact counts of `L` lanes over a record.
 pub(crate) struct ContactCounts<const L: usize> {
     half_backlash: Lane<L>,

@@ -99,6 +99,9 @@ pub struct Simulation {
     /// Mesh periods after which the excitation repeats (the Poincaré
     /// section is taken once per such period).
     pub period_mesh_periods: usize,
+    /// With per-tooth errors, the tooth counts `(z_p, z_g)`: the record's
+    /// measures include the shaft orders and sidebands. `None` otherwise.
+    pub shaft_teeth: Option<[usize; 2]>,
     /// Sample times of the record, s (from the start of integration).
     pub time: Vec<f64>,
     /// Accelerations of the five channels, m/s^2, in
@@ -136,6 +139,7 @@ impl Simulation {
             steps_per_mesh_period: 0,
             recorded_mesh_periods: 0,
             period_mesh_periods: 1,
+            shaft_teeth: None,
             time: Vec::new(),
             acceleration: Default::default(),
             mesh_force: Vec::new(),

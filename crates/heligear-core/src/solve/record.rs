@@ -34,6 +34,7 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
                 steps_per_mesh_period: spp,
                 recorded_mesh_periods: solver.recorded_mesh_periods,
                 period_mesh_periods: cycle,
+                shaft_teeth: models[l].pair().shaft_teeth(),
                 time: Vec::with_capacity(n),
                 acceleration: std::array::from_fn(|_| Vec::with_capacity(n)),
                 mesh_force: Vec::with_capacity(n),
