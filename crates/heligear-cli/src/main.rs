@@ -291,7 +291,7 @@ fn params(args: &ParamsArgs) -> Result<ExitCode> {
     let mut table = config.table().clone();
     table.remove("sweep");
     table.remove("continuation");
-    config = Config::from_table(table, config.source_name());
+    config = config.with_table(table);
     // The base case is what params shows, so its values must validate on
     // their own (as heligear.params does in Python).
     let study = config.study().map_err(BadInput::from)?;

@@ -70,11 +70,20 @@ fn every_config_runs_into_a_folder_with_the_expected_columns_and_rows() {
             serde_json::from_str(&fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
         assert_eq!(run["finished"], true);
         let swept = run["sweep_paths"].as_array().unwrap().len();
-        // case, status, (branch,) swept paths, 5 channels x 5 measures, 2 fractions.
+        // case, status, (branch,) swept paths, 5 channels x 5 measures, 2
+        // fractions; with per-tooth errors 5 channels x 8 shaft measures
+        // and the pairs' contact share.
         let branch = usize::from(!run["continuation"].is_null());
+        let shaft = header.last().map(String::as_str) == Some("min_pair_contact_fraction");
         assert_eq!(
             header.len(),
-            2 + branch + swept + 25 + 2,
+            2 + branch + swept + 25 + 2 + if shaft { 41 } else { 0 },
+            "{}",
+            path.display()
+        );
+        assert_eq!(
+            shaft,
+            path.ends_with("measured-pitch.toml"),
             "{}",
             path.display()
         );

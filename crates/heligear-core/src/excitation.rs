@@ -158,6 +158,24 @@ impl ToothErrors {
     }
 }
 
+impl ToothErrors {
+    /// The pairs in the zone at time `t` (in mesh periods from the start):
+    /// for each slot `m` (the pair that entered `m` periods ago), its share
+    /// of the stiffness and its opening error along the transverse line of
+    /// action, m. The same pairs as the tabulated kernel's at the grid
+    /// points.
+    pub fn pairs_at(&self, t: f64) -> (Vec<f64>, Vec<f64>) {
+        let cycle = self.cycle_mesh_periods();
+        let n = t.floor();
+        let s = t - n;
+        let n = (n as i64).rem_euclid(cycle as i64) as usize;
+        let openings = (0..self.slots())
+            .map(|m| self.pair_error((n + cycle - m % cycle) % cycle))
+            .collect();
+        (self.shares(s), openings)
+    }
+}
+
 /// Least common multiple.
 pub fn lcm(a: usize, b: usize) -> usize {
     fn gcd(a: usize, b: usize) -> usize {

@@ -50,6 +50,7 @@
 pub mod analysis;
 pub mod error;
 pub mod excitation;
+pub mod fourier;
 pub mod geometry;
 pub mod integrate;
 pub mod layout;

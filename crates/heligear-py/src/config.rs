@@ -34,7 +34,7 @@ pub(crate) fn without_sweep(config: &CoreConfig) -> CoreConfig {
     let mut t = config.table().clone();
     t.remove("sweep");
     t.remove("continuation");
-    CoreConfig::from_table(t, config.source_name())
+    config.with_table(t)
 }
 
 pub(crate) fn split_path(path: &str) -> Option<Vec<&str>> {
@@ -149,7 +149,7 @@ impl PyConfig {
                 .ok_or_else(missing)?;
         }
         t.remove(parts[parts.len() - 1]).ok_or_else(missing)?;
-        self.inner = CoreConfig::from_table(table, self.inner.source_name());
+        self.inner = self.inner.with_table(table);
         Ok(())
     }
 

@@ -8,7 +8,7 @@ use crate::result::{summary_dict, PyResult_};
 use crate::run::{jobs_arg, run_study};
 use heligear_core::layout::SummarySchema;
 use heligear_core::study::SweptValue;
-use heligear_core::{Config as CoreConfig, Metrics};
+use heligear_core::Metrics;
 use numpy::PyArray1;
 use pyo3::exceptions::{PyImportError, PyKeyError, PyValueError};
 use pyo3::prelude::*;
@@ -328,7 +328,7 @@ pub(crate) fn sweep(
         let table = mapping_to_table(m, "sweep", &source, 0).map_err(|e| config_error(py, &e))?;
         let mut t = core.table().clone();
         t.insert("sweep".into(), Value::Table(table));
-        core = CoreConfig::from_table(t, &source);
+        core = core.with_table(t);
     }
     let run = run_study(py, core, jobs, keep_results)?;
     let header = SummarySchema::of(&run.study).header();

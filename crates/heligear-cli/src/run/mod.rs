@@ -34,7 +34,7 @@ use crate::{load, BadInput, RunArgs};
 use anyhow::{Context, Result};
 use heligear_core::study::outcome::{Outcome, RunKey};
 use heligear_core::study::sweep::{self, Finished, RunOptions};
-use heligear_core::{Config, Metrics, Study};
+use heligear_core::{Metrics, Study};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::PathBuf;
@@ -71,7 +71,7 @@ pub fn run_observed(
         let mut t = config.table().clone();
         t.remove("sweep");
         t.remove("continuation");
-        config = Config::from_table(t, config.source_name());
+        config = config.with_table(t);
     }
     let study = config
         .study_with_threads(args.jobs)

@@ -7,9 +7,13 @@
 //! * [`blank`]: masses and polar moments of inertia of gear blanks and the
 //!   equivalent mass along the line of action.
 //! * [`iso6336`]: ISO 6336-1 method B mean mesh stiffness.
-//! * [`iso1328`]: ISO 1328-1:2013 single pitch tolerance `f_pT`.
+//! * [`iso1328`]: ISO 1328-1:2013 single pitch tolerance `f_pT` and total
+//!   cumulative pitch tolerance `F_pT`.
 //! * [`contact_lines`]: contact-line length of a perfect helical mesh and its
-//!   closed-form Fourier harmonics (the mesh stiffness shape).
+//!   closed-form Fourier harmonics (the mesh stiffness shape), and each
+//!   tooth pair's line.
+//! * [`deviations`]: single and cumulative pitch deviations, and random
+//!   gears of a tolerance class.
 //!
 //! Everything is SI (metres, radians, kilograms, newtons) unless a name or doc
 //! comment says otherwise (ISO formulas quoted in mm and um convert at the
@@ -17,6 +21,7 @@
 
 pub mod blank;
 pub mod contact_lines;
+pub mod deviations;
 pub mod involute;
 pub mod iso1328;
 pub mod iso6336;

@@ -166,6 +166,43 @@ pub fn accelerations(c: &Coefficients, ex: &MeshInputs, y: &[f64; 10]) -> Rhs {
     accelerations_in::<1>(c, ex, &[ex.stiffness], &[0.0], y)
 }
 
+/// [`accelerations_in`] for as many pairs as the slices hold (1 to
+/// [`MAX_SLOTS`](crate::solve::MAX_SLOTS)), for the one-case paths that
+/// evaluate the pairs at any instant.
+pub fn accelerations_of_pairs(
+    c: &Coefficients,
+    ex: &MeshInputs,
+    stiffness: &[f64],
+    opening: &[f64],
+    y: &[f64; 10],
+) -> Rhs {
+    fn run<const S: usize>(
+        c: &Coefficients,
+        ex: &MeshInputs,
+        k: &[f64],
+        o: &[f64],
+        y: &[f64; 10],
+    ) -> Rhs {
+        accelerations_in::<S>(
+            c,
+            ex,
+            &std::array::from_fn(|m| k[m]),
+            &std::array::from_fn(|m| o[m]),
+            y,
+        )
+    }
+    assert_eq!(stiffness.len(), opening.len(), "one opening per pair");
+    match stiffness.len() {
+        1 => run::<1>(c, ex, stiffness, opening, y),
+        2 => run::<2>(c, ex, stiffness, opening, y),
+        3 => run::<3>(c, ex, stiffness, opening, y),
+        4 => run::<4>(c, ex, stiffness, opening, y),
+        5 => run::<5>(c, ex, stiffness, opening, y),
+        6 => run::<6>(c, ex, stiffness, opening, y),
+        n => panic!("{n} tooth pairs: at most 6 are integrated"),
+    }
+}
+
 /// Accelerations of a state whose mesh force has `S` tooth-pair terms
 /// ([`mesh_force_in`]): `ex` gives the error and its rate common to every
 /// pair, `stiffness` and `opening` each pair's own (`S = 1`: the paper's

@@ -140,7 +140,12 @@ impl GearPairModel {
         ];
         let side = if fnorm < 0.0 { -1.0 } else { 1.0 };
         let delta = side * p.half_backlash + fnorm / p.excitation.mesh_stiffness.mean;
-        let e0 = self.excitation_at_phase(0.0).error;
+        let mut e0 = self.excitation_at_phase(0.0).error;
+        if let Some(teeth) = &p.excitation.tooth_errors {
+            // The pairs in the zone at t = 0 in proportion to their shares.
+            let (shares, errors) = teeth.pairs_at(0.0);
+            e0 += shares.iter().zip(&errors).map(|(s, e)| s * e).sum::<f64>();
+        }
         let x = (delta - (zp - zg) * c.sin_b) / c.cos_b + yp - yg + e0;
         let mut s = State::zeros();
         s[0] = yp;
@@ -164,14 +169,45 @@ impl GearPairModel {
 }
 
 impl System<10> for GearPairModel {
+    /// The right-hand side at time `t`, evaluating the excitation (and with
+    /// per-tooth errors each pair in the zone) directly.
     fn derivative(&self, t: f64, y: &State) -> State {
-        self.derivative_with(&self.excitation(t), y)
+        let ex = self.excitation(t);
+        match &self.pair.excitation.tooth_errors {
+            None => self.derivative_with(&ex, y),
+            Some(teeth) => {
+                let (shares, errors) = teeth.pairs_at(t * self.pair.mesh_frequency_hz());
+                let k: Vec<f64> = shares.iter().map(|s| ex.stiffness * s).collect();
+                let o: Vec<f64> = errors.iter().map(|e| e * self.coefficients.cos_b).collect();
+                let a = force::accelerations_of_pairs(&self.coefficients, &ex, &k, &o, y.as_ref())
+                    .acceleration;
+                State::from([y[5], y[6], y[7], y[8], y[9], a[0], a[1], a[2], a[3], a[4]])
+            }
+        }
     }
 }
 
 impl GridSystem<10> for GearPairModel {
+    /// The right-hand side at half-step grid point `j` of the excitation's
+    /// period (`0..=2 spp P`): point `j mod 2 spp` of mesh period
+    /// `j / 2 spp`, from the table the kernel reads.
     #[inline(always)]
     fn derivative_on_grid(&self, j: usize, y: &State) -> State {
-        self.derivative_with(&self.table.at(j), y)
+        let grid = 2 * self.table.steps_per_mesh_period();
+        let ex = self.table.at(j % grid);
+        if self.pair.excitation.tooth_errors.is_none() {
+            return self.derivative_with(&ex, y);
+        }
+        let n = (j / grid) % self.table.period_mesh_periods();
+        let slots = self.table.slots();
+        let k: Vec<f64> = (0..slots)
+            .map(|m| self.table.slot_stiffness(j % grid, m))
+            .collect();
+        let o: Vec<f64> = (0..slots)
+            .map(|m| self.table.opening(n, m) * self.coefficients.cos_b)
+            .collect();
+        let a =
+            force::accelerations_of_pairs(&self.coefficients, &ex, &k, &o, y.as_ref()).acceleration;
+        State::from([y[5], y[6], y[7], y[8], y[9], a[0], a[1], a[2], a[3], a[4]])
     }
 }

@@ -2,6 +2,7 @@
 //! the expansion of a config into the validated cases of a study.
 
 use super::check::{short, value_text};
+use super::files::Files;
 use super::raw::{deserialize, from_table};
 use super::resolve::{resolve_any, resolve_output};
 use crate::error::ConfigError;
@@ -23,7 +24,9 @@ pub(crate) fn study(
     source_name: &str,
     table: &Table,
     threads: Option<usize>,
+    base_dir: Option<&std::path::Path>,
 ) -> Result<Study, ConfigError> {
+    let files = Files::new(base_dir);
     let mut base = table.clone();
     let sweep = base.remove("sweep");
     let continuation = base.remove("continuation");
@@ -109,13 +112,13 @@ pub(crate) fn study(
         } else {
             deserialize(&table, &case_source)?
         };
-        let r = resolve_any(&case_raw, &case_source).map_err(|e| {
+        let r = resolve_any(&case_raw, &case_source, &files).map_err(|e| {
             // A fault of the base values is reported as the file's, not
             // as the first sweep case's: the sweep is not what is wrong.
             if axes.is_empty() {
                 return e;
             }
-            match resolve_any(&raw, source_name) {
+            match resolve_any(&raw, source_name, &files) {
                 Err(base) if same_fault(&base, &e) => base,
                 _ => e,
             }
@@ -158,6 +161,17 @@ pub(crate) fn study(
             cases.push(case);
             reports.push(report);
         }
+    }
+    // One summary schema per study: every case has per-tooth errors or none.
+    if let Some(k) = cases
+        .iter()
+        .position(|c| c.pair.shaft_teeth().is_some() != cases[0].pair.shaft_teeth().is_some())
+    {
+        return Err(invalid(
+            "sweep",
+            format!("case {k}"),
+            "the sweep turns per-tooth pitch deviations on for some cases and off for others; run them as two studies".into(),
+        ));
     }
     Ok(Study {
         source_name: source_name.to_string(),

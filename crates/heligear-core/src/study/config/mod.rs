@@ -14,6 +14,7 @@
 
 mod check;
 mod expand;
+mod files;
 pub(crate) mod raw;
 pub mod resolve;
 
@@ -41,6 +42,8 @@ pub use expand::MAX_SWEEP_CASES;
 pub struct Config {
     source_name: String,
     table: Table,
+    /// Where the data files it names are found (the file's folder).
+    base_dir: Option<std::path::PathBuf>,
 }
 
 impl Config {
@@ -58,7 +61,9 @@ impl Config {
                 e.utf8_error().valid_up_to()
             ),
         })?;
-        Config::from_toml_str(&text, &name)
+        let mut config = Config::from_toml_str(&text, &name)?;
+        config.base_dir = path.parent().map(std::path::Path::to_path_buf);
+        Ok(config)
     }
 
     /// Parses TOML text; `source_name` is used in messages.
@@ -81,6 +86,7 @@ impl Config {
         Ok(Config {
             source_name: source_name.to_string(),
             table,
+            base_dir: None,
         })
     }
 
@@ -89,7 +95,31 @@ impl Config {
         Config {
             source_name: source_name.to_string(),
             table,
+            base_dir: None,
         }
+    }
+
+    /// The same config (its source and folder) with another table.
+    pub fn with_table(&self, table: Table) -> Config {
+        Config {
+            source_name: self.source_name.clone(),
+            table,
+            base_dir: self.base_dir.clone(),
+        }
+    }
+
+    /// Finds the data files the config names (measured deviations, a
+    /// tabulated transmission error or stiffness) relative to `dir`
+    /// instead of the working folder; [`from_path`](Self::from_path) sets
+    /// the file's own folder.
+    pub fn with_base_dir(mut self, dir: impl Into<std::path::PathBuf>) -> Self {
+        self.base_dir = Some(dir.into());
+        self
+    }
+
+    /// The folder data files are found in, when set.
+    pub fn base_dir(&self) -> Option<&std::path::Path> {
+        self.base_dir.as_deref()
     }
 
     /// Where the config came from.
@@ -148,6 +178,11 @@ impl Config {
     /// [`study`](Self::study) validating large sweeps on at most `threads`
     /// threads (all cores when `None`); the result does not depend on it.
     pub fn study_with_threads(&self, threads: Option<usize>) -> Result<Study, ConfigError> {
-        expand::study(&self.source_name, &self.table, threads)
+        expand::study(
+            &self.source_name,
+            &self.table,
+            threads,
+            self.base_dir.as_deref(),
+        )
     }
 }

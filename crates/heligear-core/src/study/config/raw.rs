@@ -132,6 +132,14 @@ pub(crate) struct RawMesh {
     #[serde(default)]
     pub(crate) damping_n_s_per_m: Option<f64>,
     pub(crate) backlash_um: f64,
+    #[serde(default)]
+    pub(crate) transmission_error_file: Option<String>,
+    #[serde(default)]
+    pub(crate) transmission_error_kind: Option<String>,
+    #[serde(default)]
+    pub(crate) stiffness_file: Option<String>,
+    #[serde(default)]
+    pub(crate) file_harmonics: Option<i64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -160,6 +168,36 @@ pub(crate) struct RawPitchError {
     pub(crate) phase_deg: f64,
     #[serde(default = "one")]
     pub(crate) scale: f64,
+    #[serde(default)]
+    pub(crate) pinion_single_pitch_um: Option<Vec<f64>>,
+    #[serde(default)]
+    pub(crate) gear_single_pitch_um: Option<Vec<f64>>,
+    #[serde(default)]
+    pub(crate) pinion_cumulative_pitch_um: Option<Vec<f64>>,
+    #[serde(default)]
+    pub(crate) gear_cumulative_pitch_um: Option<Vec<f64>>,
+    #[serde(default)]
+    pub(crate) pinion_single_pitch_file: Option<String>,
+    #[serde(default)]
+    pub(crate) gear_single_pitch_file: Option<String>,
+    #[serde(default)]
+    pub(crate) pinion_cumulative_pitch_file: Option<String>,
+    #[serde(default)]
+    pub(crate) gear_cumulative_pitch_file: Option<String>,
+    #[serde(default)]
+    pub(crate) single_pitch_closure: Option<String>,
+    #[serde(default)]
+    pub(crate) random: Option<RawRandomGears>,
+}
+
+/// `pitch_error.random`: random gears of an ISO 1328-1 class.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRandomGears {
+    pub(crate) class: i64,
+    pub(crate) seed: i64,
+    #[serde(default)]
+    pub(crate) members: Option<String>,
 }
 
 pub(crate) fn one() -> f64 {
@@ -177,6 +215,16 @@ impl Default for RawPitchError {
             mean_um: 0.0,
             phase_deg: 0.0,
             scale: 1.0,
+            pinion_single_pitch_um: None,
+            gear_single_pitch_um: None,
+            pinion_cumulative_pitch_um: None,
+            gear_cumulative_pitch_um: None,
+            pinion_single_pitch_file: None,
+            gear_single_pitch_file: None,
+            pinion_cumulative_pitch_file: None,
+            gear_cumulative_pitch_file: None,
+            single_pitch_closure: None,
+            random: None,
         }
     }
 }

@@ -46,8 +46,12 @@ pub(crate) fn resolve_dimensionless(
         damping_ratio: None,
         damping_n_s_per_m: Some(2.0 * zeta),
         backlash_um: 2e6,
+        transmission_error_file: None,
+        transmission_error_kind: None,
+        stiffness_file: None,
+        file_harmonics: None,
     };
-    let (cos, sin) = resolve_harmonics(&mesh, &c)
+    let (cos, sin) = resolve_harmonics(&mesh, &c, false)
         .map_err(|e| rename_key(e, "mesh.", "dimensionless."))?
         .unwrap_or_default();
     let stiffness = MeshStiffness {

@@ -27,6 +27,9 @@ pub struct GeometryReport {
     pub contact_line_harmonics: Vec<(f64, f64)>,
     /// ISO 1328-1:2013 single pitch tolerance used for the pitch error.
     pub pitch_tolerance: Option<PitchTolerance>,
+    /// The data of pinion and gear that ISO 1328-1's tolerances need.
+    #[serde(skip)]
+    pub tolerance_gears: [ToleranceGear; 2],
 }
 
 /// Whose single pitch tolerance sets the pitch-error amplitude.
@@ -320,5 +323,9 @@ pub(crate) fn resolve_geometry(
         material_factor,
         contact_line_harmonics: harmonics,
         pitch_tolerance,
+        tolerance_gears: [
+            ToleranceGear::of_member(&pg, 0).map_err(|e| geo_err("geometry", e))?,
+            ToleranceGear::of_member(&pg, 1).map_err(|e| geo_err("geometry", e))?,
+        ],
     })
 }

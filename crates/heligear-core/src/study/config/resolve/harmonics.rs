@@ -59,13 +59,18 @@ pub(crate) fn sinusoids(
 /// Relative stiffness harmonics `(a_n/k_m, c_n/k_m)`.
 pub(crate) type Harmonics = (Vec<f64>, Vec<f64>);
 
+/// The stiffness harmonics of the lumped form: given as coefficients, or
+/// from the contact ratios. With `pairs` (per-tooth errors, whose pair
+/// shares need the contact ratios) the ratios may come with coefficients,
+/// which then give `k(t)`.
 pub(crate) fn resolve_harmonics(
     m: &RawMesh,
     c: &Checker,
+    pairs: bool,
 ) -> Result<Option<Harmonics>, ConfigError> {
     let coefficients = m.stiffness_cos_relative.is_some() || m.stiffness_sin_relative.is_some();
     let ratios = m.transverse_contact_ratio.is_some() || m.overlap_ratio.is_some();
-    if coefficients && ratios {
+    if coefficients && ratios && !pairs {
         return Err(c.err(
             "mesh.transverse_contact_ratio",
             "",

@@ -6,15 +6,21 @@
 //!   ISO 1328-1 tolerance;
 //! - [`dimensionless`]: the dimensionless study form;
 //! - [`harmonics`]: stiffness and pitch-error harmonics;
-//! - [`solver`]: steps per mesh period and the step guard.
+//! - [`solver`]: steps per mesh period and the step guard, whole
+//!   excitation periods;
+//! - [`tabulated`]: a transmission error and a stiffness from files;
+//! - `tooth_errors`: per-tooth pitch deviations, given or drawn.
 
 pub mod dimensionless;
 pub mod geometric;
 pub mod harmonics;
 pub mod physical;
 pub mod solver;
+pub mod tabulated;
+pub(crate) mod tooth_errors;
 
 use super::check::Checker;
+use super::files::Files;
 use super::raw::{RawAny, RawOutput};
 use crate::error::ConfigError;
 use crate::params::GearPair;
@@ -22,9 +28,13 @@ use crate::solve::SolverSettings;
 use crate::study::OutputSettings;
 use geometric::GeometryReport;
 
-pub(crate) fn resolve_any(raw: &RawAny, source: &str) -> Result<Resolved, ConfigError> {
+pub(crate) fn resolve_any(
+    raw: &RawAny,
+    source: &str,
+    files: &Files,
+) -> Result<Resolved, ConfigError> {
     match raw {
-        RawAny::Physical(r) => physical::resolve(r, source),
+        RawAny::Physical(r) => physical::resolve(r, source, files),
         RawAny::Dimensionless(r) => dimensionless::resolve_dimensionless(r, source),
     }
 }

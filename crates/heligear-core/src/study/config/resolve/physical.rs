@@ -6,14 +6,21 @@ use super::geometric::resolve_geometry;
 use super::harmonics::resolve_error_harmonics;
 use super::harmonics::resolve_harmonics;
 use super::solver::resolve_solver;
+use super::tabulated::{resolve_stiffness_file, resolve_transmission_error_file, Load};
+use super::tooth_errors::{has_tooth_errors, resolve_tooth_errors};
 use super::Resolved;
 use crate::error::ConfigError;
 use crate::excitation::{Excitation, MeshStiffness, PitchError};
 use crate::params::{Body, GearPair, Support};
 use crate::study::config::check::*;
+use crate::study::config::files::Files;
 use crate::study::config::raw::{RawBody, RawConfig, RawSupport};
 
-pub(crate) fn resolve(raw: &RawConfig, source: &str) -> Result<Resolved, ConfigError> {
+pub(crate) fn resolve(
+    raw: &RawConfig,
+    source: &str,
+    files: &Files,
+) -> Result<Resolved, ConfigError> {
     let _ = (&raw.title, &raw.description);
     let c = Checker { source };
     let front = match &raw.geometry {
@@ -48,6 +55,11 @@ pub(crate) fn resolve(raw: &RawConfig, source: &str) -> Result<Resolved, ConfigE
     };
     let geo = front.as_ref();
     let mut provenance: Vec<(String, String)> = Vec::new();
+    // A stiffness file gives the mean and the harmonics (checked against
+    // the other stiffness keys there).
+    let pinion_teeth = raw.pinion.teeth.clamp(1, i64::from(u32::MAX)) as u32;
+    let stiffness_file =
+        resolve_stiffness_file(&raw.mesh, pinion_teeth, &c, files, &mut provenance)?;
     // A quantity given directly wins over the geometric derivation; the
     // provenance records which one was used (and what the other would give).
     let mut pick =
@@ -98,11 +110,14 @@ pub(crate) fn resolve(raw: &RawConfig, source: &str) -> Result<Resolved, ConfigE
         m.base_helix_angle_deg,
         geo.map(|g| (g.derived.base_helix_angle.to_degrees(), "involute geometry")),
     )?;
-    let km = pick(
-        "mesh.mean_stiffness_n_per_m",
-        m.mean_stiffness_n_per_m,
-        geo.map(|g| (g.iso6336.mean_mesh_stiffness, "ISO 6336-1 method B")),
-    )?;
+    let km = match &stiffness_file {
+        Some((km, _)) => *km,
+        None => pick(
+            "mesh.mean_stiffness_n_per_m",
+            m.mean_stiffness_n_per_m,
+            geo.map(|g| (g.iso6336.mean_mesh_stiffness, "ISO 6336-1 method B")),
+        )?,
+    };
     let body = |name: &str,
                 teeth: i64,
                 (mass, polar_inertia, base_radius): (f64, f64, f64),
@@ -202,7 +217,9 @@ pub(crate) fn resolve(raw: &RawConfig, source: &str) -> Result<Resolved, ConfigE
         MAX_STIFFNESS_N_PER_M,
         "N/m",
     )?;
-    let (cos, sin) = match (geo, resolve_harmonics(m, &c)?) {
+    let pairs = has_tooth_errors(&raw.pitch_error);
+    let (cos, sin) = match (geo, resolve_harmonics(m, &c, pairs)?) {
+        _ if stiffness_file.is_some() => stiffness_file.map(|(_, h)| h).unwrap_or_default(),
         (_, Some(h)) => {
             provenance.push(("mesh.stiffness_harmonics".into(), "given".into()));
             h
@@ -288,14 +305,57 @@ pub(crate) fn resolve(raw: &RawConfig, source: &str) -> Result<Resolved, ConfigE
         ));
     }
     let amplitude = amplitude_um * 1e-6 * scale;
-    let pitch_error = PitchError {
-        mean: c.within("pitch_error.mean_um", pe.mean_um, MAX_DISPLACEMENT_UM, "um")? * 1e-6,
-        amplitude,
-        phase: c
-            .within("pitch_error.phase_deg", pe.phase_deg, MAX_PHASE_DEG, "deg")?
-            .to_radians(),
-        higher_harmonics: resolve_error_harmonics(pe, scale, &c)?,
+    let mean = c.within("pitch_error.mean_um", pe.mean_um, MAX_DISPLACEMENT_UM, "um")? * 1e-6;
+    let cos_b = beta_b.cos();
+    let load = Load {
+        stiffness: &mesh_stiffness,
+        transverse_force: pinion_torque / pinion.base_radius,
+        cos_b,
     };
+    let tabulated =
+        resolve_transmission_error_file(m, pinion_teeth, &load, &c, files, &mut provenance)?;
+    let pitch_error = match tabulated {
+        None => PitchError {
+            mean,
+            amplitude,
+            phase: c
+                .within("pitch_error.phase_deg", pe.phase_deg, MAX_PHASE_DEG, "deg")?
+                .to_radians(),
+            higher_harmonics: resolve_error_harmonics(pe, scale, &c)?,
+        },
+        Some(e) => {
+            for (key, given) in [
+                ("pitch_error.amplitude_um", pe.amplitude_um.is_some()),
+                ("pitch_error.accuracy_class", pe.accuracy_class.is_some()),
+                ("pitch_error.harmonics_um", pe.harmonics_um.is_some()),
+            ] {
+                if given {
+                    return Err(c.err(
+                        key,
+                        "",
+                        "the mesh error comes from mesh.transmission_error_file: give it there or by the pitch-error sinusoid, not both",
+                    ));
+                }
+            }
+            let mut h = e.sine_form().into_iter();
+            let (a1, p1) = h.next().unwrap_or((0.0, 0.0));
+            PitchError {
+                mean: mean + e.mean,
+                amplitude: a1,
+                phase: p1,
+                higher_harmonics: h.collect(),
+            }
+        }
+    };
+    let tooth_errors = resolve_tooth_errors(
+        raw,
+        geo,
+        [pinion.teeth, gear.teeth],
+        scale,
+        &c,
+        files,
+        &mut provenance,
+    )?;
     let mut pair = GearPair {
         pinion,
         gear,
@@ -303,7 +363,7 @@ pub(crate) fn resolve(raw: &RawConfig, source: &str) -> Result<Resolved, ConfigE
         excitation: Excitation {
             mesh_stiffness,
             pitch_error,
-            tooth_errors: None,
+            tooth_errors,
         },
         mesh_damping: 0.0,
         half_backlash,

@@ -101,6 +101,30 @@ pub(crate) fn resolve_solver(
             ))
         }
     };
+    // The excitation repeats every `period` mesh periods (the hunting-tooth
+    // cycle with per-tooth errors): the transient and the record are whole
+    // periods, so that the record starts at the cycle's start, its spectrum
+    // has every shaft order on a bin, and its Poincaré section is taken
+    // once per cycle.
+    let period = pair.excitation.period_mesh_periods();
+    let (transient, recorded, note) = if period > 1 {
+        let up = |n: usize| n.div_ceil(period) * period;
+        let (t, r) = (up(transient), up(recorded).max(period));
+        let slots = pair.excitation.slots();
+        let table = 8 * ((2 * spp + 1) * (3 + slots) + period * slots + spp);
+        let record = 8 * 12 * spp * r;
+        (
+            t,
+            r,
+            format!(
+                "{note}; per-tooth errors repeat every {period} mesh periods (the hunting-tooth cycle lcm(z_p, z_g)): transient {transient} -> {t} and record {recorded} -> {r} mesh periods, whole cycles; {slots} tooth pairs per stage; excitation table {} per case, full record {}",
+                bytes(table),
+                bytes(record)
+            ),
+        )
+    } else {
+        (transient, recorded, note)
+    };
     if crate::integrate::step_count((transient + recorded) as u64, spp as u64).is_none() {
         return Err(c.err(
             "solver.transient_mesh_periods",
@@ -117,4 +141,16 @@ pub(crate) fn resolve_solver(
         },
         note,
     ))
+}
+
+/// A byte count in kB, MB or GB.
+fn bytes(n: usize) -> String {
+    let n = n as f64;
+    if n < 1e6 {
+        format!("{:.1} kB", n / 1e3)
+    } else if n < 1e9 {
+        format!("{:.1} MB", n / 1e6)
+    } else {
+        format!("{:.2} GB", n / 1e9)
+    }
 }
