@@ -9,3 +9,5 @@ mod geometric_baseline;
 mod limits;
 mod modes;
 mod nondimensional;
+mod tooth_errors;
+mod tooth_inputs;
