@@ -16,8 +16,12 @@ use toml::{Table, Value};
 
 const SOURCE: &str = "mutated.toml";
 
+fn configs_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
+}
+
 fn configs() -> Vec<(String, Table)> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let dir = configs_dir();
     let mut out: Vec<(String, Table)> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -238,7 +242,7 @@ proptest! {
         let bases = configs();
         let (_, base) = &bases[which % bases.len()];
         let table = apply(base, &mutations);
-        check(&Config::from_table(table, SOURCE))?;
+        check(&Config::from_table(table, SOURCE).with_base_dir(configs_dir()))?;
     }
 
     #[test]
@@ -285,7 +289,7 @@ proptest! {
         value in "\\PC{0,16}",
     ) {
         let bases = configs();
-        let mut config = Config::from_table(bases[0].1.clone(), SOURCE);
+        let mut config = Config::from_table(bases[0].1.clone(), SOURCE).with_base_dir(configs_dir());
         match config.set_assignment(&format!("{path}={value}")) {
             Ok(()) => check(&config)?,
             Err(e) => check_message(&e, SOURCE)?,
@@ -296,7 +300,9 @@ proptest! {
 #[test]
 fn the_repository_configs_validate() {
     for (name, table) in configs() {
-        let study = Config::from_table(table, &name).study();
+        let study = Config::from_table(table, &name)
+            .with_base_dir(configs_dir())
+            .study();
         assert!(study.is_ok(), "{name}: {:?}", study.err());
     }
 }
