@@ -29,25 +29,34 @@ pub struct Contact {
 }
 
 /// Contact counts of `L` lanes over a record.
-pub(crate) struct ContactCounts<const L: usize> {
+///
+/// With tooth pairs the counts of each mesh period are kept per slot (no
+/// index arithmetic per sample) and handed to the pairs in the slots when
+/// the period ends ([`end_period`](Self::end_period)).
+pub(crate) struct ContactCounts<const L: usize, const S: usize> {
     half_backlash: Lane<L>,
     samples: usize,
     apart: [usize; L],
     back: [usize; L],
+    /// This mesh period's samples engaged and in contact, per slot.
+    slot_engaged: [[u32; L]; S],
+    slot_touching: [[u32; L]; S],
     /// Per pair of the cycle: samples engaged, samples in contact.
     engaged: Vec<[u32; L]>,
     touching: Vec<[u32; L]>,
     cycle: usize,
 }
 
-impl<const L: usize> ContactCounts<L> {
-    pub(crate) fn new(half_backlash: Lane<L>, cycle: usize, pairs: bool) -> Self {
-        let n = if pairs { cycle } else { 0 };
+impl<const L: usize, const S: usize> ContactCounts<L, S> {
+    pub(crate) fn new(half_backlash: Lane<L>, cycle: usize) -> Self {
+        let n = if S > 1 { cycle } else { 0 };
         ContactCounts {
             half_backlash,
             samples: 0,
             apart: [0; L],
             back: [0; L],
+            slot_engaged: [[0; L]; S],
+            slot_touching: [[0; L]; S],
             engaged: vec![[0; L]; n],
             touching: vec![[0; L]; n],
             cycle,
@@ -65,33 +74,39 @@ impl<const L: usize> ContactCounts<L> {
         }
     }
 
-    /// One sample of `S` tooth pairs at grid point `g` of mesh period `n`
-    /// of the cycle, with the openings `o` (normal line of action).
+    /// One sample of `S` tooth pairs at grid point `g`, with the openings
+    /// `o` (normal line of action) of the current mesh period.
     #[inline(always)]
-    pub(crate) fn pairs<const S: usize>(
-        &mut self,
-        n: usize,
-        g: &GridPoint<L, S>,
-        o: &[Lane<L>; S],
-        deflection: &Lane<L>,
-    ) {
+    pub(crate) fn pairs(&mut self, g: &GridPoint<L, S>, o: &[Lane<L>; S], deflection: &Lane<L>) {
         self.samples += 1;
         for l in 0..L {
             let b = self.half_backlash[l];
             let (mut any_contact, mut any_back) = (false, false);
             for m in 0..S {
-                if g.stiffness[m][l] > 0.0 {
-                    let d = deflection[l] - o[m][l];
-                    let contact = d.abs() > b;
-                    let k = (n + self.cycle - m % self.cycle) % self.cycle;
-                    self.engaged[k][l] += 1;
-                    self.touching[k][l] += contact as u32;
-                    any_contact |= contact;
-                    any_back |= d < -b;
-                }
+                let engaged = g.stiffness[m][l] > 0.0;
+                let d = deflection[l] - o[m][l];
+                let contact = engaged & (d.abs() > b);
+                self.slot_engaged[m][l] += engaged as u32;
+                self.slot_touching[m][l] += contact as u32;
+                any_contact |= contact;
+                any_back |= engaged & (d < -b);
             }
             self.apart[l] += (!any_contact) as usize;
             self.back[l] += any_back as usize;
+        }
+    }
+
+    /// The end of mesh period `n` of the cycle: the slots' counts go to
+    /// their pairs (slot `m` holds the pair that entered `m` periods ago).
+    pub(crate) fn end_period(&mut self, n: usize) {
+        for m in 0..S {
+            let k = (n + self.cycle - m % self.cycle) % self.cycle;
+            for l in 0..L {
+                self.engaged[k][l] += self.slot_engaged[m][l];
+                self.touching[k][l] += self.slot_touching[m][l];
+            }
+            self.slot_engaged[m] = [0; L];
+            self.slot_touching[m] = [0; L];
         }
     }
 

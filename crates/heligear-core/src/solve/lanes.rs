@@ -173,10 +173,9 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
         }
     }
     let mut rec = R::new(&models, &solver);
-    let mut contact = ContactCounts::new(
+    let mut contact = ContactCounts::<L, S>::new(
         std::array::from_fn(|l| models[l].pair().half_backlash),
         cycle,
-        S > 1,
     );
     for period in 0..solver.recorded_mesh_periods {
         if period % cycle == 0 {
@@ -195,9 +194,12 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
             if S == 1 {
                 contact.mesh(&mesh.deflection);
             } else {
-                contact.pairs(n, g, &kernel.openings[n], &mesh.deflection);
+                contact.pairs(g, &kernel.openings[n], &mesh.deflection);
             }
             rec.sample(&models, step + p as u64, &start, &acc, &mesh, &g.error);
+        }
+        if S > 1 {
+            contact.end_period(n);
         }
         step += spp as u64;
         if check(
