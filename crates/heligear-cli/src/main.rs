@@ -68,6 +68,9 @@ struct PlotArgs {
     /// Highest mesh order shown in the spectra.
     #[arg(long, default_value_t = 6.0)]
     max_order: f64,
+    /// Channels of the time histories and spectra, comma-separated (pinion_y, gear_y, pinion_z, gear_z, torsional; default: all five).
+    #[arg(long)]
+    channel: Option<String>,
 }
 
 #[derive(clap::ValueEnum, Debug, Clone, Copy)]
@@ -334,6 +337,7 @@ fn plot_cmd(args: &PlotArgs) -> Result<ExitCode> {
         max_order: args.max_order,
         column: args.column.clone(),
         parameter: args.parameter.clone(),
+        channels: args.channel.clone(),
     };
     let files = plot::plot_run_dir(&args.outdir, args.format.into(), &options)?;
     for f in &files {

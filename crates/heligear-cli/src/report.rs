@@ -31,6 +31,8 @@ struct Kept {
     acc: [Vec<f64>; 5],
     order: Vec<f64>,
     spec_g: [Vec<f64>; 5],
+    /// `(z_p, z_g)` with per-tooth errors: the spectra mark the shaft orders.
+    shaft_teeth: Option<[usize; 2]>,
 }
 
 fn scale_of(case: &Case) -> Option<f64> {
@@ -92,6 +94,7 @@ fn keep(case: &Case, sim: &Simulation, periods: usize, max_order: usize) -> Kept
                 .map(|v| v / STANDARD_GRAVITY)
                 .collect()
         }),
+        shaft_teeth: case.pair.shaft_teeth(),
     }
 }
 
@@ -189,6 +192,7 @@ fn draw(
                     })
                     .collect(),
                 log_y: false,
+                marks: Vec::new(),
             })
             .collect();
         let p = plot::render_panels(
@@ -198,6 +202,13 @@ fn draw(
             format,
         )?;
         out.push(("Time histories of the five channels, perfect gears (scale 0) and the nominal pitch error (scale 1)".into(), rel(&p)));
+        // With per-tooth errors, the shaft orders and their sidebands.
+        let marks = match two[0].shaft_teeth {
+            Some([zp, zg]) if two.iter().all(|k| k.shaft_teeth == Some([zp, zg])) => {
+                plot::shaft_order_marks(zp, zg)
+            }
+            _ => Vec::new(),
+        };
         let figs: Vec<Figure> = (0..5)
             .map(|c| Figure {
                 title: label(Channel::ALL[c]),
@@ -213,6 +224,7 @@ fn draw(
                     })
                     .collect(),
                 log_y: false,
+                marks: marks.clone(),
             })
             .collect();
         let p = plot::render_panels(
@@ -247,6 +259,7 @@ fn draw(
             })
             .collect(),
         log_y: true,
+        marks: Vec::new(),
     };
     let p = plot::render(
         &fig("RMS acceleration against pitch-error scale", true),

@@ -269,6 +269,41 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
             ),
         ],
     );
+    if let Some(t) = &r.tooth_errors {
+        let member = |name: &str, m: &heligear_core::study::report::MemberDeviations| {
+            (
+                format!("{name} ({} teeth) max |f_p| / F_p", m.teeth),
+                format!("{:.3} / {:.3}", m.largest_single_um, m.cumulative_range_um),
+                "um",
+            )
+        };
+        let (p_row, g_row) = (member("pinion", &t.pinion), member("gear", &t.gear));
+        let cycle_unit = format!(
+            "mesh periods ({} pinion, {} gear revolutions)",
+            t.cycle_revolutions[0], t.cycle_revolutions[1]
+        );
+        section(
+            &mut s,
+            "Per-tooth pitch deviations",
+            &[
+                (
+                    "hunting-tooth cycle lcm(z_p, z_g)",
+                    t.cycle_mesh_periods.to_string(),
+                    &cycle_unit,
+                ),
+                (
+                    "tooth pairs per stage",
+                    t.tooth_pairs_per_stage.to_string(),
+                    "",
+                ),
+                (&p_row.0, p_row.1, p_row.2),
+                (&g_row.0, g_row.1, g_row.2),
+            ],
+        );
+        for (key, how) in &t.provenance {
+            let _ = writeln!(s, "  {key}: {how}");
+        }
+    }
     let harm: Vec<String> = d
         .stiffness_harmonic_magnitudes
         .iter()
@@ -395,6 +430,27 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
         s,
         "  (trans/axial/tors: kinetic energy shares; mesh: strain energy share in the mesh spring)"
     );
+    // Every provenance line; those of the per-tooth deviations are in
+    // their own section above.
+    let shown = r
+        .tooth_errors
+        .as_ref()
+        .map_or(&[][..], |t| &t.provenance[..]);
+    let rest: Vec<&(String, String)> = r.provenance.iter().filter(|l| !shown.contains(l)).collect();
+    if !rest.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n{}",
+            if shown.is_empty() {
+                "Where the values came from"
+            } else {
+                "Where the other values came from"
+            }
+        );
+        for (key, how) in rest {
+            let _ = writeln!(s, "  {key}: {how}");
+        }
+    }
     s
 }
 

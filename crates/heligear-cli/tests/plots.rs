@@ -463,6 +463,36 @@ fn summary_only_folder_gets_summary_plots_only() {
 }
 
 #[test]
+fn channel_option_keeps_the_named_panels_in_channel_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    write_run(&dir, &Fake::default());
+    plot_ok(&dir, &["--channel", "torsional,gear_y"]);
+    for file in ["time_histories.svg", "spectra.svg"] {
+        let svg = read_svg(dir.join("plots").join(file));
+        assert_eq!(svg.panels.len(), 2, "{file}");
+        let titles: Vec<&String> = svg
+            .texts
+            .iter()
+            .filter(|t| *t == "gear transverse (y)" || *t == "torsional, along the line of action")
+            .collect();
+        assert_eq!(
+            titles,
+            ["gear transverse (y)", "torsional, along the line of action"],
+            "{file}"
+        );
+        assert!(!svg.texts.iter().any(|t| t == "pinion transverse (y)"));
+    }
+    let out = plot(&dir, &["--channel", "torsional,pinion_x"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--channel pinion_x") && err.contains("gear_z"),
+        "{err}"
+    );
+}
+
+#[test]
 fn unknown_column_or_parameter_is_bad_input_naming_it() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("run");

@@ -16,6 +16,7 @@ pub(super) fn case_figures(
             y_label: "acceleration (m/s²)".into(),
             series: Vec::new(),
             log_y: false,
+            marks: Vec::new(),
         })
         .collect();
     let mut spectra: Vec<Figure> = Channel::ALL
@@ -26,6 +27,7 @@ pub(super) fn case_figures(
             y_label: "amplitude (g)".into(),
             series: Vec::new(),
             log_y: false,
+            marks: Vec::new(),
         })
         .collect();
     let mut phase = Figure {
@@ -34,8 +36,10 @@ pub(super) fn case_figures(
         y_label: "its rate of change (mm/s)".into(),
         series: Vec::new(),
         log_y: false,
+        marks: Vec::new(),
     };
     let mut mesh_frequencies = Vec::new();
+    let mut teeth = Vec::new();
     for case in cases {
         let label = case.label();
         let spectrum_path = run.case_file(case, layout::SPECTRUM_FILE);
@@ -92,6 +96,7 @@ pub(super) fn case_figures(
         });
 
         if let Some(sp) = &spectrum {
+            teeth.push(Run::teeth(sp));
             let order = sp.numbers("mesh_order")?;
             let keep: Vec<usize> = (0..order.len())
                 .filter(|&i| order[i] <= options.max_order * (1.0 + 1e-9))
@@ -121,6 +126,18 @@ pub(super) fn case_figures(
             let label = format!("frequency (mesh orders; order 1 = {} Hz)", sig(*f, 4));
             for fig in &mut spectra {
                 fig.x_label = label.clone();
+            }
+        }
+    }
+    // With per-tooth errors, the shaft orders and sidebands, when every
+    // case drawn has the same tooth counts.
+    if run.shaft_orders {
+        if let Some(Some([zp, zg])) = teeth.first().copied() {
+            if teeth.iter().all(|t| *t == Some([zp, zg])) {
+                let marks = shaft_order_marks(zp, zg);
+                for fig in &mut spectra {
+                    fig.marks = marks.clone();
+                }
             }
         }
     }

@@ -348,14 +348,113 @@ pub(super) fn draw_axes(
             .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
             .map_err(draw_err)?;
         configure_mesh(&mut chart, p, x_step, None)?;
+        draw_mark_lines(&mut chart, p)?;
         draw_series(&mut chart, p)?;
+        draw_mark_labels(&mut chart, area, p)?;
     } else {
         let mut chart = builder
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err)?;
         let y_step = nice_step(y1 - y0, 6);
         configure_mesh(&mut chart, p, x_step, Some(y_step))?;
+        draw_mark_lines(&mut chart, p)?;
         draw_series(&mut chart, p)?;
+        draw_mark_labels(&mut chart, area, p)?;
+    }
+    Ok(())
+}
+
+/// Grey of the marks' lines and labels.
+const MARK_COLOR: RGBColor = RGBColor(110, 110, 110);
+/// Rows of mark labels at the top of the axes, at most.
+const MARK_ROWS: usize = 4;
+/// Height of a row of mark labels, px.
+const MARK_ROW: i32 = 13;
+
+/// The marks of a figure that fall inside its horizontal range.
+pub(super) fn visible_marks<'a>(p: &'a PreparedFigure) -> impl Iterator<Item = &'a Mark> + 'a {
+    let (x0, x1) = p.x_range;
+    p.fig
+        .marks
+        .iter()
+        .filter(move |m| m.x.is_finite() && m.x >= x0 && m.x <= x1)
+}
+
+/// The marks' thin vertical lines, under the series.
+pub(super) fn draw_mark_lines<Y>(
+    chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, Y>>,
+    p: &PreparedFigure,
+) -> Result<()>
+where
+    Y: Ranged<ValueType = f64>,
+{
+    let (y0, y1) = p.y_range;
+    chart
+        .draw_series(
+            visible_marks(p)
+                .map(|m| PathElement::new(vec![(m.x, y0), (m.x, y1)], MARK_COLOR.stroke_width(1))),
+        )
+        .map_err(draw_err)?;
+    Ok(())
+}
+
+/// The marks' labels at the top of the axes, over the series: each beside
+/// its line on its side (the other side where it would leave the axes),
+/// in the first of
+/// [`MARK_ROWS`] rows where it clears the labels already placed, so that
+/// marks a few pixels apart (a shaft order and its double, the sidebands
+/// of the mesh frequency) stay readable.
+pub(super) fn draw_mark_labels<Y>(
+    chart: &mut ChartContext<'_, SVGBackend<'_>, Cartesian2d<RangedCoordf64, Y>>,
+    area: &DrawingArea<SVGBackend, Shift>,
+    p: &PreparedFigure,
+) -> Result<()>
+where
+    Y: Ranged<ValueType = f64>,
+{
+    let y1 = p.y_range.1;
+    let mut marks: Vec<&Mark> = visible_marks(p).collect();
+    if marks.is_empty() {
+        return Ok(());
+    }
+    marks.sort_by(|a, b| a.x.total_cmp(&b.x));
+    let (left, right) = {
+        let r = chart.plotting_area().get_pixel_range().0;
+        (r.start, r.end)
+    };
+    let style = text_style(11).color(&MARK_COLOR);
+    let mut row_end = [i32::MIN; MARK_ROWS];
+    for m in marks {
+        let (px, _) = chart.backend_coord(&(m.x, y1));
+        let w = area
+            .estimate_text_size(&m.label, &style)
+            .map_or(40, |s| s.0 as i32);
+        let left_of_line = if m.left {
+            px - 3 - w >= left
+        } else {
+            px + 3 + w > right
+        };
+        let start = if left_of_line { px - 3 - w } else { px + 3 };
+        let row = (0..MARK_ROWS)
+            .find(|&r| start > row_end[r] + 3)
+            .unwrap_or_else(|| (0..MARK_ROWS).min_by_key(|&r| row_end[r]).unwrap_or(0));
+        row_end[row] = start + w;
+        let pos = if left_of_line {
+            Pos::new(HPos::Right, VPos::Top)
+        } else {
+            Pos::new(HPos::Left, VPos::Top)
+        };
+        let dx = if left_of_line { -3 } else { 3 };
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at((m.x, y1))
+                    + Text::new(
+                        m.label.clone(),
+                        (dx, 2 + row as i32 * MARK_ROW),
+                        style.clone().pos(pos),
+                    ),
+            ))
+            .map_err(draw_err)?;
     }
     Ok(())
 }
@@ -587,6 +686,14 @@ pub(super) fn insert_manifest(svg: String, title: &str, panels: &[&PreparedFigur
                 "<g class=\"heligear-series\" data-label=\"{}\" data-points=\"{}\"/>",
                 xml_attr(&s.label),
                 s.points
+            );
+        }
+        for mark in visible_marks(p) {
+            let _ = write!(
+                m,
+                "<g class=\"heligear-mark\" data-label=\"{}\" data-x=\"{}\"/>",
+                xml_attr(&mark.label),
+                mark.x
             );
         }
         m.push_str("</g>");

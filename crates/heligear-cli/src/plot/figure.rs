@@ -98,6 +98,50 @@ pub struct Figure {
     pub series: Vec<Series>,
     /// Logarithmic vertical axis; non-positive values are skipped then.
     pub log_y: bool,
+    /// Frequencies marked with a thin vertical line and a short label (the
+    /// shaft orders and sidebands of a spectrum); usually none.
+    pub marks: Vec<Mark>,
+}
+
+/// A marked abscissa: a thin vertical line across the axes with a short
+/// label at its top (drawn only where it falls inside the axis).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mark {
+    /// Where, in the units of the horizontal axis.
+    pub x: f64,
+    /// Short label, e.g. `f_p` or `f_m+f_g`.
+    pub label: String,
+    /// The label goes left of the line (a lower sideband), else right of it.
+    pub left: bool,
+}
+
+/// The marks of a spectrum in mesh orders for a pair with per-tooth errors
+/// and `z_p`, `z_g` teeth: the pinion and gear shaft orders 1 and 2
+/// (`f_p`, `2f_p`, `f_g`, `2f_g`) and the sidebands of the mesh frequency at
+/// one shaft order (`f_m-f_p`, `f_m+f_p`, `f_m-f_g`, `f_m+f_g`), in
+/// [`ShaftMeasure::ALL`] order (the shaft columns of the summary).
+pub fn shaft_order_marks(zp: usize, zg: usize) -> Vec<Mark> {
+    ShaftMeasure::ALL
+        .iter()
+        .map(|&m| Mark {
+            x: m.mesh_order(zp, zg),
+            left: matches!(
+                m,
+                ShaftMeasure::Mesh1MinusPinion1 | ShaftMeasure::Mesh1MinusGear1
+            ),
+            label: match m {
+                ShaftMeasure::Pinion1 => "f_p",
+                ShaftMeasure::Pinion2 => "2f_p",
+                ShaftMeasure::Gear1 => "f_g",
+                ShaftMeasure::Gear2 => "2f_g",
+                ShaftMeasure::Mesh1MinusPinion1 => "f_m-f_p",
+                ShaftMeasure::Mesh1PlusPinion1 => "f_m+f_p",
+                ShaftMeasure::Mesh1MinusGear1 => "f_m-f_g",
+                ShaftMeasure::Mesh1PlusGear1 => "f_m+f_g",
+            }
+            .to_string(),
+        })
+        .collect()
 }
 
 /// One figure to a file (extension added from format). Returns the path written.

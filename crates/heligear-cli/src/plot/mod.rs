@@ -11,8 +11,16 @@
 //! Each SVG also carries a small machine-readable manifest right after its
 //! opening tag: one `<g class="heligear-panel">` per panel holding one empty
 //! `<g class="heligear-series" data-label=".." data-points="N"/>` per series
-//! drawn (N = finite points plotted, before thinning), so tests and scripts can
-//! check what a figure shows without looking at pixels.
+//! drawn (N = finite points plotted, before thinning), and one
+//! `<g class="heligear-mark" data-label=".." data-x="X"/>` per marked
+//! frequency inside the axis (the shaft orders and sidebands of a spectrum
+//! with per-tooth errors), so tests and scripts can check what a figure
+//! shows without looking at pixels.
+//!
+//! The spectra of a run with per-tooth errors (a summary with the shaft
+//! columns) mark the pinion and gear shaft orders 1 and 2 and the sidebands
+//! of the mesh frequency at one shaft order, with the tooth counts read
+//! from each spectrum's `pinion_order` and `gear_order` columns.
 //!
 //! - `figure`: formats, series, figures, rendering to files;
 //! - `draw`: axes, ticks, legends and series as SVG, the manifest, PNG;
@@ -31,7 +39,7 @@ mod tests;
 use crate::BadInput;
 use anyhow::{anyhow, bail, Context, Result};
 use heligear_core::layout::{self, SummarySchema};
-use heligear_core::measures::Measure;
+use heligear_core::measures::{Measure, ShaftMeasure};
 use heligear_core::Channel;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
@@ -47,7 +55,7 @@ use std::sync::{Arc, OnceLock};
 use case::*;
 use draw::*;
 use figure::*;
-pub use figure::{render, render_panels, Figure, Format, Series, Style};
+pub use figure::{render, render_panels, shaft_order_marks, Figure, Format, Mark, Series, Style};
 use run::*;
 use sections::*;
 use summary::*;
@@ -64,6 +72,9 @@ pub struct PlotOptions {
     pub column: Option<String>,
     /// Swept parameter on the horizontal axis (default: the first swept path).
     pub parameter: Option<String>,
+    /// Channels of the time histories and spectra, comma-separated names
+    /// (default: all five).
+    pub channels: Option<String>,
 }
 
 impl Default for PlotOptions {
@@ -73,8 +84,29 @@ impl Default for PlotOptions {
             max_order: 6.0,
             column: None,
             parameter: None,
+            channels: None,
         }
     }
+}
+
+/// The channels named in `--channel` (comma-separated), all five without it.
+fn chosen_channels(list: Option<&str>) -> Result<Vec<Channel>> {
+    let Some(list) = list else {
+        return Ok(Channel::ALL.to_vec());
+    };
+    let mut out = Vec::new();
+    for name in list.split(',').map(str::trim) {
+        let c = Channel::from_name(name).ok_or_else(|| {
+            BadInput(format!(
+                "--channel {name}: not a channel (expected one or more of {}, comma-separated)",
+                Channel::ALL.map(|c| c.name()).join(", ")
+            ))
+        })?;
+        if !out.contains(&c) {
+            out.push(c);
+        }
+    }
+    Ok(out)
 }
 
 /// Everything `heligear plot OUTDIR` draws from a finished run folder; returns the files written (into OUTDIR/plots/).
@@ -89,6 +121,7 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
         ))
         .into());
     }
+    let channels = chosen_channels(options.channels.as_deref())?;
     let run = Run::load(dir)?;
     let out = dir.join("plots");
     fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -97,6 +130,14 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
     let cases = run.overlaid_cases();
     if !cases.is_empty() {
         let (time, spectra, phase) = case_figures(&run, &cases, options)?;
+        let keep = |figs: Vec<Figure>| -> Vec<Figure> {
+            figs.into_iter()
+                .zip(Channel::ALL)
+                .filter(|(_, c)| channels.contains(c))
+                .map(|(f, _)| f)
+                .collect()
+        };
+        let (time, spectra) = (keep(time), keep(spectra));
         written.push(render_panels(
             &format!("Acceleration, last {} mesh periods", options.mesh_periods),
             &time,
@@ -106,7 +147,7 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
         written.push(render_panels(
             &format!(
                 "Acceleration spectra up to mesh order {}",
-                tick_label(options.max_order, nice_step(options.max_order, 1))
+                sig(options.max_order, 4)
             ),
             &spectra,
             &out.join("spectra"),

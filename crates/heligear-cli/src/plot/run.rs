@@ -96,6 +96,8 @@ pub(super) struct Run {
     pub(super) sweep_paths: Vec<String>,
     pub(super) cases: Vec<CaseRow>,
     pub(super) base_mesh_frequency_hz: Option<f64>,
+    /// Whether the summary has the shaft block (per-tooth errors).
+    pub(super) shaft_orders: bool,
 }
 
 impl Run {
@@ -128,6 +130,7 @@ impl Run {
         let case_col = 0;
         let branch_col = schema.branches.then_some(2);
         let sweep_paths = schema.sweep_paths;
+        let shaft_orders = schema.shaft_orders;
 
         let run_json = dir.join(layout::RUN_JSON);
         let mut base_mesh_frequency_hz = None;
@@ -166,6 +169,7 @@ impl Run {
             sweep_paths,
             cases,
             base_mesh_frequency_hz,
+            shaft_orders,
         })
     }
 
@@ -189,6 +193,28 @@ impl Run {
         let mut picks: Vec<usize> = (0..=m).map(|k| (k * (n - 1) + m / 2) / m).collect();
         picks.dedup();
         picks.into_iter().map(|i| with_files[i]).collect()
+    }
+
+    /// The tooth counts `(z_p, z_g)` of a case from its spectrum: the
+    /// ratios of `pinion_order` and `gear_order` to `mesh_order` at the
+    /// first bin above zero. `None` for a spectrum without those columns.
+    pub(super) fn teeth(spectrum: &Csv) -> Option<[usize; 2]> {
+        let (o, p, g) = (
+            spectrum.index("mesh_order")?,
+            spectrum.index("pinion_order")?,
+            spectrum.index("gear_order")?,
+        );
+        (0..spectrum.rows.len()).find_map(|r| {
+            let order = parse_number(spectrum.text(r, o));
+            if !(order > 0.0 && order.is_finite()) {
+                return None;
+            }
+            let z = |c: usize| {
+                let z = (parse_number(spectrum.text(r, c)) / order).round();
+                (1.0..1e9).contains(&z).then_some(z as usize)
+            };
+            Some([z(p)?, z(g)?])
+        })
     }
 
     /// The mesh frequency of a case: from its spectrum (frequency / mesh

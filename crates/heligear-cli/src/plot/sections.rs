@@ -61,6 +61,7 @@ pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure
         y_label: "relative mesh displacement x (µm)".into(),
         series,
         log_y: false,
+        marks: Vec::new(),
     }))
 }
 
@@ -94,5 +95,6 @@ pub(super) fn poincare_section_figure(run: &Run, cases: &[&CaseRow]) -> Result<O
         y_label: "its velocity x′ (mm/s)".into(),
         series,
         log_y: false,
+        marks: Vec::new(),
     }))
 }

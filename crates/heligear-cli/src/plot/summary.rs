@@ -44,20 +44,42 @@ pub(super) fn parameter_label(path: &str) -> String {
     path.to_string()
 }
 
+/// The vertical axis label of summary columns: their common measure, read
+/// from the column names of the layout (`<channel>_<measure>_g`).
 pub(super) fn column_unit_label(columns: &[String]) -> String {
+    let measure_of = |c: &str, measures: &[&str]| {
+        measures.iter().any(|m| {
+            Channel::ALL
+                .iter()
+                .any(|ch| c == format!("{}_{m}_g", ch.name()))
+        })
+    };
+    let mesh = |c: &str| measure_of(c, &["mesh1", "mesh2", "mesh3"]);
+    // The shaft block (per-tooth errors): shaft orders and the sidebands of
+    // the mesh frequency, which also name `mesh1` but are not harmonics.
+    let shaft_names = ShaftMeasure::ALL.map(|m| m.name());
+    let shaft = |c: &str| measure_of(c, &shaft_names);
     if columns.iter().all(|c| c.ends_with("_rms_g")) {
         "RMS acceleration (g)".into()
     } else if columns.iter().all(|c| c.ends_with("_peak_g")) {
         "peak acceleration (g)".into()
-    } else if columns
-        .iter()
-        .all(|c| c.contains("_mesh") && c.ends_with("_g"))
-    {
+    } else if columns.iter().all(|c| mesh(c)) {
         "amplitude at the mesh harmonic (g)".into()
+    } else if columns.iter().all(|c| shaft(c)) {
+        "amplitude at the shaft order or sideband (g)".into()
+    } else if columns.iter().all(|c| mesh(c) || shaft(c)) {
+        "spectral amplitude (g)".into()
     } else if columns.iter().all(|c| c.ends_with("_g")) {
         "acceleration (g)".into()
-    } else if columns.iter().all(|c| c.ends_with("_fraction")) {
+    } else if columns.iter().all(|c| c == "min_pair_contact_fraction") {
+        "least share of a tooth pair's time in its zone carrying load (–)".into()
+    } else if columns
+        .iter()
+        .all(|c| c.ends_with("_fraction") && c != "min_pair_contact_fraction")
+    {
         "fraction of the recorded time (–)".into()
+    } else if columns.iter().all(|c| c.ends_with("_fraction")) {
+        "share (–)".into()
     } else {
         "value".into()
     }
@@ -223,6 +245,7 @@ pub(super) fn summary_figures(
             y_label: column_unit_label(&cols),
             series,
             log_y: false,
+            marks: Vec::new(),
         };
         fig.log_y = spans_decades(&fig, LOG_SPAN_DECADES);
         let stem = if cols.len() == 1 {

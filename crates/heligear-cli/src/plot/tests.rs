@@ -18,6 +18,7 @@ fn figure(series: Vec<Series>) -> Figure {
         y_label: "acceleration (m/s²)".into(),
         series,
         log_y: false,
+        marks: Vec::new(),
     }
 }
 
@@ -227,4 +228,97 @@ fn derivative_of_a_line_is_its_slope() {
     let t = [0.0, 0.5, 1.0, 2.0];
     let y = [1.0, 2.0, 3.0, 5.0];
     assert_eq!(derivative(&t, &y), vec![2.0, 2.0, 2.0, 2.0]);
+}
+
+#[test]
+fn unit_labels_tell_shaft_orders_and_sidebands_from_mesh_harmonics() {
+    let cols = |c: &[&str]| c.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    assert_eq!(
+        column_unit_label(&cols(&["torsional_mesh1_g", "pinion_y_mesh3_g"])),
+        "amplitude at the mesh harmonic (g)"
+    );
+    // `mesh1_minus_pinion1` names mesh1 but is a sideband.
+    assert_eq!(
+        column_unit_label(&cols(&[
+            "torsional_mesh1_minus_pinion1_g",
+            "torsional_mesh1_plus_gear1_g",
+            "gear_z_pinion2_g"
+        ])),
+        "amplitude at the shaft order or sideband (g)"
+    );
+    assert_eq!(
+        column_unit_label(&cols(&["torsional_mesh1_g", "torsional_gear1_g"])),
+        "spectral amplitude (g)"
+    );
+    assert_eq!(
+        column_unit_label(&cols(&["separation_fraction", "backside_fraction"])),
+        "fraction of the recorded time (–)"
+    );
+    assert!(column_unit_label(&cols(&["min_pair_contact_fraction"])).contains("tooth pair"));
+    assert_eq!(
+        column_unit_label(&cols(&["separation_fraction", "min_pair_contact_fraction"])),
+        "share (–)"
+    );
+}
+
+#[test]
+fn shaft_order_marks_sit_at_the_shaft_orders_and_sidebands() {
+    let marks = shaft_order_marks(25, 40);
+    let got: Vec<(&str, f64, bool)> = marks
+        .iter()
+        .map(|m| (m.label.as_str(), m.x, m.left))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("f_p", 0.04, false),
+            ("2f_p", 0.08, false),
+            ("f_g", 0.025, false),
+            ("2f_g", 0.05, false),
+            ("f_m-f_p", 0.96, true),
+            ("f_m+f_p", 1.04, false),
+            ("f_m-f_g", 0.975, true),
+            ("f_m+f_g", 1.025, false),
+        ]
+    );
+    // Drawn with their labels and listed in the manifest; marks outside the
+    // axis are neither.
+    let mut fig = figure(vec![Series {
+        label: "spectrum".into(),
+        x: vec![0.0, 0.5, 1.0, 1.5],
+        y: vec![1.0, 2.0, 3.0, 4.0],
+        style: Style::Stems,
+    }]);
+    fig.marks = marks;
+    fig.marks.push(Mark {
+        x: 7.0,
+        label: "outside".into(),
+        left: false,
+    });
+    let svg = svg_figure(&fig, None).unwrap();
+    let doc = roxmltree::Document::parse(&svg).expect("valid XML");
+    let listed: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("heligear-mark"))
+        .filter_map(|n| n.attribute("data-label"))
+        .collect();
+    assert_eq!(listed.len(), 8, "{listed:?}");
+    assert!(!listed.contains(&"outside"));
+    let texts: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text())
+        .map(str::trim)
+        .collect();
+    for l in ["f_p", "2f_g", "f_m-f_p", "f_m+f_g"] {
+        assert!(texts.contains(&l), "{l} not in {texts:?}");
+    }
+    assert!(!texts.contains(&"outside"));
+    // No marks: no mark elements at all.
+    let plain = svg_figure(
+        &figure(vec![line("a", vec![0.0, 1.0], vec![1.0, 2.0])]),
+        None,
+    )
+    .unwrap();
+    assert!(!plain.contains("heligear-mark"));
 }

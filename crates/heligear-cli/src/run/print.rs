@@ -1,7 +1,7 @@
 //! What a run prints: progress on a terminal, and the summary table at the end.
 
 use anyhow::Result;
-use heligear_core::layout::SummaryRecord;
+use heligear_core::layout::{SummaryRecord, SummarySchema};
 use heligear_core::study::outcome::RunKey;
 use heligear_core::Study;
 use std::collections::BTreeMap;
@@ -19,19 +19,28 @@ pub(crate) fn print_summary(
     dir: &Path,
     wall: f64,
 ) -> Result<()> {
-    let picks = [
+    let mut picks = vec![
         "torsional_rms_g",
         "torsional_mesh1_g",
         "pinion_y_rms_g",
         "pinion_z_rms_g",
         "separation_fraction",
     ];
+    // With per-tooth errors: the torsional shaft orders 1 and the pairs'
+    // least contact share.
+    if SummarySchema::of(study).shaft_orders {
+        picks.extend([
+            "torsional_pinion1_g",
+            "torsional_gear1_g",
+            "min_pair_contact_fraction",
+        ]);
+    }
     let mut out = std::io::stdout().lock();
     let mut head = format!("{:<14}", "case");
     for p in &study.sweep_paths {
         head.push_str(&format!(" {:>18}", p));
     }
-    for p in picks {
+    for p in &picks {
         head.push_str(&format!(" {:>19}", p));
     }
     head.push_str("  status");
@@ -60,7 +69,7 @@ pub(crate) fn print_summary(
         for v in &r.values {
             line.push_str(&format!(" {:>18}", v));
         }
-        for p in picks {
+        for p in &picks {
             line.push_str(&match r.metrics.and_then(|m| m.get(p)) {
                 Some(v) => format!(" {:>19.6}", v),
                 None => format!(" {:>19}", "-"),

@@ -101,7 +101,9 @@ impl Sink for CsvSink<'_> {
                     .record
                     .as_ref()
                     .expect("a run that writes case files keeps its record");
-                write_case(&self.dir, &name, sim, &self.study.output)?;
+                let pair = &self.study.cases[key.case].pair;
+                let teeth = [pair.pinion.teeth, pair.gear.teeth].map(|z| z as usize);
+                write_case(&self.dir, &name, sim, teeth, &self.study.output)?;
             }
         }
         // The final state and analysis row first: a summary row is the mark
@@ -156,6 +158,7 @@ impl Sink for CsvSink<'_> {
 }
 
 /// Writes `cases/<name>/` under a temporary name, then renames it.
+/// `teeth` are `(z_p, z_g)`, for the shaft orders of the spectrum's bins.
 ///
 /// Each file is built in memory with a shortest round-trip float formatter
 /// (zmij: the digits of ryu, exponents written e+16, about twice as fast)
@@ -166,6 +169,7 @@ fn write_case(
     dir: &Path,
     name: &str,
     sim: &Simulation,
+    teeth: [usize; 2],
     output: &heligear_core::study::OutputSettings,
 ) -> Result<()> {
     let cases = dir.join(layout::CASES_DIR);
@@ -211,9 +215,16 @@ fn write_case(
             .collect();
         b.extend_from_slice(csv::header_line(&layout::spectrum_header()).as_bytes());
         let bins = (max_order * sim.recorded_mesh_periods + 1).min(spectra[0].amplitude.len());
+        let periods = sim.recorded_mesh_periods as f64;
         for k in 0..bins {
             put(&mut b, spectra[0].frequency_hz[k], b',');
-            put(&mut b, k as f64 / sim.recorded_mesh_periods as f64, b',');
+            put(&mut b, k as f64 / periods, b',');
+            // Bin k is mesh order k / N; its shaft orders k z / N are
+            // formed from the integer product, so that a whole shaft order
+            // is written as a whole number.
+            for z in teeth {
+                put(&mut b, (k * z) as f64 / periods, b',');
+            }
             for (j, s) in spectra.iter().enumerate() {
                 put(
                     &mut b,

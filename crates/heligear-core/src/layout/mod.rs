@@ -117,9 +117,14 @@ pub fn timeseries_header() -> Vec<String> {
     h
 }
 
-/// Columns of `spectrum.csv`: frequency, mesh order, each channel in g.
+/// Columns of `spectrum.csv`: frequency, mesh order, the shaft orders of
+/// the bin (`pinion_order = mesh_order z_p`, `gear_order = mesh_order z_g`:
+/// multiples of the pinion's and the gear's rotation frequency), each
+/// channel in g.
 pub fn spectrum_header() -> Vec<String> {
-    let mut h = vec!["frequency_hz".to_string(), "mesh_order".to_string()];
+    let mut h = ["frequency_hz", "mesh_order", "pinion_order", "gear_order"]
+        .map(String::from)
+        .to_vec();
     h.extend(Channel::ALL.iter().map(|c| format!("{}_g", c.name())));
     h
 }

@@ -56,6 +56,71 @@ pub struct ParameterReport {
     pub geometry: Option<GeometryReport>,
     /// Where each model quantity came from.
     pub provenance: Vec<(String, String)>,
+    /// The per-tooth pitch deviations, when the pair has them (left out of
+    /// the JSON otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tooth_errors: Option<ToothErrorReport>,
+}
+
+/// The pitch deviations of one member's teeth, um.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MemberDeviations {
+    /// Number of teeth `z`.
+    pub teeth: usize,
+    /// Largest single pitch deviation `max |f_p,k|`, um.
+    pub largest_single_um: f64,
+    /// Total cumulative pitch deviation `F_p = max F_p,k - min F_p,k`, um.
+    pub cumulative_range_um: f64,
+}
+
+/// What the per-tooth pitch deviations of a case are and where they came
+/// from (docs/model/10-tooth-errors.md).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ToothErrorReport {
+    /// The hunting-tooth cycle `lcm(z_p, z_g)` after which the excitation
+    /// repeats, mesh periods.
+    pub cycle_mesh_periods: usize,
+    /// Pinion and gear revolutions in one cycle.
+    pub cycle_revolutions: [usize; 2],
+    /// Tooth pairs the mesh force sums in each RK4 stage (the pairs that can
+    /// be in the zone at once, `ceil(eps_a + eps_b)`, at least two).
+    pub tooth_pairs_per_stage: usize,
+    /// The pinion's teeth, as resolved (after any scale).
+    pub pinion: MemberDeviations,
+    /// The gear's teeth.
+    pub gear: MemberDeviations,
+    /// The provenance lines of the deviations (`pitch_error.*` keys: each
+    /// file read with its rows and hash, the closure of single deviations,
+    /// a random draw's tolerances and drawn values), in resolution order.
+    pub provenance: Vec<(String, String)>,
+}
+
+/// The tooth-error report of a pair, `None` without per-tooth errors.
+/// `provenance` is the case's; its `pitch_error.*` lines are kept.
+pub fn tooth_error_report(
+    pair: &GearPair,
+    provenance: &[(String, String)],
+) -> Option<ToothErrorReport> {
+    use crate::geometry::deviations::{cumulative_range, largest_single};
+    let t = pair.excitation.tooth_errors.as_ref()?;
+    let member = |cumulative: &[f64]| MemberDeviations {
+        teeth: cumulative.len(),
+        largest_single_um: largest_single(cumulative) * 1e6,
+        cumulative_range_um: cumulative_range(cumulative) * 1e6,
+    };
+    let cycle = t.cycle_mesh_periods();
+    Some(ToothErrorReport {
+        cycle_mesh_periods: cycle,
+        cycle_revolutions: [cycle / t.pinion.len().max(1), cycle / t.gear.len().max(1)],
+        tooth_pairs_per_stage: pair.excitation.slots(),
+        pinion: member(&t.pinion),
+        gear: member(&t.gear),
+        provenance: provenance
+            .iter()
+            .filter(|(k, _)| k.starts_with("pitch_error"))
+            .cloned()
+            .collect(),
+    })
 }
 
 /// Derived values of a resolved pair.
@@ -90,5 +155,6 @@ pub fn parameter_report(case: &Case, report: &CaseReport) -> ParameterReport {
         step_note: report.step_note.clone(),
         geometry: report.geometry.clone(),
         provenance: report.provenance.clone(),
+        tooth_errors: tooth_error_report(&case.pair, &report.provenance),
     }
 }

@@ -311,14 +311,20 @@ fn close_single(
                     format!("{key} (closure)"),
                     format!(
                         "the single deviations summed to {} um; their mean {} um was subtracted from each so that the cumulative deviations close",
-                        num(sum),
-                        num(mean)
+                        num(to_picometre(sum)),
+                        num(to_picometre(mean))
                     ),
                 ));
             }
         }
     }
     Ok(deviations::cumulative_from_single(&single))
+}
+
+/// A value in um rounded to whole picometres for a message (a sum of
+/// report values such as -0.1 carries rounding noise in its last digits).
+fn to_picometre(um: f64) -> f64 {
+    (um * 1e6).round() / 1e6
 }
 
 /// A random gear of `class` for member `i`, um.
