@@ -6,6 +6,7 @@ use heligear_core::{Config as CoreConfig, ConfigError as CoreConfigError};
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyMapping, PyString};
+use std::path::{Path, PathBuf};
 use toml::Value;
 
 /// A heligear config: the TOML table of a file, text or dict, with any
@@ -16,8 +17,16 @@ use toml::Value;
 /// `face_width_mm`, ...); docs/ and configs/baseline.toml document them.
 /// Validation happens when the config is used (`validate`, `simulate`,
 /// `sweep`, `params`), exactly as the CLI validates after its `--set`
-/// overrides. Configs compare equal when their tables are equal, and pickle
-/// as their TOML text and source name.
+/// overrides. Configs compare equal when their tables, source names and
+/// base folders are equal, and pickle as their TOML text, source name and
+/// base folder.
+///
+/// Data files a config names (`pitch_error.pinion_single_pitch_file`,
+/// `mesh.transmission_error_file`, ...) are read when the config is used.
+/// Relative names are found in `base_dir`: the file's folder for
+/// `load_config`, as the CLI finds them; for `from_toml` and `from_dict`
+/// the `base_dir` given, else the current working directory at the time
+/// the config is used.
 #[pyclass(module = "heligear", name = "Config")]
 pub(crate) struct PyConfig {
     pub(crate) inner: CoreConfig,
@@ -49,27 +58,50 @@ pub(crate) fn split_path(path: &str) -> Option<Vec<&str>> {
 #[pymethods]
 impl PyConfig {
     /// Parses TOML text. `source_name` stands for the file name in messages.
+    /// Relative data file names (CSV files of per-tooth deviations, a
+    /// tabulated transmission error or stiffness) are found in `base_dir`,
+    /// or in the current working directory at the time the config is used
+    /// when it is None.
     ///
     /// Raises ConfigError for invalid TOML or empty text.
     #[staticmethod]
-    #[pyo3(signature = (text, source_name = "<string>"))]
-    fn from_toml(py: Python<'_>, text: &str, source_name: &str) -> PyResult<Self> {
+    #[pyo3(signature = (text, source_name = "<string>", *, base_dir = None))]
+    fn from_toml(
+        py: Python<'_>,
+        text: &str,
+        source_name: &str,
+        base_dir: Option<PathBuf>,
+    ) -> PyResult<Self> {
         CoreConfig::from_toml_str(text, source_name)
-            .map(|inner| PyConfig { inner })
+            .map(|inner| PyConfig {
+                inner: in_dir(inner, base_dir),
+            })
             .map_err(|e| config_error(py, &e))
     }
 
     /// Builds a config from a dict shaped like the TOML file (nested dicts for
     /// tables). Values may be bool, int, float, str, lists, dicts, numpy
-    /// arrays and numpy scalars. `source_name` stands for the file name in
-    /// messages.
+    /// arrays and numpy scalars. A 1-D numpy array is a list (float arrays
+    /// of floats, integer arrays of integers), so per-tooth deviations can
+    /// be given as arrays: `{"pitch_error": {"pinion_single_pitch_um":
+    /// np.array([...])}}`; a 2-D array is accepted only as the values of a
+    /// `[sweep]` path (one row per case). `source_name` stands for the file
+    /// name in messages. Relative data file names are found in `base_dir`,
+    /// or in the current working directory at the time the config is used
+    /// when it is None.
     ///
     /// Raises ConfigError for any other type, None, integers beyond 64 bits,
-    /// non-string keys or an empty dict. Ranges and unknown keys are checked
+    /// arrays of more dimensions, non-string keys or an empty dict. Ranges,
+    /// non-finite values, per-tooth counts and unknown keys are checked
     /// when the config is used, with the CLI's messages.
     #[staticmethod]
-    #[pyo3(signature = (d, source_name = "<dict>"))]
-    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>, source_name: &str) -> PyResult<Self> {
+    #[pyo3(signature = (d, source_name = "<dict>", *, base_dir = None))]
+    fn from_dict(
+        py: Python<'_>,
+        d: &Bound<'_, PyAny>,
+        source_name: &str,
+        base_dir: Option<PathBuf>,
+    ) -> PyResult<Self> {
         let Ok(m) = d.cast::<PyMapping>() else {
             let e = CoreConfigError::Parse {
                 source_name: source_name.to_string(),
@@ -90,7 +122,7 @@ impl PyConfig {
             }
         }
         Ok(PyConfig {
-            inner: CoreConfig::from_table(table, source_name),
+            inner: in_dir(CoreConfig::from_table(table, source_name), base_dir),
         })
     }
 
@@ -98,6 +130,15 @@ impl PyConfig {
     #[getter]
     fn source_name(&self) -> String {
         self.inner.source_name().to_string()
+    }
+
+    /// The folder relative data file names are found in: the config file's
+    /// folder (as given to `load_config`, so a relative one is relative to
+    /// the working directory), the `base_dir` given to `from_toml` or
+    /// `from_dict`, or None for the current working directory.
+    #[getter]
+    fn base_dir(&self) -> Option<PathBuf> {
+        self.inner.base_dir().map(Path::to_path_buf)
     }
 
     /// Sets the value at a dotted path, creating tables on the way:
@@ -199,7 +240,11 @@ impl PyConfig {
         )
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, String, Option<PathBuf>))> {
         let restore = py
             .import("heligear._heligear")?
             .getattr("_config_from_state")?;
@@ -208,22 +253,35 @@ impl PyConfig {
             (
                 self.inner.to_toml_string(),
                 self.inner.source_name().to_string(),
+                self.base_dir(),
             ),
         ))
     }
 }
 
-/// Unpickles a Config (its TOML text and source name).
+/// The config with its data files found in `dir`, when given.
+fn in_dir(config: CoreConfig, dir: Option<PathBuf>) -> CoreConfig {
+    match dir {
+        Some(d) => config.with_base_dir(d),
+        None => config,
+    }
+}
+
+/// Unpickles a Config (its TOML text, source name and base folder; pickles
+/// of versions before the base folder have none).
 #[pyfunction]
+#[pyo3(signature = (text, source_name, base_dir = None))]
 pub(crate) fn _config_from_state(
     py: Python<'_>,
     text: &str,
     source_name: &str,
+    base_dir: Option<PathBuf>,
 ) -> PyResult<PyConfig> {
-    PyConfig::from_toml(py, text, source_name)
+    PyConfig::from_toml(py, text, source_name, base_dir)
 }
 
-/// Reads a config file (TOML). Messages name the path as given, like the CLI's.
+/// Reads a config file (TOML). Messages name the path as given, like the
+/// CLI's; data files it names with relative paths are found beside it.
 ///
 /// Raises ConfigError when the file cannot be read, is not UTF-8 or not TOML.
 #[pyfunction]

@@ -3,7 +3,7 @@
 
 use crate::errors::{invalid, short_repr, type_name};
 use heligear_core::ConfigError as CoreConfigError;
-use numpy::PyUntypedArray;
+use numpy::{PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyMapping, PyString, PyTuple};
 use toml::{Table, Value};
@@ -81,8 +81,14 @@ pub(crate) fn to_toml(
         return Ok(Value::Array(items));
     }
     // numpy arrays and scalars (np.int64, np.float32, np.bool_ ...): their
-    // Python equivalents via `tolist()` / `item()`.
-    if obj.cast::<PyUntypedArray>().is_ok() {
+    // Python equivalents via `tolist()` / `item()`. A 1-D array is a TOML
+    // array (float arrays of floats, integer arrays of integers, so that
+    // integer keys and swept labels stay integers); 0-D arrays are scalars.
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        let ndim = arr.ndim();
+        if ndim > max_array_ndim(key) {
+            return Err(array_shape_error(arr.shape(), key, source));
+        }
         let list = obj
             .call_method0("tolist")
             .map_err(|_| unsupported(obj, key, source))?;
@@ -97,6 +103,41 @@ pub(crate) fn to_toml(
         }
     }
     Err(unsupported(obj, key, source))
+}
+
+/// The most dimensions a numpy array may have at `key`: 1 (a list of
+/// values, such as one deviation per tooth), or 2 directly under `[sweep]`,
+/// where each row is the value of one case (a swept per-tooth list).
+fn max_array_ndim(key: &str) -> usize {
+    if key.starts_with("sweep.") && !key.ends_with(']') {
+        2
+    } else {
+        1
+    }
+}
+
+fn array_shape_error(shape: &[usize], key: &str, source: &str) -> CoreConfigError {
+    let dims = shape
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let shown = if shape.len() == 1 {
+        format!("({dims},)")
+    } else {
+        format!("({dims})")
+    };
+    let expected = if max_array_ndim(key) == 2 {
+        "expected a 1-D numpy array (the swept values) or a 2-D one (one row per case)"
+    } else {
+        "expected a 1-D numpy array (a list of values, such as one per tooth)"
+    };
+    invalid(
+        source,
+        key,
+        format!("a numpy array of shape {shown}"),
+        format!("{expected}, not a {}-D one", shape.len()),
+    )
 }
 
 pub(crate) fn unsupported(obj: &Bound<'_, PyAny>, key: &str, source: &str) -> CoreConfigError {

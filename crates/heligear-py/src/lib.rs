@@ -49,6 +49,13 @@ fn _heligear(m: &Bound<'_, PyModule>) -> PyResult<()> {
         PyTuple::new(py, Channel::ALL.iter().map(|c| c.name()))?,
     )?;
     m.add("METRICS", PyTuple::new(py, Metrics::names())?)?;
+    // The shaft block that follows METRICS in the summaries of cases with
+    // per-tooth pitch deviations.
+    let base = Metrics::names().len();
+    m.add(
+        "SHAFT_METRICS",
+        PyTuple::new(py, &Metrics::names_for(true)[base..])?,
+    )?;
     m.add("HeligearError", py.get_type::<HeligearError>())?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("IntegrationError", py.get_type::<IntegrationError>())?;

@@ -26,6 +26,19 @@ where
         .map_err(|_| bad(format!("has the wrong type `{}`", type_name(&item))))
 }
 
+/// [`state_item`], or `default` when the state has no `key` (states of
+/// earlier versions lack the items added since).
+pub(crate) fn state_item_or<'py, T>(d: &Bound<'py, PyDict>, key: &str, default: T) -> PyResult<T>
+where
+    T: for<'a> FromPyObject<'a, 'py>,
+{
+    if d.contains(key)? {
+        state_item(d, key)
+    } else {
+        Ok(default)
+    }
+}
+
 pub(crate) fn check_format(d: &Bound<'_, PyDict>) -> PyResult<()> {
     let format: i64 = state_item(d, "format")?;
     if format != STATE_FORMAT {

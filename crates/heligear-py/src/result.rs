@@ -3,9 +3,12 @@
 use crate::config::PyConfig;
 use crate::convert::summary_text;
 use crate::errors::{integration_error, py_str_repr, HeligearError};
-use crate::pickle::{check_format, frozen, state_array, state_arrays, state_item, STATE_FORMAT};
+use crate::pickle::{
+    check_format, frozen, state_array, state_arrays, state_item, state_item_or, STATE_FORMAT,
+};
 use crate::run::{run_study, Finished};
 use heligear_core::layout::SummarySchema;
+use heligear_core::measures::ShaftMeasure;
 use heligear_core::{Case, Channel, Metrics};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -54,8 +57,11 @@ pub(crate) struct PyResult_ {
     pub(crate) mesh_frequency_hz: f64,
     pub(crate) steps_per_mesh_period: usize,
     pub(crate) recorded_mesh_periods: usize,
+    pub(crate) period_mesh_periods: usize,
+    pub(crate) shaft_teeth: Option<[usize; 2]>,
     pub(crate) separation_fraction: f64,
     pub(crate) backside_fraction: f64,
+    pub(crate) pair_contact_fractions: Py<PyArray1<f64>>,
     pub(crate) series: Vec<Py<PyArray1<f64>>>,
     pub(crate) acceleration: Vec<Py<PyArray1<f64>>>,
     pub(crate) poincare: Py<PyArray2<f64>>,
@@ -63,6 +69,7 @@ pub(crate) struct PyResult_ {
     pub(crate) spectrum_frequency: Py<PyArray1<f64>>,
     pub(crate) spectrum_amplitude: Vec<Py<PyArray1<f64>>>,
     pub(crate) amplitudes: Vec<[f64; 6]>,
+    pub(crate) shaft_amplitudes: Option<Vec<[f64; 8]>>,
     pub(crate) parameters: Py<PyAny>,
 }
 
@@ -79,6 +86,7 @@ impl PyResult_ {
             sim,
             spectra,
             amplitudes,
+            shaft_amplitudes,
             report,
         } = f;
         let arr = |v: Vec<f64>| -> PyResult<Py<PyArray1<f64>>> {
@@ -112,8 +120,11 @@ impl PyResult_ {
             mesh_frequency_hz: sim.mesh_frequency_hz,
             steps_per_mesh_period: sim.steps_per_mesh_period,
             recorded_mesh_periods: sim.recorded_mesh_periods,
+            period_mesh_periods: sim.period_mesh_periods,
+            shaft_teeth: sim.shaft_teeth,
             separation_fraction: sim.separation_fraction,
             backside_fraction: sim.backside_fraction,
+            pair_contact_fractions: arr(sim.pair_contact_fractions)?,
             series: vec![
                 arr(sim.time)?,
                 arr(sim.mesh_force)?,
@@ -129,6 +140,7 @@ impl PyResult_ {
                 .ok_or_else(|| HeligearError::new_err("no spectrum"))?,
             spectrum_amplitude,
             amplitudes,
+            shaft_amplitudes,
             parameters,
         })
     }
@@ -237,7 +249,9 @@ impl PyResult_ {
     }
 
     /// State `[y_p, y_g, z_p, z_g, x, and their velocities]` (m, m/s) at the
-    /// start of each recorded mesh period: a Poincaré section, shape (periods, 10).
+    /// start of each recorded period of the excitation (`period_mesh_periods`
+    /// mesh periods: one for the paper's model, a hunting-tooth cycle with
+    /// per-tooth errors): a Poincaré section, shape (periods, 10).
     #[getter]
     fn poincare(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
         self.poincare.clone_ref(py)
@@ -273,16 +287,47 @@ impl PyResult_ {
         self.steps_per_mesh_period
     }
 
-    /// Recorded mesh periods.
+    /// Recorded mesh periods. With per-tooth errors the core rounds the
+    /// transient and the record up to whole hunting-tooth cycles
+    /// (`period_mesh_periods`).
     #[getter]
     fn recorded_mesh_periods(&self) -> usize {
         self.recorded_mesh_periods
     }
 
+    /// Mesh periods after which the excitation repeats: 1 for the paper's
+    /// model, the hunting-tooth cycle `lcm(z_p, z_g)` with per-tooth errors.
+    /// The Poincaré section is taken once per such period.
+    #[getter]
+    fn period_mesh_periods(&self) -> usize {
+        self.period_mesh_periods
+    }
+
+    /// With per-tooth pitch deviations, the tooth counts `(z_p, z_g)`: the
+    /// summary then has the shaft-order columns (`C_pinion1_g` ..
+    /// `C_mesh1_plus_gear1_g`, `min_pair_contact_fraction`). None otherwise.
+    #[getter]
+    fn shaft_teeth(&self) -> Option<(usize, usize)> {
+        self.shaft_teeth.map(|[p, g]| (p, g))
+    }
+
+    /// With per-tooth pitch deviations, per tooth pair of the hunting-tooth
+    /// cycle (`lcm(z_p, z_g)` pairs) the share of its time in the zone of
+    /// action that it carries load, in [0, 1]; empty otherwise. Its minimum
+    /// is the summary's `min_pair_contact_fraction`.
+    #[getter]
+    fn pair_contact_fractions(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.pair_contact_fractions.clone_ref(py)
+    }
+
     /// The CLI's summary.csv row as a dict: `case`, `status`, the swept
     /// values (str), then the metrics (float): per channel `C_rms_g`,
     /// `C_peak_g`, `C_mesh1_g`..`C_mesh3_g` in g, `separation_fraction`,
-    /// `backside_fraction`.
+    /// `backside_fraction`; with per-tooth pitch deviations also per channel
+    /// the shaft orders and sidebands `C_pinion1_g`, `C_pinion2_g`,
+    /// `C_gear1_g`, `C_gear2_g`, `C_mesh1_minus_pinion1_g`,
+    /// `C_mesh1_plus_pinion1_g`, `C_mesh1_minus_gear1_g`,
+    /// `C_mesh1_plus_gear1_g` (g), then `min_pair_contact_fraction`.
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.summary_dict(py)
@@ -307,15 +352,24 @@ impl PyResult_ {
 
     /// Amplitude measures of a channel over the record, m/s^2: `mean`, `rms`
     /// (of the fluctuating part), `peak` (`max |a - mean|`) and `mesh1`..`mesh3`
-    /// (spectral amplitudes at mesh orders 1-3).
+    /// (spectral amplitudes at mesh orders 1-3); with per-tooth pitch
+    /// deviations also the shaft orders and sidebands `pinion1`, `pinion2`,
+    /// `gear1`, `gear2`, `mesh1_minus_pinion1`, `mesh1_plus_pinion1`,
+    /// `mesh1_minus_gear1`, `mesh1_plus_gear1`.
     fn amplitudes<'py>(&self, py: Python<'py>, channel: &str) -> PyResult<Bound<'py, PyDict>> {
-        let a = self.amplitudes[channel_index(channel)?];
+        let i = channel_index(channel)?;
+        let a = self.amplitudes[i];
         let d = PyDict::new(py);
         for (name, v) in ["mean", "rms", "peak", "mesh1", "mesh2", "mesh3"]
             .iter()
             .zip(a)
         {
             d.set_item(name, v)?;
+        }
+        if let Some(shaft) = &self.shaft_amplitudes {
+            for (m, v) in ShaftMeasure::ALL.iter().zip(shaft[i]) {
+                d.set_item(m.name(), v)?;
+            }
         }
         Ok(d)
     }
@@ -359,8 +413,14 @@ impl PyResult_ {
         d.set_item("mesh_frequency_hz", self.mesh_frequency_hz)?;
         d.set_item("steps_per_mesh_period", self.steps_per_mesh_period)?;
         d.set_item("recorded_mesh_periods", self.recorded_mesh_periods)?;
+        d.set_item("period_mesh_periods", self.period_mesh_periods)?;
+        d.set_item("shaft_teeth", self.shaft_teeth)?;
         d.set_item("separation_fraction", self.separation_fraction)?;
         d.set_item("backside_fraction", self.backside_fraction)?;
+        d.set_item(
+            "pair_contact_fractions",
+            self.pair_contact_fractions.clone_ref(py),
+        )?;
         for (name, a) in SERIES.iter().zip(&self.series) {
             d.set_item(name, a.clone_ref(py))?;
         }
@@ -391,12 +451,20 @@ impl PyResult_ {
                 .map(|a| a.to_vec())
                 .collect::<Vec<_>>(),
         )?;
+        d.set_item(
+            "shaft_amplitudes",
+            self.shaft_amplitudes
+                .as_ref()
+                .map(|s| s.iter().map(|a| a.to_vec()).collect::<Vec<_>>()),
+        )?;
         d.set_item("parameters", self.parameters.clone_ref(py))?;
         Ok((restore, (d,)))
     }
 }
 
-/// Unpickles a Result.
+/// Unpickles a Result. The items of per-tooth errors (`shaft_teeth`,
+/// `pair_contact_fractions`, `shaft_amplitudes`, `period_mesh_periods`) may
+/// be missing: states of earlier versions have none (and no per-tooth errors).
 #[pyfunction]
 pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> PyResult<PyResult_> {
     let d = state;
@@ -411,19 +479,42 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
     let values: Vec<(String, String)> = state_item(d, "values")?;
     let metrics: Vec<f64> = state_item(d, "metrics")?;
     let amplitudes: Vec<[f64; 6]> = state_item(d, "amplitudes")?;
+    let shaft_teeth: Option<[usize; 2]> = state_item_or(d, "shaft_teeth", None)?;
+    let shaft_amplitudes: Option<Vec<[f64; 8]>> = state_item_or(d, "shaft_amplitudes", None)?;
+    let pair_contact_fractions = match d.get_item("pair_contact_fractions")? {
+        Some(_) => state_array(d, "pair_contact_fractions")?,
+        None => frozen(PyArray1::<f64>::zeros(py, 0, false))?.unbind(),
+    };
+    let poincare: Bound<'_, PyArray2<f64>> = state_item(d, "poincare")?;
+    let recorded_mesh_periods: usize = state_item(d, "recorded_mesh_periods")?;
+    // States before per-tooth errors: one Poincaré point per period.
+    let n_poincare = poincare.shape()[0];
+    let period_mesh_periods: usize = state_item_or(
+        d,
+        "period_mesh_periods",
+        recorded_mesh_periods.checked_div(n_poincare).unwrap_or(1),
+    )?;
+    let shaft = shaft_teeth.is_some();
+    let names = Metrics::names_for(shaft);
     let lengths_ok = series
         .iter()
         .chain(&acceleration)
         .all(|a| a.bind(py).shape()[0] == n)
         && header.len() == 2 + values.len() + metrics.len()
-        && metrics.len() == Metrics::names().len()
-        && amplitudes.len() == Channel::ALL.len();
+        && metrics.len() == names.len()
+        && header[2 + values.len()..] == names[..]
+        && amplitudes.len() == Channel::ALL.len()
+        && shaft_amplitudes.is_some() == shaft
+        && shaft_amplitudes
+            .as_ref()
+            .is_none_or(|s| s.len() == Channel::ALL.len())
+        && (shaft || pair_contact_fractions.bind(py).len() == 0)
+        && period_mesh_periods >= 1;
     if !lengths_ok {
         return Err(PyValueError::new_err(
             "not a heligear state: inconsistent lengths",
         ));
     }
-    let poincare: Bound<'_, PyArray2<f64>> = state_item(d, "poincare")?;
     Ok(PyResult_ {
         case: state_item(d, "case")?,
         values,
@@ -432,9 +523,12 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         metrics,
         mesh_frequency_hz: state_item(d, "mesh_frequency_hz")?,
         steps_per_mesh_period: state_item(d, "steps_per_mesh_period")?,
-        recorded_mesh_periods: state_item(d, "recorded_mesh_periods")?,
+        recorded_mesh_periods,
+        period_mesh_periods,
+        shaft_teeth,
         separation_fraction: state_item(d, "separation_fraction")?,
         backside_fraction: state_item(d, "backside_fraction")?,
+        pair_contact_fractions,
         series,
         acceleration,
         poincare: frozen(poincare)?.unbind(),
@@ -442,6 +536,7 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         spectrum_frequency: state_array(d, "spectrum_frequency_hz")?,
         spectrum_amplitude: state_arrays(d, "spectrum_amplitude", Channel::ALL.len())?,
         amplitudes,
+        shaft_amplitudes,
         parameters: state_item::<Bound<'_, PyDict>>(d, "parameters")?
             .into_any()
             .unbind(),

@@ -29,14 +29,17 @@ pub(crate) struct Finished {
     pub(crate) sim: Simulation,
     pub(crate) spectra: Vec<Spectrum>,
     pub(crate) amplitudes: Vec<[f64; 6]>,
+    /// With per-tooth errors, per channel the shaft-order amplitudes, m/s^2.
+    pub(crate) shaft_amplitudes: Option<Vec<[f64; 8]>>,
     pub(crate) report: ParameterReport,
 }
 
 impl Finished {
     fn new(study: &Study, case: usize, sim: Simulation) -> Self {
         let spectra = Channel::ALL.iter().map(|&c| sim.spectrum(c)).collect();
-        let amplitudes = sim
-            .all_amplitudes()
+        let all = sim.all_amplitudes();
+        let shaft_amplitudes = all.iter().map(|a| a.shaft_orders).collect();
+        let amplitudes = all
             .iter()
             .map(|a| {
                 [
@@ -53,6 +56,7 @@ impl Finished {
             sim,
             spectra,
             amplitudes,
+            shaft_amplitudes,
             report: parameter_report(&study.cases[case], &study.reports[case]),
         }
     }

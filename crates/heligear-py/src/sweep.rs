@@ -8,7 +8,6 @@ use crate::result::{summary_dict, PyResult_};
 use crate::run::{jobs_arg, run_study};
 use heligear_core::layout::SummarySchema;
 use heligear_core::study::SweptValue;
-use heligear_core::Metrics;
 use numpy::PyArray1;
 use pyo3::exceptions::{PyImportError, PyKeyError, PyValueError};
 use pyo3::prelude::*;
@@ -35,12 +34,18 @@ pub(crate) struct PySweep {
 }
 
 impl PySweep {
+    /// The metric columns of the header (with the shaft block when the
+    /// cases have per-tooth errors).
+    fn metric_names(&self) -> &[String] {
+        &self.header[2 + self.sweep_paths.len()..]
+    }
+
     /// Column `name` as f64 when it is numeric (metrics, numeric swept values).
     fn column(&self, name: &str) -> Option<Vec<f64>> {
         if let Some(k) = self.sweep_paths.iter().position(|p| p == name) {
             return self.numbers.iter().map(|v| v[k]).collect();
         }
-        let k = Metrics::names().iter().position(|n| n == name)?;
+        let k = self.metric_names().iter().position(|n| n == name)?;
         Some(
             self.metrics
                 .iter()
@@ -100,7 +105,9 @@ impl PySweep {
 
     /// The numeric columns as numpy float64 arrays (fresh copies): the swept
     /// paths whose values are all numbers, then every metric (accelerations
-    /// in g; NaN for failed cases).
+    /// in g; NaN for failed cases), with the shaft-order block
+    /// (`C_pinion1_g` .. `min_pair_contact_fraction`) when the cases have
+    /// per-tooth pitch deviations.
     #[getter]
     fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -269,8 +276,11 @@ pub(crate) fn _sweep_from_state(state: &Bound<'_, PyDict>) -> PyResult<PySweep> 
         })
         .collect();
     let n = s.cases.len();
-    let m = Metrics::names().len();
-    let ok = s.header.len() == 2 + s.sweep_paths.len() + m
+    // The header is a summary's (with or without the shaft block) for the
+    // swept paths.
+    let schema = SummarySchema::from_header(&s.header);
+    let m = s.header.len().saturating_sub(2 + s.sweep_paths.len());
+    let ok = schema.is_some_and(|sc| !sc.branches && sc.sweep_paths == s.sweep_paths)
         && [
             s.values.len(),
             s.status.len(),

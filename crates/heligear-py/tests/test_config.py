@@ -35,9 +35,15 @@ def test_load_config_names_the_path() -> None:
 
 def test_toml_round_trip_keeps_the_table() -> None:
     config = heligear.load_config(BASELINE)
-    again = heligear.Config.from_toml(config.to_toml(), str(BASELINE))
+    assert config.base_dir == BASELINE.parent
+    again = heligear.Config.from_toml(config.to_toml(), str(BASELINE), base_dir=BASELINE.parent)
     assert again == config
     assert again.to_dict() == config.to_dict()
+    # Equal configs also find their data files in the same folder.
+    elsewhere = heligear.Config.from_toml(config.to_toml(), str(BASELINE))
+    assert elsewhere.base_dir is None
+    assert elsewhere != config
+    assert elsewhere.to_dict() == config.to_dict()
     assert heligear.Config.from_toml(config.to_toml()).source_name == "<string>"
 
 
@@ -46,9 +52,10 @@ def test_dict_round_trip_keeps_the_table() -> None:
     d = config.to_dict()
     assert d["operating"]["speed_rpm"] == 1500
     assert d["sweep"]["pitch_error.scale"] == [0, 1, 3, 5, 7, 9, 11]
-    again = heligear.Config.from_dict(d, source_name=str(BASELINE))
+    again = heligear.Config.from_dict(d, source_name=str(BASELINE), base_dir=BASELINE.parent)
     assert again == config
     assert heligear.Config.from_dict(d).source_name == "<dict>"
+    assert heligear.Config.from_dict(d).base_dir is None
     # to_dict is a copy.
     d["operating"]["speed_rpm"] = 1
     assert config.get("operating.speed_rpm") == 1500
@@ -119,6 +126,7 @@ def test_config_pickles_as_its_toml_and_source() -> None:
         again = pickle.loads(pickle.dumps(config, protocol=protocol))
         assert again == config
         assert again.source_name == config.source_name
+        assert again.base_dir == config.base_dir
         assert again.get("operating.speed_rpm") == 2500
 
 

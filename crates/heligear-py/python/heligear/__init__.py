@@ -17,6 +17,11 @@ digit.
     study = heligear.sweep(config, {"pitch_error.scale": [0, 1, 3, 5]})
     study["torsional_mesh1_g"]                # one value per case, in g
 
+Per-tooth pitch deviations (``[pitch_error]`` ``pinion_single_pitch_um`` and
+the like, lists or 1-D numpy arrays, or CSV files beside the config) add the
+shaft orders to the summary (``SHAFT_METRICS``) and per tooth pair contact
+shares (``Result.pair_contact_fractions``).
+
 Units are SI inside; config keys carry their unit in the name (``speed_rpm``,
 ``backlash_um``). Simulations and sweeps release the GIL.
 """
@@ -24,6 +29,7 @@ Units are SI inside; config keys carry their unit in the name (``speed_rpm``,
 from heligear._heligear import (
     CHANNELS,
     METRICS,
+    SHAFT_METRICS,
     Config,
     ConfigError,
     HeligearError,
@@ -41,6 +47,7 @@ from heligear._heligear import (
 __all__ = [
     "CHANNELS",
     "METRICS",
+    "SHAFT_METRICS",
     "Config",
     "ConfigError",
     "HeligearError",

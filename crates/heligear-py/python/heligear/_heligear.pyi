@@ -3,6 +3,7 @@
 # (scripts/test-python.sh). Units: SI unless the name says otherwise.
 
 import os
+import pathlib
 from collections.abc import Mapping
 from typing import Any, Final, final
 
@@ -13,6 +14,7 @@ __all__ = [
     "__version__",
     "CHANNELS",
     "METRICS",
+    "SHAFT_METRICS",
     "HeligearError",
     "ConfigError",
     "IntegrationError",
@@ -30,7 +32,12 @@ __version__: Final[str]
 CHANNELS: Final[tuple[str, ...]]
 """Acceleration channels: pinion_y, gear_y, pinion_z, gear_z, torsional."""
 METRICS: Final[tuple[str, ...]]
-"""Metric columns of a summary row, in order."""
+"""Metric columns of a summary row, in order (the 27 of every case)."""
+SHAFT_METRICS: Final[tuple[str, ...]]
+"""The 41 metric columns that follow METRICS with per-tooth pitch deviations:
+per channel C the shaft orders and sidebands C_pinion1_g, C_pinion2_g, C_gear1_g,
+C_gear2_g, C_mesh1_minus_pinion1_g, C_mesh1_plus_pinion1_g, C_mesh1_minus_gear1_g,
+C_mesh1_plus_gear1_g, then min_pair_contact_fraction."""
 
 class HeligearError(Exception):
     """Base class of every error heligear raises."""
@@ -48,14 +55,35 @@ class IntegrationError(HeligearError):
 
 @final
 class Config:
-    """A heligear config: a TOML table and the source name used in messages."""
+    """A heligear config: a TOML table and the source name used in messages.
+
+    Relative data file names (per-tooth deviation CSVs, a tabulated transmission
+    error or stiffness) are found in ``base_dir``: the file's folder for
+    ``load_config``; for ``from_toml``/``from_dict`` the ``base_dir`` given, else
+    the current working directory at the time the config is used.
+    """
 
     @staticmethod
-    def from_toml(text: str, source_name: str = "<string>") -> Config: ...
+    def from_toml(
+        text: str,
+        source_name: str = "<string>",
+        *,
+        base_dir: str | os.PathLike[str] | None = None,
+    ) -> Config: ...
     @staticmethod
-    def from_dict(d: Mapping[str, Any], source_name: str = "<dict>") -> Config: ...
+    def from_dict(
+        d: Mapping[str, Any],
+        source_name: str = "<dict>",
+        *,
+        base_dir: str | os.PathLike[str] | None = None,
+    ) -> Config:
+        """Values: bool, int, float, str, lists, dicts, numpy scalars and 1-D
+        numpy arrays (per-tooth deviations); 2-D arrays only as [sweep] values."""
     @property
     def source_name(self) -> str: ...
+    @property
+    def base_dir(self) -> pathlib.Path | None:
+        """Folder of relative data file names; None: the working directory."""
     def set(self, path: str, value: object) -> None: ...
     def get(self, path: str) -> Any: ...
     def remove(self, path: str) -> None: ...
@@ -66,7 +94,7 @@ class Config:
     def __copy__(self) -> Config: ...
     def __deepcopy__(self, memo: object, /) -> Config: ...
     def __eq__(self, other: object, /) -> bool: ...
-    def __reduce__(self) -> tuple[Any, tuple[str, str]]: ...
+    def __reduce__(self) -> tuple[Any, tuple[str, str, pathlib.Path | None]]: ...
 
 @final
 class Result:
@@ -99,7 +127,7 @@ class Result:
         """rad/s^2."""
     @property
     def poincare(self) -> NDArray[np.float64]:
-        """State at the start of each recorded mesh period, shape (periods, 10)."""
+        """State at the start of each recorded period of the excitation, shape (periods, 10)."""
     @property
     def final_state(self) -> NDArray[np.float64]: ...
     @property
@@ -112,6 +140,16 @@ class Result:
     def steps_per_mesh_period(self) -> int: ...
     @property
     def recorded_mesh_periods(self) -> int: ...
+    @property
+    def period_mesh_periods(self) -> int:
+        """Mesh periods after which the excitation repeats (lcm(z_p, z_g) with per-tooth errors)."""
+    @property
+    def shaft_teeth(self) -> tuple[int, int] | None:
+        """(z_p, z_g) with per-tooth pitch deviations, else None."""
+    @property
+    def pair_contact_fractions(self) -> NDArray[np.float64]:
+        """Per tooth pair of the hunting-tooth cycle, its loaded share of its time
+        in the zone, in [0, 1]; empty without per-tooth pitch deviations."""
     @property
     def summary(self) -> dict[str, str | float]: ...
     @property
