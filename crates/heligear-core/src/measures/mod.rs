@@ -58,7 +58,7 @@ pub(crate) fn amplitudes_of(a: &[f64], plan: &RecordPlan) -> Amplitudes {
     for &v in a {
         stats.push(&[[v]]);
     }
-    plan.amplitudes(&stats, plan.bases(a.len()).as_ref(), 0, 0)
+    plan.amplitudes(&stats, plan.bases(a.len()).as_ref())[0][0]
 }
 
 /// The smallest of the pairs' contact shares (`NaN` when there is none).
@@ -99,7 +99,7 @@ impl Simulation {
             stats.push(&std::array::from_fn(|c| [self.acceleration[c][i]]));
         }
         let bases = plan.bases(n);
-        std::array::from_fn(|c| plan.amplitudes(&stats, bases.as_ref(), c, 0))
+        plan.amplitudes(&stats, bases.as_ref())[0]
     }
 
     /// The metrics of the summary row of this simulation.

@@ -74,28 +74,39 @@ impl RecordPlan {
         })
     }
 
-    /// The amplitudes of channel `c`, lane `l` of `stats`.
+    /// The amplitudes of every channel `c` and lane `l` of `stats`, as
+    /// `[l][c]`. The spectral bins are summed over the folds for all
+    /// channels and lanes at once (each `(c, l)` entry in the same order
+    /// as alone, so the same bits for every width).
     pub(crate) fn amplitudes<const C: usize, const L: usize>(
         &self,
         stats: &RecordStats<C, L>,
         bases: Option<&Bases>,
-        c: usize,
-        l: usize,
-    ) -> Amplitudes {
-        let mut a = stats.moments(c, l);
+    ) -> Vec<[Amplitudes; C]> {
+        let mut out: Vec<[Amplitudes; C]> = (0..L)
+            .map(|l| std::array::from_fn(|c| stats.moments(c, l)))
+            .collect();
         if let Some(b) = bases {
-            let fold = stats.fold(c, l);
-            let m = b.mesh.amplitudes(&fold);
-            a.mesh_orders = [m[0], m[1], m[2]];
-            if let Some([p, g]) = &b.shaft {
-                let p = p.amplitudes(&fold);
-                let g = g.amplitudes(&stats.fold2(c, l));
-                a.shaft_orders = Some([p[0], p[1], g[0], g[1], p[2], p[3], g[2], g[3]]);
+            let m = b.mesh.amplitudes(stats.folded());
+            let shaft = b
+                .shaft
+                .as_ref()
+                .map(|[p, g]| (p.amplitudes(stats.folded()), g.amplitudes(stats.folded2())));
+            for (l, a) in out.iter_mut().enumerate() {
+                for (c, a) in a.iter_mut().enumerate() {
+                    a.mesh_orders = [m[0][c][l], m[1][c][l], m[2][c][l]];
+                    if let Some((p, g)) = &shaft {
+                        a.shaft_orders =
+                            Some([p[0], p[1], g[0], g[1], p[2], p[3], g[2], g[3]].map(|h| h[c][l]));
+                    }
+                }
             }
         } else if self.teeth.is_some() {
-            a.shaft_orders = Some([0.0; SHAFT_MEASURES]);
+            for a in out.iter_mut().flatten() {
+                a.shaft_orders = Some([0.0; SHAFT_MEASURES]);
+            }
         }
-        a
+        out
     }
 }
 
@@ -119,7 +130,8 @@ pub(crate) struct Bases {
 #[derive(Debug, Clone)]
 pub(crate) struct FoldBasis {
     /// `cos(2 pi k j / F)` and `sin(...)` per harmonic, from the reduced
-    /// index `k j mod F` so that every angle is below `2 pi`.
+    /// index `k j mod F` so that every angle is below `2 pi` (read from one
+    /// table of `2 pi j / F`).
     cos: Vec<Vec<f64>>,
     sin: Vec<Vec<f64>>,
     /// Whether the bin exists (above 0 Hz and at most Nyquist) and its scale.
@@ -130,46 +142,146 @@ impl FoldBasis {
     /// Harmonics `ks` of a fold of `fold` samples that spans `periods` mesh
     /// periods, in a record of `n` samples.
     fn new(fold: usize, n: usize, periods: usize, ks: &[usize]) -> Self {
-        let table = |f: fn(f64) -> f64, k: usize| -> Vec<f64> {
+        let angle = |j: usize| 2.0 * PI * j as f64 / fold as f64;
+        let (cos, sin): (Vec<f64>, Vec<f64>) =
+            (0..fold).map(|j| (angle(j).cos(), angle(j).sin())).unzip();
+        // Entry `k j mod F`, advanced without a division.
+        let table = |t: &[f64], k: usize| -> Vec<f64> {
+            let k = k % fold.max(1);
+            let mut at = 0;
             (0..fold)
-                .map(|j| f(2.0 * PI * ((k * j) % fold) as f64 / fold as f64))
+                .map(|_| {
+                    let v = t[at];
+                    at += k;
+                    if at >= fold {
+                        at -= fold;
+                    }
+                    v
+                })
                 .collect()
         };
         let recorded = n.checked_div(fold).unwrap_or(0) * periods;
         FoldBasis {
-            cos: ks.iter().map(|&k| table(f64::cos, k)).collect(),
-            sin: ks.iter().map(|&k| table(f64::sin, k)).collect(),
+            cos: ks.iter().map(|&k| table(&cos, k)).collect(),
+            sin: ks.iter().map(|&k| table(&sin, k)).collect(),
+            // Bin k n / F = k (recorded / periods).
             scale: ks
                 .iter()
-                .map(|&k| {
-                    // Bin k n / F = k (recorded / periods).
-                    let bin = (k * recorded).checked_div(periods).unwrap_or(0);
-                    if n == 0 || bin == 0 || bin > n / 2 {
-                        0.0
-                    } else if n.is_multiple_of(2) && bin == n / 2 {
-                        1.0 / n as f64
-                    } else {
-                        2.0 / n as f64
-                    }
-                })
+                .map(|&k| bin_scale((k * recorded).checked_div(periods).unwrap_or(0), n))
                 .collect(),
         }
     }
 
-    /// The single-sided amplitudes of a folded record, one per harmonic.
-    fn amplitudes(&self, fold: &[f64]) -> Vec<f64> {
+    /// The single-sided amplitudes of a folded record, `[harmonic][c][l]`.
+    fn amplitudes<const C: usize, const L: usize>(
+        &self,
+        fold: &[[[f64; L]; C]],
+    ) -> Vec<[[f64; L]; C]> {
         (0..self.scale.len())
             .map(|i| {
                 if self.scale[i] == 0.0 {
-                    return 0.0;
+                    return [[0.0; L]; C];
                 }
-                let (mut re, mut im) = (-0.0, -0.0);
-                for ((f, c), s) in fold.iter().zip(&self.cos[i]).zip(&self.sin[i]) {
-                    re += f * c;
-                    im += f * s;
+                let (mut re, mut im) = ([[-0.0; L]; C], [[-0.0; L]; C]);
+                for ((f, &cv), &sv) in fold.iter().zip(&self.cos[i]).zip(&self.sin[i]) {
+                    for c in 0..C {
+                        for l in 0..L {
+                            re[c][l] += f[c][l] * cv;
+                            im[c][l] += f[c][l] * sv;
+                        }
+                    }
                 }
-                re.hypot(im) * self.scale[i]
+                std::array::from_fn(|c| {
+                    std::array::from_fn(|l| re[c][l].hypot(im[c][l]) * self.scale[i])
+                })
             })
             .collect()
+    }
+}
+
+/// The single-sided scale of DFT bin `bin` of `n` samples: 0 where the bin
+/// does not exist (0 Hz or above Nyquist), `1/n` at Nyquist, `2/n` else.
+fn bin_scale(bin: usize, n: usize) -> f64 {
+    if n == 0 || bin == 0 || bin > n / 2 {
+        0.0
+    } else if n.is_multiple_of(2) && bin == n / 2 {
+        1.0 / n as f64
+    } else {
+        2.0 / n as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shaft-order and mesh-order bins from the folds against a direct
+    /// DFT of the whole record, for tooth counts down to 1 (where the
+    /// sidebands and shaft orders of a member fall on mesh orders).
+    #[test]
+    fn folds_give_the_dft_bins_of_the_record() {
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut noise = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for teeth in [[7, 5], [3, 2], [4, 1], [25, 40]] {
+            let spp = 12;
+            // A multiple of the hunting-tooth cycle lcm(z_p, z_g).
+            let cycle = teeth[0] * teeth[1];
+            let recorded = 2 * cycle;
+            let plan = RecordPlan {
+                spp,
+                recorded,
+                period: cycle,
+                teeth: Some(teeth),
+            };
+            let n = spp * recorded;
+            let a: Vec<f64> = (0..n).map(|_| noise() + 0.3).collect();
+            let mut stats = plan.stats::<1, 1>();
+            for v in &a {
+                stats.push(&[[*v]]);
+            }
+            let bases = plan.bases(n).expect("whole cycles");
+            let got = plan.amplitudes(&stats, Some(&bases))[0][0];
+            let dft = |mesh_order_num: usize, den: usize| {
+                // bin = mesh order x recorded
+                let bin = mesh_order_num * recorded / den;
+                let (mut re, mut im) = (0.0f64, 0.0f64);
+                for (j, v) in a.iter().enumerate() {
+                    let t = 2.0 * PI * ((bin * j) % n) as f64 / n as f64;
+                    re += v * t.cos();
+                    im -= v * t.sin();
+                }
+                re.hypot(im) * bin_scale(bin, n)
+            };
+            let [zp, zg] = teeth;
+            let want = [
+                dft(1, zp),
+                dft(2, zp),
+                dft(1, zg),
+                dft(2, zg),
+                dft(zp - 1, zp),
+                dft(zp + 1, zp),
+                dft(zg - 1, zg),
+                dft(zg + 1, zg),
+            ];
+            let shaft = got.shaft_orders.expect("shaft orders");
+            let mesh = [dft(1, 1), dft(2, 1), dft(3, 1)];
+            // Noise of unit size: every bin is about 1/sqrt(n); rounding of
+            // sums of n terms is far below 1e-12 of that.
+            let tol = 1e-12;
+            for (k, (g, w)) in shaft.iter().zip(want).enumerate() {
+                assert!(
+                    (g - w).abs() <= tol,
+                    "{teeth:?} measure {k}: {g:e} against {w:e}"
+                );
+            }
+            for (g, w) in got.mesh_orders.iter().zip(mesh) {
+                assert!((g - w).abs() <= tol, "{teeth:?} mesh: {g:e} against {w:e}");
+            }
+        }
     }
 }

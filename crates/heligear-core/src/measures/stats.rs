@@ -143,14 +143,14 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
         self.n
     }
 
-    /// The folded record of channel `c`, lane `l` (the first fold).
-    pub(crate) fn fold(&self, c: usize, l: usize) -> Vec<f64> {
-        self.fold.iter().map(|f| f[c][l]).collect()
+    /// The folded record of every channel and lane (the first fold).
+    pub(crate) fn folded(&self) -> &[[Lane<L>; C]] {
+        &self.fold
     }
 
-    /// The second fold of channel `c`, lane `l` (empty when not kept).
-    pub(crate) fn fold2(&self, c: usize, l: usize) -> Vec<f64> {
-        self.fold2.iter().map(|f| f[c][l]).collect()
+    /// The second fold of every channel and lane (empty when not kept).
+    pub(crate) fn folded2(&self) -> &[[Lane<L>; C]] {
+        &self.fold2
     }
 
     /// Mean, RMS and peak of channel `c`, lane `l` (`NaN` for an empty

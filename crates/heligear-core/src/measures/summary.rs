@@ -141,6 +141,8 @@ pub(crate) struct SummaryRecorder<const L: usize> {
     steps_per_mesh_period: usize,
     period_mesh_periods: usize,
     poincare: [Vec<[f64; 10]>; L],
+    /// The amplitudes of every lane, once computed.
+    amplitudes: Option<Vec<[Amplitudes; 5]>>,
 }
 
 impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
@@ -166,6 +168,7 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
             poincare: std::array::from_fn(|_| {
                 Vec::with_capacity(solver.recorded_mesh_periods / period.max(1))
             }),
+            amplitudes: None,
         }
     }
 
@@ -198,8 +201,12 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         // The bases hold for a record of all its samples.
         let whole = self.stats.len() == self.steps_per_mesh_period * self.recorded_mesh_periods;
         let bases = if whole { self.bases.as_ref() } else { None };
-        let amplitudes: [Amplitudes; 5] =
-            std::array::from_fn(|c| self.plan.amplitudes(&self.stats, bases, c, l));
+        // Every lane's amplitudes at the first lane's finish, in one pass
+        // over the folds.
+        let (plan, stats) = (&self.plan, &self.stats);
+        let amplitudes: [Amplitudes; 5] = self
+            .amplitudes
+            .get_or_insert_with(|| plan.amplitudes(stats, bases))[l];
         Summary {
             mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
             steps_per_mesh_period: self.steps_per_mesh_period,

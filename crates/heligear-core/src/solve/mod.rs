@@ -231,6 +231,7 @@ pub fn compatible(a: &BatchCase<'_>, b: &BatchCase<'_>) -> bool {
         && s.recorded_mesh_periods == t.recorded_mesh_periods
         && a.pair.excitation.period_mesh_periods() == b.pair.excitation.period_mesh_periods()
         && a.pair.excitation.slots() == b.pair.excitation.slots()
+        && a.pair.shaft_teeth() == b.pair.shaft_teeth()
 }
 
 /// The most tooth pairs in the zone at once that the kernel integrates
@@ -248,7 +249,7 @@ impl std::fmt::Display for IncompatibleBatch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "case {} of the batch has other steps per mesh period, transient or recorded periods, or another excitation period or number of tooth pairs, than case 0",
+            "case {} of the batch has other steps per mesh period, transient or recorded periods, or another excitation period, number of tooth pairs or tooth counts of per-tooth errors, than case 0",
             self.case
         )
     }
