@@ -39,6 +39,57 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
     med
 }
 
+/// The cases of `configs/measured-pitch.toml` at pitch-error scales 0.5
+/// to 2 (per-tooth errors, 8 cases).
+fn measured_pitch() -> Vec<Case> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/measured-pitch.toml"
+    );
+    let mut config = heligear_core::Config::from_path(std::path::Path::new(path)).unwrap();
+    let scales = [0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25].map(toml::Value::Float);
+    let mut sweep = toml::Table::new();
+    sweep.insert(
+        "pitch_error.scale".into(),
+        toml::Value::Array(scales.to_vec()),
+    );
+    config
+        .set_value("sweep", toml::Value::Table(sweep))
+        .unwrap();
+    config.study().unwrap().cases
+}
+
+/// The baseline pair with 37/89 teeth (a hunting-tooth cycle of 3,293 mesh
+/// periods), 8 cases of the pitch-error scale, transient and record one
+/// cycle each; with `per_tooth` random gears of class 5 on both members.
+fn long_cycle(per_tooth: bool) -> Vec<Case> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/baseline.toml");
+    let mut config = heligear_core::Config::from_path(std::path::Path::new(path)).unwrap();
+    for a in [
+        "pinion.teeth=37",
+        "gear.teeth=89",
+        "solver.transient_mesh_periods=3293",
+        "solver.recorded_mesh_periods=3293",
+    ] {
+        config.set_assignment(a).unwrap();
+    }
+    let scales = [0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25].map(toml::Value::Float);
+    let mut sweep = toml::Table::new();
+    sweep.insert(
+        "pitch_error.scale".into(),
+        toml::Value::Array(scales.to_vec()),
+    );
+    config
+        .set_value("sweep", toml::Value::Table(sweep))
+        .unwrap();
+    if per_tooth {
+        config
+            .set_assignment("pitch_error.random={class = 5, seed = 1, members = \"both\"}")
+            .unwrap();
+    }
+    config.study().unwrap().cases
+}
+
 fn steps(case: &Case) -> f64 {
     let s = &case.solver;
     ((s.transient_mesh_periods + s.recorded_mesh_periods) * s.steps_per_mesh_period) as f64
@@ -60,12 +111,19 @@ fn kernel_ns<const L: usize>(cases: &[Case], reps: usize) -> f64 {
 
 /// One timed run of the kernel alone, ns per step per case.
 fn kernel_once<const L: usize>(cases: &[Case]) -> f64 {
+    kernel_terms_once::<L, 1>(cases)
+}
+
+/// [`kernel_once`] for a kernel of `S` mesh-force terms (the tooth pairs
+/// of per-tooth errors), over at least 400 mesh periods of whole cycles.
+fn kernel_terms_once<const L: usize, const S: usize>(cases: &[Case]) -> f64 {
     let m = models::<L>(cases);
-    let k = Kernel::<L, 1>::new(&m);
-    let periods = 400;
+    let k = Kernel::<L, S>::new(&m);
+    let cycles = 400usize.div_ceil(k.period_mesh_periods());
+    let periods = cycles * k.period_mesh_periods();
     let mut y: LaneState<L> = k.static_equilibrium(&m);
     let t = Instant::now();
-    for _ in 0..periods {
+    for _ in 0..cycles {
         k.period(&mut y);
     }
     black_box(y);
@@ -127,6 +185,87 @@ fn main() {
         }
         return;
     }
+    // `pairs`: per-tooth errors (configs/measured-pitch.toml: three tooth
+    // pairs per stage over the 200-period hunting cycle) beside the
+    // paper's sinusoid (the baseline), alternating, fastest of repeated
+    // runs: the kernel alone and whole cases on the summary path.
+    if std::env::args().any(|a| a == "pairs") {
+        let teeth = measured_pitch();
+        let sine: Vec<BatchCase> = (0..8)
+            .map(|l| &base[l % base.len()])
+            .map(|c| BatchCase::new(&c.pair, &c.solver))
+            .collect();
+        let pairs: Vec<BatchCase> = (0..8)
+            .map(|l| &teeth[l % teeth.len()])
+            .map(|c| BatchCase::new(&c.pair, &c.solver))
+            .collect();
+        fn batch(cases: &[Case]) -> Vec<BatchCase<'_>> {
+            cases
+                .iter()
+                .take(8)
+                .map(|c| BatchCase::new(&c.pair, &c.solver))
+                .collect()
+        }
+        let (long_sine_cases, long_pairs_cases) = (long_cycle(false), long_cycle(true));
+        let (long_sine, long_pairs) = (batch(&long_sine_cases), batch(&long_pairs_cases));
+        let nl = steps(&long_sine_cases[0]);
+        let mut best = [f64::INFINITY; 12];
+        let once = |f: &dyn Fn()| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        };
+        let (ns, np) = (steps(&base[1]), steps(&teeth[0]));
+        let wide = lanes();
+        for _ in 0..reps {
+            let t = [
+                kernel_once::<1>(&base[1..]),
+                kernel_terms_once::<1, 3>(&teeth),
+                match wide {
+                    8 => kernel_once::<8>(&base),
+                    _ => kernel_once::<4>(&base),
+                },
+                match wide {
+                    8 => kernel_terms_once::<8, 3>(&teeth),
+                    _ => kernel_terms_once::<4, 3>(&teeth),
+                },
+                once(&|| drop(black_box(simulate_summary(&base[1].pair, &base[1].solver)))) * 1e9
+                    / ns,
+                once(&|| {
+                    drop(black_box(simulate_summary(
+                        &teeth[0].pair,
+                        &teeth[0].solver,
+                    )))
+                }) * 1e9
+                    / np,
+                once(&|| drop(black_box(summarize_batch_in(&sine, wide)))) * 1e9 / (8.0 * ns),
+                once(&|| drop(black_box(summarize_batch_in(&pairs, wide)))) * 1e9 / (8.0 * np),
+                once(&|| drop(black_box(simulate(&base[1].pair, &base[1].solver)))) * 1e9 / ns,
+                once(&|| drop(black_box(simulate(&teeth[0].pair, &teeth[0].solver)))) * 1e9 / np,
+                once(&|| drop(black_box(summarize_batch_in(&long_sine, wide)))) * 1e9 / (8.0 * nl),
+                once(&|| drop(black_box(summarize_batch_in(&long_pairs, wide)))) * 1e9 / (8.0 * nl),
+            ];
+            for (b, t) in best.iter_mut().zip(t) {
+                *b = b.min(t);
+            }
+        }
+        println!("per-tooth errors (3 pairs) beside the sinusoid, ns per step per case, fastest of {reps}, kernel on {}", instruction_set());
+        println!("| measure | sinusoid | per-tooth | ratio |");
+        println!("|---|---|---|---|");
+        let rows = [
+            "kernel only, one case".to_string(),
+            format!("kernel only, {wide} lanes"),
+            "summary path, one case".to_string(),
+            format!("summary path, 8 cases in {wide} lanes"),
+            "full record, one case".to_string(),
+            format!("summary path, 8 cases in {wide} lanes, 37/89 teeth"),
+        ];
+        for (k, what) in rows.iter().enumerate() {
+            let (a, b) = (best[2 * k], best[2 * k + 1]);
+            println!("| {what} | {a:.2} | {b:.2} | {:.2} |", b / a);
+        }
+        return;
+    }
     // `summaries`: whole baseline cases on the summary path, one case and 8
     // in the 4- and 8-lane kernels, alternating, fastest of repeated runs.
     if std::env::args().any(|a| a == "summaries") {
@@ -162,14 +301,25 @@ fn main() {
         }
         return;
     }
-    // `profile-batch` / `profile-one`: one run only, for `valgrind --tool=callgrind`.
+    // `profile-batch` / `profile-one` (and `profile-pairs-batch` /
+    // `profile-pairs-one`, per-tooth errors): one run only, for
+    // `valgrind --tool=callgrind`.
     if let Some(mode) = std::env::args().find(|a| a.starts_with("profile")) {
         let batch: Vec<BatchCase> = (0..lanes())
             .map(|l| &base[l % base.len()])
             .map(|c| BatchCase::new(&c.pair, &c.solver))
             .collect();
+        let teeth = measured_pitch();
+        let pairs: Vec<BatchCase> = (0..lanes())
+            .map(|l| &teeth[l % teeth.len()])
+            .map(|c| BatchCase::new(&c.pair, &c.solver))
+            .collect();
         match mode.as_str() {
             "profile-batch" => drop(black_box(summarize_batch_in(&batch, lanes()).unwrap())),
+            "profile-pairs-batch" => drop(black_box(summarize_batch_in(&pairs, lanes()).unwrap())),
+            "profile-pairs-one" => drop(black_box(
+                simulate_summary(&teeth[0].pair, &teeth[0].solver).unwrap(),
+            )),
             _ => drop(black_box(
                 simulate_summary(&case.pair, &case.solver).unwrap(),
             )),
