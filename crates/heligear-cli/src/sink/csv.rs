@@ -12,9 +12,9 @@ use super::{Resumed, Sink, SinkOptions};
 use crate::files::{atomic_write, tmp_name};
 use anyhow::{anyhow, Context, Result};
 use heligear_core::analysis::{Band, Jump};
-use heligear_core::layout::{self, csv, AnalysisRecord, SummaryRecord, SummarySchema};
+use heligear_core::layout::{self, csv, tables, AnalysisRecord, SummaryRecord, SummarySchema};
 use heligear_core::study::outcome::{Outcome, RunKey};
-use heligear_core::{Channel, Simulation, Study, STANDARD_GRAVITY};
+use heligear_core::{Simulation, Study};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -182,68 +182,15 @@ fn write_case(
         }
         fs::create_dir(&tmp)?;
         let mut b = Vec::with_capacity(1 << 20);
-        let mut f = zmij::Buffer::new();
-        let mut put = |b: &mut Vec<u8>, v: f64, sep: u8| {
-            b.extend_from_slice(f.format(v).as_bytes());
-            b.push(sep);
-        };
-        b.extend_from_slice(csv::header_line(&layout::timeseries_header()).as_bytes());
-        let n = sim.time.len();
-        let keep = (output
-            .timeseries_mesh_periods
-            .min(sim.recorded_mesh_periods)
-            * sim.steps_per_mesh_period)
-            .min(n);
-        for i in n - keep..n {
-            put(&mut b, sim.time[i], b',');
-            for c in Channel::ALL {
-                put(&mut b, sim.channel(c)[i], b',');
-            }
-            put(&mut b, sim.mesh_force[i], b',');
-            put(&mut b, sim.mesh_deflection[i], b',');
-            put(&mut b, sim.transmission_error[i], b',');
-            put(&mut b, sim.pinion_angular_acceleration[i], b',');
-            put(&mut b, sim.gear_angular_acceleration[i], b'\n');
+        for (file, t) in [
+            (layout::TIMESERIES_FILE, tables::timeseries(sim, output)),
+            (layout::SPECTRUM_FILE, tables::spectrum(sim, teeth, output)),
+            (layout::POINCARE_FILE, tables::poincare(sim)),
+        ] {
+            b.clear();
+            table_csv(&t, &mut b);
+            fs::write(tmp.join(file), &b)?;
         }
-        fs::write(tmp.join(layout::TIMESERIES_FILE), &b)?;
-        b.clear();
-        // Only the written bins are formed (the transform is whole).
-        let max_order = output.spectrum_max_order;
-        let spectra: Vec<_> = Channel::ALL
-            .iter()
-            .map(|&c| sim.spectrum_to_order(c, max_order as f64))
-            .collect();
-        b.extend_from_slice(csv::header_line(&layout::spectrum_header()).as_bytes());
-        let bins = (max_order * sim.recorded_mesh_periods + 1).min(spectra[0].amplitude.len());
-        let periods = sim.recorded_mesh_periods as f64;
-        for k in 0..bins {
-            put(&mut b, spectra[0].frequency_hz[k], b',');
-            put(&mut b, k as f64 / periods, b',');
-            // Bin k is mesh order k / N; its shaft orders k z / N are
-            // formed from the integer product, so that a whole shaft order
-            // is written as a whole number.
-            for z in teeth {
-                put(&mut b, (k * z) as f64 / periods, b',');
-            }
-            for (j, s) in spectra.iter().enumerate() {
-                put(
-                    &mut b,
-                    s.amplitude[k] / STANDARD_GRAVITY,
-                    if j + 1 == spectra.len() { b'\n' } else { b',' },
-                );
-            }
-        }
-        fs::write(tmp.join(layout::SPECTRUM_FILE), &b)?;
-        b.clear();
-        b.extend_from_slice(csv::header_line(&layout::poincare_header()).as_bytes());
-        for (k, p) in sim.poincare.iter().enumerate() {
-            b.extend_from_slice(k.to_string().as_bytes());
-            b.push(b',');
-            for (j, v) in p.iter().enumerate() {
-                put(&mut b, *v, if j + 1 == p.len() { b'\n' } else { b',' });
-            }
-        }
-        fs::write(tmp.join(layout::POINCARE_FILE), &b)?;
         if final_dir.exists() {
             fs::remove_dir_all(&final_dir)?;
         }
@@ -254,4 +201,22 @@ fn write_case(
         return Err(anyhow!(e).context(format!("writing case files in {}", final_dir.display())));
     }
     Ok(())
+}
+
+/// A table as CSV text: its header, then one line per row; real numbers in
+/// shortest round-trip form, indices as integers.
+fn table_csv(t: &tables::Table, b: &mut Vec<u8>) {
+    let names: Vec<&str> = t.columns.iter().map(|c| c.name.as_str()).collect();
+    b.extend_from_slice(csv::header_line(&names).as_bytes());
+    let mut f = zmij::Buffer::new();
+    let last = t.columns.len().saturating_sub(1);
+    for r in 0..t.rows() {
+        for (j, c) in t.columns.iter().enumerate() {
+            match &c.values {
+                tables::Values::Real(v) => b.extend_from_slice(f.format(v[r]).as_bytes()),
+                tables::Values::Index(v) => b.extend_from_slice(v[r].to_string().as_bytes()),
+            }
+            b.push(if j == last { b'\n' } else { b',' });
+        }
+    }
 }

@@ -21,6 +21,7 @@
 //! | `run.json` | | the config, its hash, the parameters, progress |
 
 pub mod csv;
+pub mod tables;
 
 use crate::measures::{Impact, Metrics, Periodicity, Regime};
 use crate::study::outcome::{Branch, Outcome, RunKey};
