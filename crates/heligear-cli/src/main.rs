@@ -13,6 +13,7 @@ mod table;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use heligear_core::measures::Measure;
+use heligear_core::study::OutputFormat;
 use heligear_core::{Channel, Config, ConfigError};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,9 +34,9 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run one case: the config's values without its [sweep] table.
-    Simulate(RunArgs),
+    Simulate(WriteArgs),
     /// Run every case of the config's [sweep] table in parallel.
-    Sweep(RunArgs),
+    Sweep(WriteArgs),
     /// Show the resolved, derived and non-dimensional parameters and the
     /// natural modes of the config's base case.
     Params(ParamsArgs),
@@ -86,6 +87,37 @@ impl From<FormatArg> for plot::Format {
             FormatArg::Png => plot::Format::Png,
         }
     }
+}
+
+/// A run with the format of its folder.
+#[derive(Args, Debug, Clone)]
+struct WriteArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Format of the tables and per-case data (default: output.format of the
+    /// config, else csv). parquet adds summary.parquet and writes the
+    /// per-case data as timeseries.parquet, spectrum.parquet and
+    /// poincare.parquet, one dataset each with a case column.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    format: Option<DataFormatArg>,
+}
+
+impl WriteArgs {
+    fn run_args(&self) -> RunArgs {
+        RunArgs {
+            data_format: self.format.map(|f| match f {
+                DataFormatArg::Csv => OutputFormat::Csv,
+                DataFormatArg::Parquet => OutputFormat::Parquet,
+            }),
+            ..self.run.clone()
+        }
+    }
+}
+
+#[derive(clap::ValueEnum, Debug, Clone, Copy)]
+enum DataFormatArg {
+    Csv,
+    Parquet,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -204,6 +236,10 @@ struct RunArgs {
     /// Draw the plots (SVG) into the output folder when the run has finished.
     #[arg(long)]
     plot: bool,
+    /// The folder's format when given on the command line (`--format` of
+    /// sweep and simulate); else the config's `output.format`.
+    #[arg(skip)]
+    data_format: Option<OutputFormat>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -262,8 +298,8 @@ fn main() -> ExitCode {
     keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Simulate(args) => run_and_plot(&args, false),
-        Command::Sweep(args) => run_and_plot(&args, true),
+        Command::Simulate(args) => run_and_plot(&args.run_args(), false),
+        Command::Sweep(args) => run_and_plot(&args.run_args(), true),
         Command::Params(args) => params(&args),
         Command::Plot(args) => plot_cmd(&args),
         Command::Report(args) => report::report(&args.run, args.format.into()),
@@ -355,6 +391,7 @@ fn estimate_cmd(args: &EstimateCliArgs) -> Result<ExitCode> {
         force: false,
         resume: None,
         plot: false,
+        data_format: None,
     };
     report::estimate(&report::EstimateArgs {
         run: &run,

@@ -3,11 +3,12 @@
 
 use super::RESULTS_REVISION;
 use crate::files::is_tmp_name;
-use crate::sink::Resumed;
+use crate::sink::{parquet, Resumed};
 use crate::{BadInput, RunArgs};
 use anyhow::{anyhow, Context, Result};
 use heligear_core::layout::{self, csv, SummarySchema};
 use heligear_core::study::outcome::RunKey;
+use heligear_core::study::OutputFormat;
 use heligear_core::Study;
 use std::collections::BTreeMap;
 use std::fs;
@@ -49,9 +50,12 @@ fn own_entries() -> Vec<String> {
             "report.md",
             "report.json",
             "estimate.json",
+            parquet::PARTS_DIR,
+            parquet::SUMMARY_FILE,
         ]
         .map(String::from),
     );
+    names.extend(parquet::TABLES.map(parquet::dataset_file));
     names
 }
 
@@ -85,7 +89,12 @@ pub(crate) fn prepare_fresh(dir: &Path, force: bool) -> Result<()> {
 }
 
 /// Refuses to resume a folder that is not a heligear run of this config.
-pub(crate) fn check_resumable(dir: &Path, hash: &str, summary_only: bool) -> Result<()> {
+pub(crate) fn check_resumable(
+    dir: &Path,
+    hash: &str,
+    summary_only: bool,
+    format: OutputFormat,
+) -> Result<()> {
     let run_json = dir.join(layout::RUN_JSON);
     let text = fs::read_to_string(&run_json)
         .map_err(|e| BadInput(format!("{}: cannot resume: {e}", run_json.display())))?;
@@ -130,12 +139,26 @@ pub(crate) fn check_resumable(dir: &Path, hash: &str, summary_only: bool) -> Res
         ))
         .into());
     }
+    // Folders written before the format was recorded are CSV folders.
+    let was = v.get("format").and_then(|f| f.as_str()).unwrap_or("csv");
+    if was != format.name() {
+        return Err(BadInput(format!(
+            "{}: cannot resume: the folder was started with --format {was} and is resumed with --format {}; give the same format, or use a new --out folder",
+            dir.display(),
+            format.name()
+        ))
+        .into());
+    }
     Ok(())
 }
 
 /// Removes what an interrupted run left under temporary names (`.NAME.tmp`).
 pub(crate) fn remove_temporaries(dir: &Path) {
-    for folder in [dir.to_path_buf(), dir.join(layout::CASES_DIR)] {
+    for folder in [
+        dir.to_path_buf(),
+        dir.join(layout::CASES_DIR),
+        dir.join(parquet::PARTS_DIR),
+    ] {
         let Ok(entries) = fs::read_dir(&folder) else {
             continue;
         };
@@ -200,7 +223,12 @@ pub(crate) struct ReadBack {
 /// complete. A run is kept when all its tables keep a row for it and the
 /// rows agree on whether it failed; a continuation keeps only the finished
 /// prefix of each chain.
-pub(crate) fn read_back(dir: &Path, study: &Study, case_files: bool) -> Result<ReadBack> {
+pub(crate) fn read_back(
+    dir: &Path,
+    study: &Study,
+    case_files: bool,
+    format: OutputFormat,
+) -> Result<ReadBack> {
     let schema = SummarySchema::of(study);
     let keys = layout::keys_by_name(study);
     let mut dropped = 0;
@@ -229,7 +257,12 @@ pub(crate) fn read_back(dir: &Path, study: &Study, case_files: bool) -> Result<R
                         .eq(case.values.iter().map(|v| v.label()));
                 let files = !case_files
                     || !r.is_ok()
-                    || case_folder_complete(&dir.join(layout::CASES_DIR).join(&r.name));
+                    || match format {
+                        OutputFormat::Csv => {
+                            case_folder_complete(&dir.join(layout::CASES_DIR).join(&r.name))
+                        }
+                        OutputFormat::Parquet => parquet::parts_complete(dir, &r.name),
+                    };
                 if agrees && files {
                     resumed.summary.insert(*key, r);
                     true

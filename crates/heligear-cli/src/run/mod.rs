@@ -81,6 +81,7 @@ pub fn run_observed(
     // the full records.
     let case_files = !args.summary_only;
     let keep_records = case_files || observer.is_some();
+    let format = args.data_format.unwrap_or(study.output.format);
     size::check_size(&study, args, !keep_records)?;
     let hash = study_hash(&study);
     let total = RunKey::all(&study).len();
@@ -88,8 +89,8 @@ pub fn run_observed(
     let (resumed, dropped) = match &args.resume {
         Some(resume) => {
             // Every check comes before the first change to the folder.
-            folder::check_resumable(resume, &hash, args.summary_only)?;
-            let back = folder::read_back(resume, &study, case_files)?;
+            folder::check_resumable(resume, &hash, args.summary_only, format)?;
+            let back = folder::read_back(resume, &study, case_files, format)?;
             folder::remove_temporaries(resume);
             (back.resumed, back.dropped)
         }
@@ -115,14 +116,17 @@ pub fn run_observed(
             )
         })
         .collect();
-    let mut run_json = run_json::RunJson::new(&dir, &config, &study, &hash, total, args);
+    let mut run_json = run_json::RunJson::new(&dir, &config, &study, &hash, total, args, format);
     run_json.write(false, finished.len(), None)?;
     let mut sink = sink::open(
-        Format::Csv,
+        Format::from(format),
         &dir,
         &study,
         resumed,
-        SinkOptions { case_files },
+        SinkOptions {
+            case_files,
+            config_hash: hash.clone(),
+        },
     )?;
     if args.resume.is_some() {
         let redone = if dropped > 0 {

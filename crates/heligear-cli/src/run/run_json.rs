@@ -6,6 +6,7 @@ use crate::files::{atomic_write, durable_write};
 use crate::RunArgs;
 use anyhow::Result;
 use heligear_core::study::report::parameter_report;
+use heligear_core::study::OutputFormat;
 use heligear_core::{Config, Study};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -58,6 +59,7 @@ impl RunJson {
         hash: &str,
         total: usize,
         args: &RunArgs,
+        format: OutputFormat,
     ) -> Self {
         let base = &study.cases[0];
         let config_json = serde_json::to_value(config.table()).unwrap_or(serde_json::Value::Null);
@@ -73,6 +75,7 @@ impl RunJson {
             "cases_finished": 0,
             "finished": false,
             "summary_only": args.summary_only,
+            "format": format.name(),
             "threads": heligear_core::pool::thread_count(args.jobs),
             "wall_time_s": null,
             "parameters": parameter_report(base, &study.reports[0]),

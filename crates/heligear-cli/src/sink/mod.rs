@@ -7,6 +7,7 @@
 //! one arm of [`Format`].
 
 mod csv;
+pub mod parquet;
 mod stream;
 
 use anyhow::Result;
@@ -22,6 +23,18 @@ use std::path::Path;
 pub enum Format {
     /// CSV tables and per-run CSV files.
     Csv,
+    /// The CSV tables, `summary.parquet`, and the per-run data as one
+    /// Parquet dataset per table.
+    Parquet,
+}
+
+impl From<heligear_core::study::OutputFormat> for Format {
+    fn from(f: heligear_core::study::OutputFormat) -> Self {
+        match f {
+            heligear_core::study::OutputFormat::Csv => Format::Csv,
+            heligear_core::study::OutputFormat::Parquet => Format::Parquet,
+        }
+    }
 }
 
 /// Runs an interrupted folder already holds, read back and checked, by run.
@@ -36,10 +49,12 @@ pub struct Resumed {
 }
 
 /// What a sink writes besides the tables.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct SinkOptions {
     /// Write each run's time series, spectra and Poincaré section.
     pub case_files: bool,
+    /// The study's hash (`run.json`'s `config_hash`), for file metadata.
+    pub config_hash: String,
 }
 
 /// A destination for the outcomes of a study.
@@ -70,5 +85,8 @@ pub fn open<'a>(
 ) -> Result<Box<dyn Sink + 'a>> {
     match format {
         Format::Csv => Ok(Box::new(csv::CsvSink::open(dir, study, resumed, options)?)),
+        Format::Parquet => Ok(Box::new(parquet::ParquetSink::open(
+            dir, study, resumed, options,
+        )?)),
     }
 }

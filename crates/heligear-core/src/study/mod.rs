@@ -31,6 +31,40 @@ pub struct OutputSettings {
     pub timeseries_mesh_periods: usize,
     /// Highest mesh order of the spectrum written per case.
     pub spectrum_max_order: usize,
+    /// The format of the run folder's tables and per-case data.
+    pub format: OutputFormat,
+}
+
+/// How a run folder is written (`output.format`, or `--format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OutputFormat {
+    /// CSV tables and a folder of CSV files per case (the default).
+    #[default]
+    Csv,
+    /// The CSV tables, `summary.parquet`, and the per-case data as one
+    /// Parquet dataset per table (`timeseries.parquet`, `spectrum.parquet`,
+    /// `poincare.parquet`) with a `case` column.
+    Parquet,
+}
+
+impl OutputFormat {
+    /// The format named `csv` or `parquet`.
+    pub fn from_name(name: &str) -> Option<OutputFormat> {
+        match name {
+            "csv" => Some(OutputFormat::Csv),
+            "parquet" => Some(OutputFormat::Parquet),
+            _ => None,
+        }
+    }
+
+    /// Its name in configs and `run.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            OutputFormat::Csv => "csv",
+            OutputFormat::Parquet => "parquet",
+        }
+    }
 }
 
 /// Which way a continuation sweep runs along its parameter.

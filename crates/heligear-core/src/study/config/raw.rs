@@ -275,6 +275,8 @@ pub(crate) struct RawOutput {
     pub(crate) timeseries_mesh_periods: Option<i64>,
     #[serde(default)]
     pub(crate) spectrum_max_order: Option<i64>,
+    #[serde(default)]
+    pub(crate) format: Option<String>,
 }
 
 pub(crate) fn from_table<T: for<'de> Deserialize<'de>>(

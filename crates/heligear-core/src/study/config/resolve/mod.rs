@@ -25,7 +25,7 @@ use super::raw::{RawAny, RawOutput};
 use crate::error::ConfigError;
 use crate::params::GearPair;
 use crate::solve::SolverSettings;
-use crate::study::OutputSettings;
+use crate::study::{OutputFormat, OutputSettings};
 use geometric::GeometryReport;
 
 pub(crate) fn resolve_any(
@@ -67,6 +67,16 @@ pub(crate) fn resolve_output(raw: &RawOutput, source: &str) -> Result<OutputSett
         spectrum_max_order: match raw.spectrum_max_order {
             Some(v) => c.count("output.spectrum_max_order", v, 1, 10_000)?,
             None => 20,
+        },
+        format: match raw.format.as_deref() {
+            None => OutputFormat::Csv,
+            Some(name) => OutputFormat::from_name(name).ok_or_else(|| {
+                c.err(
+                    "output.format",
+                    format!("{name:?}"),
+                    "expected \"csv\" or \"parquet\"",
+                )
+            })?,
         },
     })
 }

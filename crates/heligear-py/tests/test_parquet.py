@@ -1,0 +1,117 @@
+"""Parquet run folders (`heligear sweep --format parquet`) read by pyarrow
+and DuckDB, as an analyst would: every value equals the CSV run's to the bit
+(the CSV files hold shortest round-trip digits, so `float(text)` is the
+double), each dataset has one row group per run and a `case` column, and
+units and the config hash are in the metadata.
+
+pyarrow and duckdb are installed by scripts/test-python.sh into its own
+environment; they are not requirements of the wheel.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT, Cli, csv_rows
+
+pa = pytest.importorskip("pyarrow")
+pq = pytest.importorskip("pyarrow.parquet")
+duckdb = pytest.importorskip("duckdb")
+
+QUICK = [
+    "--set",
+    "solver.transient_mesh_periods=20",
+    "--set",
+    "solver.recorded_mesh_periods=16",
+    "--set",
+    "output.timeseries_mesh_periods=4",
+    "--set",
+    "sweep.pitch_error.scale=[0, 2, 4]",
+]
+
+
+@pytest.fixture(scope="module")
+def runs(cli: Cli) -> tuple[Path, Path]:
+    config = str(ROOT / "configs" / "baseline-lumped.toml")
+    csv_dir, pq_dir = cli.fresh_dir(), cli.fresh_dir()
+    for out, fmt in ((csv_dir, "csv"), (pq_dir, "parquet")):
+        p = cli.run("sweep", config, *QUICK, "--format", fmt, "--out", str(out))
+        assert p.returncode == 0, p.stderr
+    return csv_dir, pq_dir
+
+
+def same(value: object, text: str) -> bool:
+    if value is None:
+        return text == ""
+    if isinstance(value, float):
+        want = float(text)
+        return value == want or (math.isnan(value) and math.isnan(want))
+    if isinstance(value, int):
+        return value == int(text)
+    return str(value) == text
+
+
+def test_summary_parquet_equals_summary_csv(runs: tuple[Path, Path]) -> None:
+    csv_dir, pq_dir = runs
+    table = pq.read_table(pq_dir / "summary.parquet")
+    rows = csv_rows((csv_dir / "summary.csv").read_text())
+    header, body = rows[0], rows[1:]
+    assert table.column_names == header
+    assert table.schema.field("pitch_error.scale").type == pa.float64()
+    assert table.schema.field("torsional_rms_g").metadata == {b"unit": b"g"}
+    meta = pq.read_metadata(pq_dir / "summary.parquet").metadata
+    run = json.loads((pq_dir / "run.json").read_text())
+    assert meta[b"config_hash"].decode() == run["config_hash"]
+    data = table.to_pydict()
+    for r, row in enumerate(body):
+        for name, text in zip(header, row):
+            assert same(data[name][r], text), (name, r, data[name][r], text)
+
+
+@pytest.mark.parametrize("name", ["timeseries", "spectrum", "poincare"])
+def test_datasets_equal_the_case_files(runs: tuple[Path, Path], name: str) -> None:
+    csv_dir, pq_dir = runs
+    path = pq_dir / f"{name}.parquet"
+    cases = [r[0] for r in csv_rows((csv_dir / "summary.csv").read_text())[1:]]
+    assert pq.ParquetFile(path).num_row_groups == len(cases)
+    data = pq.read_table(path).to_pydict()
+    at = 0
+    for case in cases:
+        rows = csv_rows((csv_dir / "cases" / case / f"{name}.csv").read_text())
+        header, body = rows[0], rows[1:]
+        for row in body:
+            assert data["case"][at] == case
+            for col, text in zip(header, row):
+                assert same(data[col][at], text), (case, col, at)
+            at += 1
+    assert at == len(data["case"])
+
+
+def test_duckdb_queries_the_datasets(runs: tuple[Path, Path]) -> None:
+    csv_dir, pq_dir = runs
+    con = duckdb.connect()
+    counts = con.execute(
+        f"select \"case\", count(*) from '{pq_dir / 'timeseries.parquet'}' group by \"case\" order by \"case\""
+    ).fetchall()
+    want = [(c, len(csv_rows((csv_dir / "cases" / c / "timeseries.csv").read_text())) - 1) for c in ("case-000", "case-001", "case-002")]
+    assert counts == want
+    # The largest torsional RMS from SQL is the summary's, to the bit.
+    (top,) = con.execute(f"select max(torsional_rms_g) from '{pq_dir / 'summary.parquet'}'").fetchone()
+    rows = csv_rows((csv_dir / "summary.csv").read_text())
+    col = rows[0].index("torsional_rms_g")
+    assert top == max(float(r[col]) for r in rows[1:])
+    # A spectral line joined with its case's swept value.
+    got = con.execute(
+        f"""select s."pitch_error.scale", t.torsional_g
+            from '{pq_dir / 'spectrum.parquet'}' t join '{pq_dir / 'summary.parquet'}' s using ("case")
+            where t.mesh_order = 1 order by s."pitch_error.scale" """
+    ).fetchall()
+    assert [g[0] for g in got] == [0.0, 2.0, 4.0]
+    summary = {r[0]: r for r in rows[1:]}
+    mesh1 = rows[0].index("torsional_mesh1_g")
+    for (_, amp), case in zip(got, sorted(summary)):
+        assert amp == pytest.approx(float(summary[case][mesh1]), rel=1e-12)
