@@ -5,7 +5,7 @@
 # 1. a virtual environment in <cargo target dir>/py-venv (target/py-venv
 #    unless CARGO_TARGET_DIR is set), created once and reused, with numpy,
 #    pytest, mypy, maturin, pandas and matplotlib installed into it, and
-#    pyarrow and duckdb for the tests that read Parquet run folders;
+#    pyarrow, duckdb and polars for the tests that read run folders;
 # 2. clippy and rustdoc (warnings denied) on the binding crate, and the CLI
 #    (`cargo build -p heligear-cli`), which the tests compare against through
 #    HELIGEAR_BIN;
@@ -40,7 +40,7 @@ VPY="$VENV/bin/python"
 "$VPY" -m pip install --quiet --disable-pip-version-check --upgrade pip
 "$VPY" -m pip install --quiet --disable-pip-version-check numpy pytest mypy maturin pandas matplotlib
 # Readers of the Parquet run folders, for their tests only (not wheel requirements).
-"$VPY" -m pip install --quiet --disable-pip-version-check pyarrow duckdb
+"$VPY" -m pip install --quiet --disable-pip-version-check pyarrow duckdb polars
 
 # test-all.sh lints and documents the other crates; the binding crate here.
 step "cargo clippy -p heligear-py (warnings denied), cargo doc -p heligear-py"

@@ -171,30 +171,23 @@ impl PySweep {
     /// The summary as a pandas DataFrame, columns as in summary.csv (numeric
     /// swept values as float). Needs pandas (not a dependency of heligear).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pandas = py.import("pandas").map_err(|e| {
-            PyImportError::new_err(format!(
-                "Sweep.to_pandas needs pandas (pip install pandas): {e}"
-            ))
-        })?;
-        let d = PyDict::new(py);
-        d.set_item("case", self.cases.clone())?;
-        d.set_item("status", self.status.clone())?;
-        for name in &self.header[2..] {
-            match self.column(name) {
-                Some(c) => d.set_item(name, PyArray1::from_vec(py, c))?,
-                None => {
-                    let k = self.sweep_paths.iter().position(|p| p == name).unwrap_or(0);
-                    d.set_item(
-                        name,
-                        self.values
-                            .iter()
-                            .map(|v| summary_text(&v[k].1))
-                            .collect::<Vec<_>>(),
-                    )?
-                }
-            }
-        }
-        pandas.getattr("DataFrame")?.call1((d,))
+        let pandas = import(py, "pandas", "Sweep.to_pandas", "pandas")?;
+        pandas.getattr("DataFrame")?.call1((self.columns_dict(py)?,))
+    }
+
+    /// The summary as a polars DataFrame, columns as in summary.csv.
+    /// Needs polars (`pip install heligear[polars]`).
+    fn to_polars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let polars = import(py, "polars", "Sweep.to_polars", "heligear[polars]")?;
+        polars.getattr("DataFrame")?.call1((self.columns_dict(py)?,))
+    }
+
+    /// The summary as a pyarrow Table, columns as in summary.csv (the
+    /// schema of summary.parquet). Needs pyarrow (`pip install
+    /// heligear[arrow]`).
+    fn to_arrow<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pyarrow = import(py, "pyarrow", "Sweep.to_arrow", "heligear[arrow]")?;
+        pyarrow.getattr("table")?.call1((self.columns_dict(py)?,))
     }
 
     /// Numeric column `name` as a numpy float64 array (see `columns`).
@@ -390,4 +383,42 @@ pub(crate) fn sweep(
         s.rows.push(outcome.row);
     }
     Ok(s)
+}
+
+impl PySweep {
+    /// The summary's columns by name, in order: case and status as str,
+    /// numeric columns as float64 arrays, other swept values as str.
+    fn columns_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("case", self.cases.clone())?;
+        d.set_item("status", self.status.clone())?;
+        for name in &self.header[2..] {
+            match self.column(name) {
+                Some(c) => d.set_item(name, PyArray1::from_vec(py, c))?,
+                None => {
+                    let k = self.sweep_paths.iter().position(|p| p == name).unwrap_or(0);
+                    d.set_item(
+                        name,
+                        self.values
+                            .iter()
+                            .map(|v| summary_text(&v[k].1))
+                            .collect::<Vec<_>>(),
+                    )?
+                }
+            }
+        }
+        Ok(d)
+    }
+}
+
+/// Imports an optional package, or says which install gives it.
+fn import<'py>(
+    py: Python<'py>,
+    module: &str,
+    method: &str,
+    install: &str,
+) -> PyResult<Bound<'py, PyModule>> {
+    py.import(module).map_err(|e| {
+        PyImportError::new_err(format!("{method} needs {module} (pip install {install}): {e}"))
+    })
 }

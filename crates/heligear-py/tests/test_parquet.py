@@ -115,3 +115,65 @@ def test_duckdb_queries_the_datasets(runs: tuple[Path, Path]) -> None:
     mesh1 = rows[0].index("torsional_mesh1_g")
     for (_, amp), case in zip(got, sorted(summary)):
         assert amp == pytest.approx(float(summary[case][mesh1]), rel=1e-12)
+
+
+pd = pytest.importorskip("pandas")
+pl = pytest.importorskip("polars")
+
+
+@pytest.mark.parametrize("name", ["summary", "timeseries", "spectrum", "poincare"])
+def test_read_run_gives_the_same_frame_from_csv_and_parquet(runs: tuple[Path, Path], name: str) -> None:
+    import heligear
+
+    csv_dir, pq_dir = runs
+    a = heligear.read_run(csv_dir, name, backend="pandas")
+    b = heligear.read_run(pq_dir, name, backend="pandas")
+    assert list(a.columns) == list(b.columns)
+    assert len(a) == len(b) > 0
+    for col in a.columns:
+        x, y = a[col].tolist(), b[col].tolist()
+        assert x == y or all(u == v or (u != u and v != v) for u, v in zip(x, y)), col
+    # polars and arrow hold the same values.
+    p = heligear.read_run(pq_dir, name, backend="polars")
+    t = heligear.read_run(csv_dir, name, backend="arrow")
+    assert p.columns == list(b.columns) == t.column_names
+    num = [c for c in b.columns if b[c].dtype.kind == "f"]
+    for col in num:
+        assert p[col].to_list() == b[col].tolist() == t.column(col).to_pylist(), col
+
+
+def test_read_run_refuses_what_a_folder_lacks(cli: Cli, tmp_path: Path) -> None:
+    import heligear
+
+    with pytest.raises(FileNotFoundError, match="not a finished heligear run folder"):
+        heligear.read_run(tmp_path)
+    out = cli.fresh_dir()
+    p = cli.run("sweep", str(ROOT / "configs" / "baseline-lumped.toml"), *QUICK, "--summary-only", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert len(heligear.read_run(out)) == 3
+    with pytest.raises(FileNotFoundError, match="no timeseries data"):
+        heligear.read_run(out, "timeseries")
+    with pytest.raises(ValueError, match="expected one of"):
+        heligear.read_run(out, "cases")
+    with pytest.raises(ValueError, match="backend"):
+        heligear.read_run(out, backend="excel")
+
+
+def test_sweep_frames_equal_the_clis_summary_parquet(runs: tuple[Path, Path]) -> None:
+    import heligear
+
+    _, pq_dir = runs
+    config = heligear.load_config(ROOT / "configs" / "baseline-lumped.toml")
+    for assignment in QUICK[1::2]:
+        path, _, value = assignment.partition("=")
+        if not path.startswith("sweep."):
+            config.set(path, int(value))
+    s = heligear.sweep(config, {"pitch_error.scale": [0, 2, 4]})
+    cli_table = pq.read_table(pq_dir / "summary.parquet")
+    arrow = s.to_arrow()
+    assert arrow.column_names == cli_table.column_names
+    for col in cli_table.column_names:
+        assert arrow.column(col).to_pylist() == cli_table.column(col).to_pylist(), col
+    polars = s.to_polars()
+    assert polars.columns == cli_table.column_names
+    assert polars["torsional_rms_g"].to_list() == cli_table.column("torsional_rms_g").to_pylist()

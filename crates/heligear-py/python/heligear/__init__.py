@@ -22,6 +22,10 @@ the like, lists or 1-D numpy arrays, or CSV files beside the config) add the
 shaft orders to the summary (``SHAFT_METRICS``) and per tooth pair contact
 shares (``Result.pair_contact_fractions``).
 
+Run folders of the command line (CSV or ``--format parquet``) read back as
+pandas or polars frames or pyarrow tables with ``heligear.read_run(path,
+"summary" | "timeseries" | "spectrum" | "poincare")``.
+
 Units are SI inside; config keys carry their unit in the name (``speed_rpm``,
 ``backlash_um``). Simulations and sweeps release the GIL.
 """
@@ -43,6 +47,7 @@ from heligear._heligear import (
     simulate,
     sweep,
 )
+from heligear._runs import read_run
 
 __all__ = [
     "CHANNELS",
@@ -58,6 +63,7 @@ __all__ = [
     "load_config",
     "modes",
     "params",
+    "read_run",
     "simulate",
     "sweep",
 ]
