@@ -3,6 +3,7 @@
 // written as plain text (`[sweep]`, `<channel>`), not as rustdoc markup.
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
+mod dataset;
 mod files;
 mod plot;
 mod report;

@@ -243,6 +243,17 @@ fn parquet_datasets_hold_the_csv_runs_values_bit_for_bit() {
             })
             .sum()
     }
+    // `heligear plot` draws the same figures from either folder.
+    for dir in [&csv, &pq] {
+        let o = run(&strings(&["plot", &path_str(dir)]));
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    }
+    let (a, b) = (tree(&csv.join("plots")), tree(&pq.join("plots")));
+    assert!(a.len() >= 5, "{:?}", a.keys());
+    assert_eq!(
+        a, b,
+        "the plots of the Parquet folder differ from the CSV folder's"
+    );
     let datasets: u64 = ["timeseries", "spectrum", "poincare"]
         .iter()
         .map(|t| fs::metadata(pq.join(format!("{t}.parquet"))).unwrap().len())

@@ -42,17 +42,13 @@ pub(super) fn case_figures(
     let mut teeth = Vec::new();
     for case in cases {
         let label = case.label();
-        let spectrum_path = run.case_file(case, layout::SPECTRUM_FILE);
-        let spectrum = if spectrum_path.exists() {
-            Some(Csv::read(&spectrum_path)?)
-        } else {
-            None
-        };
+        let spectrum = run.case_table(case, layout::SPECTRUM_FILE)?;
         let f_mesh = run.mesh_frequency_hz(spectrum.as_ref());
         mesh_frequencies.push(f_mesh);
 
-        let ts_path = run.case_file(case, layout::TIMESERIES_FILE);
-        let ts = Csv::read(&ts_path)?;
+        let ts = run
+            .case_table(case, layout::TIMESERIES_FILE)?
+            .ok_or_else(|| anyhow!("{}: no time series", case.name))?;
         let t = ts.numbers("time_s")?;
         let t_end = t
             .iter()
@@ -60,7 +56,7 @@ pub(super) fn case_figures(
             .filter(|v| v.is_finite())
             .fold(f64::NAN, f64::max);
         if !t_end.is_finite() {
-            bail!("{}: column time_s has no finite values", ts_path.display());
+            bail!("{}: column time_s has no finite values", ts.path.display());
         }
         let t_start = match f_mesh {
             Some(f) => t_end - options.mesh_periods as f64 / f,

@@ -2,6 +2,8 @@
 //! layout's schema, its cases and their files.
 
 use super::*;
+use crate::dataset::Dataset;
+use std::collections::BTreeMap;
 
 /// A CSV file: header and rows of fields.
 pub(super) struct Csv {
@@ -98,6 +100,9 @@ pub(super) struct Run {
     pub(super) base_mesh_frequency_hz: Option<f64>,
     /// Whether the summary has the shaft block (per-tooth errors).
     pub(super) shaft_orders: bool,
+    /// The per-run Parquet datasets (`--format parquet`), by the name of
+    /// the CSV file they stand for; empty for a CSV folder.
+    pub(super) datasets: BTreeMap<&'static str, Dataset>,
 }
 
 impl Run {
@@ -163,7 +168,19 @@ impl Run {
                     .collect(),
             })
             .collect();
+        let mut datasets = BTreeMap::new();
+        for (file, table) in [
+            (layout::TIMESERIES_FILE, "timeseries"),
+            (layout::SPECTRUM_FILE, "spectrum"),
+            (layout::POINCARE_FILE, "poincare"),
+        ] {
+            let path = dir.join(crate::sink::parquet::dataset_file(table));
+            if path.is_file() {
+                datasets.insert(file, Dataset::open(&path)?);
+            }
+        }
         Ok(Run {
+            datasets,
             dir: dir.to_path_buf(),
             summary,
             sweep_paths,
@@ -177,13 +194,39 @@ impl Run {
         self.dir.join(layout::CASES_DIR).join(&case.name).join(file)
     }
 
+    /// Whether the run of `case` has the table of `file` (a CSV file of its
+    /// case folder, or its rows of the Parquet dataset).
+    pub(super) fn has_case_table(&self, case: &CaseRow, file: &str) -> bool {
+        match self.datasets.get(file) {
+            Some(d) => d.has(&case.name),
+            None => self.case_file(case, file).exists(),
+        }
+    }
+
+    /// The table of `file` of the run of `case`, `None` when it has none.
+    pub(super) fn case_table(&self, case: &CaseRow, file: &str) -> Result<Option<Csv>> {
+        if let Some(d) = self.datasets.get(file) {
+            return Ok(d.rows(&case.name)?.map(|(header, rows)| Csv {
+                path: d.path().join(&case.name),
+                header,
+                rows,
+            }));
+        }
+        let path = self.case_file(case, file);
+        if path.exists() {
+            Csv::read(&path).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+
     /// Up to [`MAX_OVERLAID_CASES`] cases with a time series: the first and
     /// others spread evenly over the rest, in case order.
     pub(super) fn overlaid_cases(&self) -> Vec<&CaseRow> {
         let with_files: Vec<&CaseRow> = self
             .cases
             .iter()
-            .filter(|c| c.ok && self.case_file(c, layout::TIMESERIES_FILE).exists())
+            .filter(|c| c.ok && self.has_case_table(c, layout::TIMESERIES_FILE))
             .collect();
         let n = with_files.len();
         if n <= MAX_OVERLAID_CASES {

@@ -9,12 +9,13 @@ pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure
     let mut by_branch: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
     let mut any = false;
     for c in run.cases.iter().filter(|c| c.ok) {
-        let path = run.case_file(c, layout::POINCARE_FILE);
-        if !path.exists() || !x[c.row].is_finite() {
+        if !x[c.row].is_finite() {
             continue;
         }
+        let Some(csv) = run.case_table(c, layout::POINCARE_FILE)? else {
+            continue;
+        };
         any = true;
-        let csv = Csv::read(&path)?;
         let mut y: Vec<f64> = csv
             .numbers(heligear_core::vocab::STATE_COLUMNS[heligear_core::vocab::X])?
             .into_iter()
@@ -70,11 +71,9 @@ pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure
 pub(super) fn poincare_section_figure(run: &Run, cases: &[&CaseRow]) -> Result<Option<Figure>> {
     let mut series = Vec::new();
     for c in cases {
-        let path = run.case_file(c, layout::POINCARE_FILE);
-        if !path.exists() {
+        let Some(csv) = run.case_table(c, layout::POINCARE_FILE)? else {
             continue;
-        }
-        let csv = Csv::read(&path)?;
+        };
         series.push(Series {
             label: c.label(),
             x: csv
