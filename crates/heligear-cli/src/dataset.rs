@@ -10,6 +10,9 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
+/// A run's rows as text: the header and each row.
+pub type TextRows = (Vec<String>, Vec<Vec<String>>);
+
 /// A dataset's runs: the row group of each run by name.
 pub struct Dataset {
     path: PathBuf,
@@ -70,7 +73,7 @@ impl Dataset {
 
     /// Run `name`'s rows without the `case` column: the header and each row
     /// as text (numbers in shortest round-trip form, as in the CSV files).
-    pub fn rows(&self, name: &str) -> Result<Option<(Vec<String>, Vec<Vec<String>>)>> {
+    pub fn rows(&self, name: &str) -> Result<Option<TextRows>> {
         let Some(&g) = self.groups.get(name) else {
             return Ok(None);
         };

@@ -81,8 +81,9 @@ pub fn run_observed(
     // the full records.
     let case_files = !args.summary_only;
     let keep_records = case_files || observer.is_some();
+
     let format = args.data_format.unwrap_or(study.output.format);
-    size::check_size(&study, args, !keep_records)?;
+    let estimate = size::check_size(&study, args, !keep_records, format)?;
     let hash = study_hash(&study);
     let total = RunKey::all(&study).len();
 
@@ -118,6 +119,9 @@ pub fn run_observed(
         .collect();
     let mut run_json = run_json::RunJson::new(&dir, &config, &study, &hash, total, args, format);
     run_json.write(false, finished.len(), None)?;
+    if let Some(note) = estimate.and_then(|e| e.note(format, total)) {
+        eprintln!("{note}");
+    }
     let mut sink = sink::open(
         Format::from(format),
         &dir,
