@@ -172,14 +172,18 @@ impl PySweep {
     /// swept values as float). Needs pandas (not a dependency of heligear).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pandas = import(py, "pandas", "Sweep.to_pandas", "pandas")?;
-        pandas.getattr("DataFrame")?.call1((self.columns_dict(py)?,))
+        pandas
+            .getattr("DataFrame")?
+            .call1((self.columns_dict(py)?,))
     }
 
     /// The summary as a polars DataFrame, columns as in summary.csv.
     /// Needs polars (`pip install heligear[polars]`).
     fn to_polars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let polars = import(py, "polars", "Sweep.to_polars", "heligear[polars]")?;
-        polars.getattr("DataFrame")?.call1((self.columns_dict(py)?,))
+        polars
+            .getattr("DataFrame")?
+            .call1((self.columns_dict(py)?,))
     }
 
     /// The summary as a pyarrow Table, columns as in summary.csv (the
@@ -419,6 +423,8 @@ fn import<'py>(
     install: &str,
 ) -> PyResult<Bound<'py, PyModule>> {
     py.import(module).map_err(|e| {
-        PyImportError::new_err(format!("{method} needs {module} (pip install {install}): {e}"))
+        PyImportError::new_err(format!(
+            "{method} needs {module} (pip install {install}): {e}"
+        ))
     })
 }

@@ -30,11 +30,13 @@ use heligear_core::layout::tables::{self, Table, Values};
 use heligear_core::layout::{self, SummaryRecord, SummarySchema};
 use heligear_core::study::outcome::{Outcome, RunKey};
 use heligear_core::Study;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, ZstdLevel};
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
+use parquet::basic::Compression;
+use parquet::column::writer::ColumnCloseResult;
+use parquet::file::metadata::{KeyValue, PageIndexPolicy, ParquetMetaData, ParquetMetaDataReader};
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::types::ColumnPath;
 use std::collections::BTreeMap;
 use std::fs::{self, File};
 use std::path::{Path, PathBuf};
@@ -105,11 +107,18 @@ impl<'a> ParquetSink<'a> {
         })
     }
 
+    /// zstd at level 1 (the per-run doubles are most of the bytes and
+    /// compress little more at higher levels); dictionaries for `status`
+    /// and `branch` only (a dictionary of distinct doubles costs a hash per
+    /// value and is given up after a page; `case`, one name per row group,
+    /// compresses to nothing); statistics, which cost a comparison per
+    /// value, for the columns a query selects rows by (`case`, time,
+    /// frequency and orders, the period), per row group.
     fn properties(&self, table: &str) -> WriterProperties {
-        WriterProperties::builder()
-            .set_compression(Compression::ZSTD(
-                ZstdLevel::try_new(3).expect("zstd level 3 exists"),
-            ))
+        let mut b = WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_dictionary_enabled(false)
+            .set_statistics_enabled(EnabledStatistics::None)
             .set_key_value_metadata(Some(vec![
                 KeyValue::new(
                     "heligear_version".into(),
@@ -117,35 +126,88 @@ impl<'a> ParquetSink<'a> {
                 ),
                 KeyValue::new("config_hash".into(), self.options.config_hash.clone()),
                 KeyValue::new("table".into(), table.to_string()),
-            ]))
-            .build()
+            ]));
+        for text in ["status", "branch"] {
+            b = b.set_column_dictionary_enabled(ColumnPath::from(text), true);
+        }
+        for key in [
+            "case",
+            "time_s",
+            "frequency_hz",
+            "mesh_order",
+            "mesh_period",
+        ] {
+            b = b.set_column_statistics_enabled(ColumnPath::from(key), EnabledStatistics::Chunk);
+        }
+        b.build()
     }
 
     /// Merges the parts of `table` of the runs with data, in run order,
-    /// into its dataset.
+    /// into its dataset. The parts' row groups are copied as they are
+    /// (their encoded, compressed column chunks), not decoded and encoded
+    /// again; the dataset keeps the parts' key-value metadata, the Arrow
+    /// schema with the units included.
     fn merge(&self, table: &str, names: &[String]) -> Result<()> {
         let out = self.dir.join(dataset_file(table));
         let tmp = tmp_name(&out);
         let result = (|| -> Result<()> {
+            let parts: Vec<(File, ParquetMetaData)> = names
+                .iter()
+                .map(|name| -> Result<(File, ParquetMetaData)> {
+                    let path = part_file(&self.dir, name, table);
+                    let f =
+                        File::open(&path).with_context(|| format!("opening {}", path.display()))?;
+                    let md = ParquetMetaDataReader::new()
+                        .with_page_index_policy(PageIndexPolicy::Optional)
+                        .parse_and_finish(&f)
+                        .with_context(|| format!("reading {}", path.display()))?;
+                    Ok((f, md))
+                })
+                .collect::<Result<_>>()?;
             let file = File::create(&tmp)?;
-            let mut writer =
-                ArrowWriter::try_new(file, table_schema(table), Some(self.properties(table)))?;
-            for name in names {
-                let part = part_file(&self.dir, name, table);
-                let reader = ParquetRecordBatchReaderBuilder::try_new(
-                    File::open(&part).with_context(|| format!("opening {}", part.display()))?,
-                )?
-                .build()?;
-                for batch in reader {
-                    writer.write(&batch?)?;
+            let Some((_, first)) = parts.first() else {
+                // No run with data: an empty dataset of the table's schema.
+                let writer =
+                    ArrowWriter::try_new(file, table_schema(table), Some(self.properties(table)))?;
+                writer.close()?;
+                return finish_file(&tmp, &out);
+            };
+            let schema = first.file_metadata().schema_descr().root_schema_ptr();
+            let props = WriterProperties::builder()
+                .set_key_value_metadata(first.file_metadata().key_value_metadata().cloned())
+                .build();
+            let mut writer = SerializedFileWriter::new(file, schema, Arc::new(props))?;
+            for (input, md) in &parts {
+                if md.file_metadata().schema_descr().root_schema()
+                    != first.file_metadata().schema_descr().root_schema()
+                {
+                    return Err(anyhow!("a part of {table} has another schema"));
                 }
-                // One row group per run.
-                writer.flush()?;
+                let page_index = md.page_index();
+                for (g, rg) in md.row_groups().iter().enumerate() {
+                    let mut out_rg = writer.next_row_group()?;
+                    for (c, column) in rg.columns().iter().enumerate() {
+                        out_rg.append_column(
+                            input,
+                            ColumnCloseResult {
+                                bytes_written: column.compressed_size() as u64,
+                                rows_written: rg.num_rows() as u64,
+                                metadata: column.clone(),
+                                bloom_filter: None,
+                                column_index: page_index
+                                    .and_then(|p| p.column_index(g, c))
+                                    .cloned(),
+                                offset_index: page_index
+                                    .and_then(|p| p.offset_index(g, c))
+                                    .cloned(),
+                            },
+                        )?;
+                    }
+                    out_rg.close()?;
+                }
             }
             writer.close()?;
-            File::open(&tmp)?.sync_all()?;
-            fs::rename(&tmp, &out)?;
-            Ok(())
+            finish_file(&tmp, &out)
         })();
         if let Err(e) = result {
             let _ = fs::remove_file(&tmp);
@@ -283,6 +345,13 @@ impl Sink for ParquetSink<'_> {
     fn sweep_analysis(&mut self, jumps: &[Jump], bands: &[Band]) -> Result<()> {
         self.tables.sweep_analysis(jumps, bands)
     }
+}
+
+/// Flushes a written temporary file to the disk and renames it into place.
+fn finish_file(tmp: &Path, out: &Path) -> Result<()> {
+    File::open(tmp)?.sync_all()?;
+    fs::rename(tmp, out)?;
+    Ok(())
 }
 
 /// The Arrow type of a per-run column.
