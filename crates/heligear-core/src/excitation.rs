@@ -16,6 +16,10 @@
 use serde::Serialize;
 use std::f64::consts::PI;
 
+/// The most tooth pairs in the zone at once that the kernel integrates
+/// (`ceil(eps_a + eps_b) <= 6`); resolving a case checks it.
+pub const MAX_SLOTS: usize = 6;
+
 /// Time-varying mesh stiffness `k(t) = k_m + sum a_n cos(2 pi n t/T_z) + c_n sin(2 pi n t/T_z)`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MeshStiffness {

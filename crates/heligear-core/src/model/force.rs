@@ -167,7 +167,7 @@ pub fn accelerations(c: &Coefficients, ex: &MeshInputs, y: &[f64; 10]) -> Rhs {
 }
 
 /// [`accelerations_in`] for as many pairs as the slices hold (1 to
-/// [`MAX_SLOTS`](crate::solve::MAX_SLOTS)), for the one-case paths that
+/// [`MAX_SLOTS`](crate::excitation::MAX_SLOTS)), for the one-case paths that
 /// evaluate the pairs at any instant.
 pub fn accelerations_of_pairs(
     c: &Coefficients,

@@ -234,9 +234,7 @@ pub fn compatible(a: &BatchCase<'_>, b: &BatchCase<'_>) -> bool {
         && a.pair.shaft_teeth() == b.pair.shaft_teeth()
 }
 
-/// The most tooth pairs in the zone at once that the kernel integrates
-/// (`ceil(eps_a + eps_b) <= 6`); resolving a case checks it.
-pub const MAX_SLOTS: usize = 6;
+pub use crate::excitation::MAX_SLOTS;
 
 /// Error of a batch whose cases cannot be integrated together.
 #[derive(Debug, Clone, PartialEq, Eq)]
