@@ -41,12 +41,16 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
 
 /// The cases of `configs/measured-pitch.toml` at pitch-error scales 0.5
 /// to 2 (per-tooth errors, 8 cases).
-fn measured_pitch() -> Vec<Case> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/measured-pitch.toml"
-    );
-    let mut config = heligear_core::Config::from_path(std::path::Path::new(path)).unwrap();
+/// A config of the repository's `configs/`, with `assignments` applied and
+/// its sweep replaced by 8 pitch-error scales.
+fn eight_scales(file: &str, assignments: &[&str]) -> Vec<Case> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../configs")
+        .join(file);
+    let mut config = heligear_core::Config::from_path(&path).unwrap();
+    for a in assignments {
+        config.set_assignment(a).unwrap();
+    }
     let scales = [0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25].map(toml::Value::Float);
     let mut sweep = toml::Table::new();
     sweep.insert(
@@ -59,35 +63,25 @@ fn measured_pitch() -> Vec<Case> {
     config.study().unwrap().cases
 }
 
+/// `configs/measured-pitch.toml` at 8 scales of its measured deviations.
+fn measured_pitch() -> Vec<Case> {
+    eight_scales("measured-pitch.toml", &[])
+}
+
 /// The baseline pair with 37/89 teeth (a hunting-tooth cycle of 3,293 mesh
 /// periods), 8 cases of the pitch-error scale, transient and record one
 /// cycle each; with `per_tooth` random gears of class 5 on both members.
 fn long_cycle(per_tooth: bool) -> Vec<Case> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/baseline.toml");
-    let mut config = heligear_core::Config::from_path(std::path::Path::new(path)).unwrap();
-    for a in [
+    let mut assignments = vec![
         "pinion.teeth=37",
         "gear.teeth=89",
         "solver.transient_mesh_periods=3293",
         "solver.recorded_mesh_periods=3293",
-    ] {
-        config.set_assignment(a).unwrap();
-    }
-    let scales = [0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25].map(toml::Value::Float);
-    let mut sweep = toml::Table::new();
-    sweep.insert(
-        "pitch_error.scale".into(),
-        toml::Value::Array(scales.to_vec()),
-    );
-    config
-        .set_value("sweep", toml::Value::Table(sweep))
-        .unwrap();
+    ];
     if per_tooth {
-        config
-            .set_assignment("pitch_error.random={class = 5, seed = 1, members = \"both\"}")
-            .unwrap();
+        assignments.push("pitch_error.random={class = 5, seed = 1, members = \"both\"}");
     }
-    config.study().unwrap().cases
+    eight_scales("baseline.toml", &assignments)
 }
 
 fn steps(case: &Case) -> f64 {
