@@ -3,7 +3,8 @@
 //! group per run, found by its `case` column, read one run at a time.
 
 use anyhow::{anyhow, Context, Result};
-use arrow_array::{Array, Float64Array, Int64Array, StringArray};
+use arrow_array::types::Int32Type;
+use arrow_array::{Array, DictionaryArray, Float64Array, Int64Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
 use std::collections::BTreeMap;
@@ -36,16 +37,52 @@ impl Dataset {
             .iter()
             .map(|g| g.num_rows() as usize)
             .collect();
+        // Each row group holds one run: its name is the statistics' minimum
+        // and maximum of `case`, when it has them (heligear writes them).
+        let from_statistics: Option<BTreeMap<String, usize>> = builder
+            .metadata()
+            .row_groups()
+            .iter()
+            .enumerate()
+            .map(|(g, rg)| {
+                let s = rg.column(case).statistics()?;
+                let (lo, hi) = (s.min_bytes_opt()?, s.max_bytes_opt()?);
+                (lo == hi && rg.num_rows() > 0)
+                    .then(|| String::from_utf8(lo.to_vec()).ok())
+                    .flatten()
+                    .map(|name| (name, g))
+            })
+            .collect();
+        if let Some(groups) = from_statistics {
+            return Ok(Dataset {
+                path: path.to_path_buf(),
+                groups,
+            });
+        }
         let mask = ProjectionMask::roots(builder.parquet_schema(), [case]);
         let mut names: Vec<String> = Vec::new();
         for batch in builder.with_projection(mask).build()? {
             let batch = batch?;
-            let a = batch
-                .column(0)
-                .as_any()
-                .downcast_ref::<StringArray>()
-                .ok_or_else(|| anyhow!("{}: the case column is not text", path.display()))?;
-            names.extend((0..a.len()).map(|k| a.value(k).to_string()));
+            let column = batch.column(0);
+            let not_text = || anyhow!("{}: the case column is not text", path.display());
+            if let Some(a) = column.as_any().downcast_ref::<StringArray>() {
+                names.extend((0..a.len()).map(|k| a.value(k).to_string()));
+            } else {
+                // Dictionary-encoded names, as heligear writes them.
+                let d = column
+                    .as_any()
+                    .downcast_ref::<DictionaryArray<Int32Type>>()
+                    .ok_or_else(not_text)?;
+                let values = d
+                    .values()
+                    .as_any()
+                    .downcast_ref::<StringArray>()
+                    .ok_or_else(not_text)?;
+                names.extend(d.keys().iter().map(|k| {
+                    k.map(|k| values.value(k as usize).to_string())
+                        .unwrap_or_default()
+                }));
+            }
         }
         let mut groups = BTreeMap::new();
         let mut start = 0;

@@ -1,13 +1,15 @@
 //! `--format parquet` (or `output.format = "parquet"`): `summary.parquet`
 //! and one dataset per per-run table, read back with the parquet crate and
 //! compared value for value, bit for bit, with the CSV run of the same
-//! sweep; a killed Parquet sweep resumed to the uninterrupted folder byte
-//! for byte.
+//! sweep; a killed Parquet sweep resumed to the uninterrupted folder: the
+//! same tables byte for byte, the same datasets value for value and row
+//! group for row group.
 #![cfg(unix)]
 
 mod support;
 
-use arrow_array::{Array, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_array::types::Int32Type;
+use arrow_array::{Array, DictionaryArray, Float64Array, Int64Array, RecordBatch, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use std::collections::BTreeMap;
@@ -17,6 +19,7 @@ use support::*;
 
 /// A Parquet file: its batches concatenated by column name, its row groups
 /// and key-value metadata, and each column's unit.
+#[derive(Debug, PartialEq)]
 struct Read {
     columns: BTreeMap<String, Column>,
     order: Vec<String>,
@@ -72,6 +75,14 @@ fn read(path: &Path) -> Read {
                 Column::Text(
                     (0..a.len())
                         .map(|k| a.is_valid(k).then(|| a.value(k).to_string()))
+                        .collect(),
+                )
+            } else if let Some(d) = a.as_any().downcast_ref::<DictionaryArray<Int32Type>>() {
+                let values = d.values().as_any().downcast_ref::<StringArray>().unwrap();
+                Column::Text(
+                    d.keys()
+                        .iter()
+                        .map(|k| k.map(|k| values.value(k as usize).to_string()))
                         .collect(),
                 )
             } else {
@@ -169,7 +180,10 @@ fn parquet_datasets_hold_the_csv_runs_values_bit_for_bit() {
     ));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert_eq!(run_json(&pq)["format"], "parquet");
-    assert!(!pq.join("cases").exists() && !pq.join("parts").exists());
+    assert!(!pq.join("cases").exists());
+    for t in ["timeseries", "spectrum", "poincare"] {
+        assert!(!pq.join(format!("{t}.parquet.partial")).exists());
+    }
     // The tables are the CSV run's.
     for f in ["summary.csv", "analysis.csv", "jumps.csv"] {
         assert_eq!(
@@ -278,23 +292,29 @@ fn a_bad_format_is_refused_under_its_key() {
 }
 
 #[test]
-fn a_killed_parquet_sweep_resumes_to_the_uninterrupted_folder_byte_for_byte() {
+fn a_killed_parquet_sweep_resumes_to_the_uninterrupted_run() {
     let args = with(long_sweep(), &["--format", "parquet"]);
     let reference = reference_run("parquet", &args, 0);
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("killed");
     let rows = kill_at(&with(args.clone(), &["--out", &path_str(&dir)]), &dir, 3);
     assert!(rows < LONG_CASES);
-    // Every finished row has its parts; no dataset yet.
-    for row in whole_rows(&dir.join("summary.partial.csv")) {
-        let case = row.split(',').next().unwrap();
-        for t in ["timeseries", "spectrum", "poincare"] {
-            assert!(dir
-                .join("parts")
-                .join(format!("{case}.{t}.parquet"))
-                .is_file());
-        }
+    // The datasets grow while the run goes on; none is final yet.
+    for t in ["timeseries", "spectrum", "poincare"] {
+        let partial = dir.join(format!("{t}.parquet.partial"));
+        assert!(
+            fs::metadata(&partial).unwrap().len() > 4,
+            "{}",
+            partial.display()
+        );
     }
+    // A record torn by the kill (here: made so) is cut off, and its run
+    // redone if its row said it was finished.
+    let partial = dir.join("spectrum.parquet.partial");
+    let len = fs::metadata(&partial).unwrap().len();
+    let f = fs::OpenOptions::new().write(true).open(&partial).unwrap();
+    f.set_len(len - 100).unwrap();
+    drop(f);
     assert!(!dir.join("timeseries.parquet").exists());
     // Resuming as CSV is refused and changes nothing.
     let before = tree(&dir);
@@ -308,6 +328,79 @@ fn a_killed_parquet_sweep_resumes_to_the_uninterrupted_folder_byte_for_byte() {
     assert_eq!(tree(&dir), before);
     let o = run(&with(args, &["--resume", &path_str(&dir)]));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    assert!(text(&o.stderr).contains(&format!("{rows} of {LONG_CASES} cases already finished")));
-    assert_same_as_reference(&dir, &reference);
+    let err = text(&o.stderr);
+    assert!(
+        err.contains(&format!("{rows} of {LONG_CASES} cases already finished"))
+            || err.contains(&format!(
+                "{} of {LONG_CASES} cases already finished (1 rows could not be kept",
+                rows - 1
+            )),
+        "{err}"
+    );
+    assert_same_run(&dir, &reference);
+}
+
+/// `dir` holds what the uninterrupted run `reference` holds: every file
+/// but run.json and the datasets byte for byte, each dataset value for
+/// value with the same row groups, schema and metadata (a dataset's bytes
+/// lie where its runs were written, which an interruption changes).
+fn assert_same_run(dir: &Path, reference: &Path) {
+    let datasets =
+        ["summary", "timeseries", "spectrum", "poincare"].map(|t| format!("{t}.parquet"));
+    let (ours, theirs) = (tree(dir), tree(reference));
+    let names = |t: &BTreeMap<String, Vec<u8>>| -> Vec<String> {
+        t.keys().filter(|k| *k != "run.json").cloned().collect()
+    };
+    assert_eq!(names(&ours), names(&theirs));
+    for (k, v) in &ours {
+        if k == "run.json" {
+            continue;
+        }
+        if datasets.contains(k) {
+            assert!(
+                read(&dir.join(k)) == read(&reference.join(k)),
+                "{k} differs from the uninterrupted run's"
+            );
+        } else {
+            assert!(&theirs[k] == v, "{k} differs from the uninterrupted run's");
+        }
+    }
+    assert_eq!(run_json(dir)["finished"], true);
+}
+
+#[test]
+fn report_writes_the_same_report_from_a_parquet_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (csv, pq) = (tmp.path().join("csv"), tmp.path().join("pq"));
+    let args = |out: &Path, extra: &[&str]| {
+        let mut a = strings(&[
+            "report",
+            "configs/baseline-lumped.toml",
+            "--set",
+            "solver.transient_mesh_periods=40",
+            "--set",
+            "solver.recorded_mesh_periods=16",
+            "--set",
+            "output.timeseries_mesh_periods=4",
+            "--out",
+            &path_str(out),
+        ]);
+        a.extend(strings(extra));
+        a
+    };
+    let o = run(&args(&csv, &[]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let o = run(&args(&pq, &["--set", "output.format=\"parquet\""]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(run_json(&pq)["format"], "parquet");
+    assert!(pq.join("timeseries.parquet").is_file() && !pq.join("cases").exists());
+    // The same points, claims and verdicts, and the same figures.
+    assert_eq!(
+        fs::read(csv.join("report.json")).unwrap(),
+        fs::read(pq.join("report.json")).unwrap()
+    );
+    assert!(fs::read_to_string(pq.join("report.md"))
+        .unwrap()
+        .contains("validation table"));
+    assert_eq!(tree(&csv.join("plots")), tree(&pq.join("plots")));
 }

@@ -50,12 +50,12 @@ fn own_entries() -> Vec<String> {
             "report.md",
             "report.json",
             "estimate.json",
-            parquet::PARTS_DIR,
             parquet::SUMMARY_FILE,
         ]
         .map(String::from),
     );
     names.extend(parquet::TABLES.map(parquet::dataset_file));
+    names.extend(parquet::partial_files());
     names
 }
 
@@ -154,11 +154,7 @@ pub(crate) fn check_resumable(
 
 /// Removes what an interrupted run left under temporary names (`.NAME.tmp`).
 pub(crate) fn remove_temporaries(dir: &Path) {
-    for folder in [
-        dir.to_path_buf(),
-        dir.join(layout::CASES_DIR),
-        dir.join(parquet::PARTS_DIR),
-    ] {
+    for folder in [dir.to_path_buf(), dir.join(layout::CASES_DIR)] {
         let Ok(entries) = fs::read_dir(&folder) else {
             continue;
         };
@@ -245,6 +241,10 @@ pub(crate) fn read_back(
     } else {
         BTreeMap::new()
     };
+    let packed = match (case_files, format) {
+        (true, OutputFormat::Parquet) => Some(parquet::PackedRuns::scan(dir)?),
+        _ => None,
+    };
     let mut resumed = Resumed::default();
     for (key, line) in &summary_lines {
         let case = &study.cases[key.case];
@@ -261,7 +261,9 @@ pub(crate) fn read_back(
                         OutputFormat::Csv => {
                             case_folder_complete(&dir.join(layout::CASES_DIR).join(&r.name))
                         }
-                        OutputFormat::Parquet => parquet::parts_complete(dir, &r.name),
+                        OutputFormat::Parquet => {
+                            packed.as_ref().is_some_and(|p| p.complete(&r.name))
+                        }
                     };
                 if agrees && files {
                     resumed.summary.insert(*key, r);

@@ -211,6 +211,7 @@ pub fn run_observed(
     };
     let records = sink.finish().with_context(unfinished)?;
     let wall = started.elapsed().as_secs_f64();
+    run_json.set_data_time(sink.clock());
     run_json
         .write(true, records.len(), Some(wall))
         .with_context(unfinished)?;

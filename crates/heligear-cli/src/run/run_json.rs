@@ -92,6 +92,19 @@ impl RunJson {
         self.value["finished"] = finished.into();
         self.value["cases_finished"] = done.into();
         self.value["wall_time_s"] = wall.into();
+        self.flush(finished)
+    }
+
+    /// Records where the time of the runs' data went (thread-seconds).
+    pub(crate) fn set_data_time(&mut self, clock: &crate::sink::DataClock) {
+        let (tables, writing) = clock.totals();
+        self.value["case_data_time_s"] = serde_json::json!({
+            "tables": tables.as_secs_f64(),
+            "writing": writing.as_secs_f64(),
+        });
+    }
+
+    fn flush(&mut self, finished: bool) -> Result<()> {
         let text = serde_json::to_string_pretty(&self.value)?;
         if finished {
             durable_write(&self.path, text.as_bytes())

@@ -13,10 +13,11 @@ use heligear_core::Study;
 pub(crate) const MAX_OUTPUT_BYTES: f64 = 20e9;
 /// Bytes per number of the per-case tables: CSV text in shortest
 /// round-trip form (18.4 measured on the baseline sweep, with separators),
-/// and Parquet with zstd (4.4 measured; doubles of a smooth response
-/// compress, noise-like ones less).
+/// and uncompressed Parquet: 8 bytes a double, the run names' dictionary
+/// indices and the page headers besides (8.15 measured on the baseline
+/// sweep).
 const CSV_BYTES_PER_NUMBER: f64 = 19.0;
-const PARQUET_BYTES_PER_NUMBER: f64 = 6.0;
+const PARQUET_BYTES_PER_NUMBER: f64 = 8.2;
 
 /// Per-case output from which the estimate is printed before the run.
 pub(crate) const NOTED_OUTPUT_BYTES: f64 = 100e6;
@@ -165,10 +166,10 @@ mod tests {
     #[test]
     fn the_estimate_is_noted_from_100_mb_in_the_format_written() {
         // The baseline sweep: 486,591 numbers in 7 runs (8.96 MB of CSV,
-        // 2.16 MB of Parquet measured).
+        // 3.97 MB of Parquet measured).
         let small = OutputEstimate { numbers: 486_591.0 };
         assert!((small.bytes(OutputFormat::Csv) / 8.96e6 - 1.0).abs() < 0.05);
-        assert!(small.bytes(OutputFormat::Parquet) > 2.16e6);
+        assert!((small.bytes(OutputFormat::Parquet) / 3.97e6 - 1.0).abs() < 0.05);
         assert_eq!(small.note(OutputFormat::Csv, 7), None);
         // A 2000-case sweep of such runs: 2.8 GB of CSV, noted.
         let big = OutputEstimate {
@@ -176,7 +177,7 @@ mod tests {
         };
         assert_eq!(
             big.note(OutputFormat::Csv, 2000).unwrap(),
-            "note: per-case output of about 2.6 GB for 2000 runs as csv (834.2 MB as parquet; --summary-only writes none)"
+            "note: per-case output of about 2.6 GB for 2000 runs as csv (1.1 GB as parquet; --summary-only writes none)"
         );
     }
 }

@@ -8,7 +8,7 @@
 //! complete.
 
 use super::stream::Stream;
-use super::{Resumed, Sink, SinkOptions};
+use super::{DataClock, Resumed, Sink, SinkOptions};
 use crate::files::{atomic_write, tmp_name};
 use anyhow::{anyhow, Context, Result};
 use heligear_core::analysis::{Band, Jump};
@@ -29,6 +29,7 @@ pub(super) struct CsvSink<'a> {
     analysis: Stream,
     states: Option<Stream>,
     records: Mutex<BTreeMap<RunKey, SummaryRecord>>,
+    clock: DataClock,
 }
 
 impl<'a> CsvSink<'a> {
@@ -87,6 +88,7 @@ impl<'a> CsvSink<'a> {
             analysis,
             states,
             records: Mutex::new(resumed.summary),
+            clock: DataClock::default(),
         })
     }
 }
@@ -103,7 +105,14 @@ impl Sink for CsvSink<'_> {
                     .expect("a run that writes case files keeps its record");
                 let pair = &self.study.cases[key.case].pair;
                 let teeth = [pair.pinion.teeth, pair.gear.teeth].map(|z| z as usize);
-                write_case(&self.dir, &name, sim, teeth, &self.study.output)?;
+                write_case(
+                    &self.dir,
+                    &name,
+                    sim,
+                    teeth,
+                    &self.study.output,
+                    &self.clock,
+                )?;
             }
         }
         // The final state and analysis row first: a summary row is the mark
@@ -140,6 +149,10 @@ impl Sink for CsvSink<'_> {
         ))
     }
 
+    fn clock(&self) -> &DataClock {
+        &self.clock
+    }
+
     fn sweep_analysis(&mut self, jumps: &[Jump], bands: &[Band]) -> Result<()> {
         let mut text = csv::header_line(&layout::JUMPS_HEADER);
         for j in jumps {
@@ -171,7 +184,15 @@ fn write_case(
     sim: &Simulation,
     teeth: [usize; 2],
     output: &heligear_core::study::OutputSettings,
+    clock: &DataClock,
 ) -> Result<()> {
+    let started = std::time::Instant::now();
+    let tables = [
+        (layout::TIMESERIES_FILE, tables::timeseries(sim, output)),
+        (layout::SPECTRUM_FILE, tables::spectrum(sim, teeth, output)),
+        (layout::POINCARE_FILE, tables::poincare(sim)),
+    ];
+    let formed = clock.tables_since(started);
     let cases = dir.join(layout::CASES_DIR);
     fs::create_dir_all(&cases).with_context(|| format!("creating {}", cases.display()))?;
     let final_dir = cases.join(name);
@@ -182,13 +203,9 @@ fn write_case(
         }
         fs::create_dir(&tmp)?;
         let mut b = Vec::with_capacity(1 << 20);
-        for (file, t) in [
-            (layout::TIMESERIES_FILE, tables::timeseries(sim, output)),
-            (layout::SPECTRUM_FILE, tables::spectrum(sim, teeth, output)),
-            (layout::POINCARE_FILE, tables::poincare(sim)),
-        ] {
+        for (file, t) in &tables {
             b.clear();
-            table_csv(&t, &mut b);
+            table_csv(t, &mut b);
             fs::write(tmp.join(file), &b)?;
         }
         if final_dir.exists() {
@@ -200,6 +217,7 @@ fn write_case(
         let _ = fs::remove_dir_all(&tmp);
         return Err(anyhow!(e).context(format!("writing case files in {}", final_dir.display())));
     }
+    clock.writing_since(formed);
     Ok(())
 }
 

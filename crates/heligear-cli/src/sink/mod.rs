@@ -7,6 +7,7 @@
 //! one arm of [`Format`].
 
 mod csv;
+mod pack;
 pub mod parquet;
 mod stream;
 
@@ -17,6 +18,8 @@ use heligear_core::study::outcome::{Outcome, RunKey};
 use heligear_core::Study;
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 /// The output formats of a run folder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,6 +60,43 @@ pub struct SinkOptions {
     pub config_hash: String,
 }
 
+/// Where a sink's time goes on the runs' data, in thread-seconds summed
+/// over the worker threads: forming the tables from each run's record
+/// (the spectra's FFTs included), and writing them (encoding, the files,
+/// and making the files final).
+#[derive(Debug, Default)]
+pub struct DataClock {
+    tables: AtomicU64,
+    writing: AtomicU64,
+}
+
+impl DataClock {
+    fn add(counter: &AtomicU64, since: Instant) -> Instant {
+        let now = Instant::now();
+        let ns = u64::try_from((now - since).as_nanos()).unwrap_or(u64::MAX);
+        counter.fetch_add(ns, Ordering::Relaxed);
+        now
+    }
+
+    /// Counts the time from `since` as forming tables; returns now.
+    pub fn tables_since(&self, since: Instant) -> Instant {
+        Self::add(&self.tables, since)
+    }
+
+    /// Counts the time from `since` as writing; returns now.
+    pub fn writing_since(&self, since: Instant) -> Instant {
+        Self::add(&self.writing, since)
+    }
+
+    /// `(tables, writing)`.
+    pub fn totals(&self) -> (Duration, Duration) {
+        (
+            Duration::from_nanos(self.tables.load(Ordering::Relaxed)),
+            Duration::from_nanos(self.writing.load(Ordering::Relaxed)),
+        )
+    }
+}
+
 /// A destination for the outcomes of a study.
 pub trait Sink: Sync {
     /// Writes one finished run. The run counts as finished once this
@@ -72,6 +112,9 @@ pub trait Sink: Sync {
     /// Writes the jumps and (for a continuation) the hysteresis bands found
     /// along the finished sweep.
     fn sweep_analysis(&mut self, jumps: &[Jump], bands: &[Band]) -> Result<()>;
+
+    /// The time spent on the runs' data so far.
+    fn clock(&self) -> &DataClock;
 }
 
 /// Opens the sink of `format` in `dir` for `study`, starting from the runs

@@ -4,46 +4,46 @@
 //! `poincare.parquet`, each a long table with a `case` column and one row
 //! group per run, in run order.
 //!
-//! **Streaming and resume.** A finished run's three tables are written as
-//! part files `parts/<run>.<table>.parquet` (each under a temporary name,
-//! then renamed) before its summary row marks it finished, so an
-//! interrupted folder keeps every finished run. When the study has run, the
-//! parts are merged in run order into the datasets, one part in memory at a
-//! time (each dataset written under a temporary name and renamed), then
-//! `summary.parquet` is written and the CSV tables made final; the parts
-//! are removed last. A resumed run therefore writes the same datasets as an
-//! uninterrupted one, value for value.
+//! **Streaming and resume.** A finished run's three tables are appended to
+//! the growing datasets (`<table>.parquet.partial`, see [`super::pack`])
+//! before its summary row marks it finished, so an interrupted folder keeps
+//! every finished run. When the study has run, each dataset gets its
+//! footer, with the runs' row groups in run order, and is renamed into
+//! place; then `summary.parquet` is written and the CSV tables made final.
+//! A resumed run therefore writes the same datasets as an uninterrupted
+//! one, value for value and row group for row group.
 //!
 //! Every column carries its unit as field metadata (`unit`), and every file
 //! the heligear version, the config hash and its table name as key-value
-//! metadata. Columns are zstd-compressed; strings (`case`, `status`,
-//! `branch`) are dictionary-encoded.
+//! metadata. The per-run data is written uncompressed (the doubles of a
+//! response compress by a fifth with Snappy, at the cost of a third more
+//! writing time); `status` and `branch` are dictionary-encoded.
 
 use super::csv::CsvSink;
-use super::{Resumed, Sink, SinkOptions};
-use crate::files::{atomic_write, durable_write, tmp_name};
-use anyhow::{anyhow, Context, Result};
-use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+use super::pack::{self, Pack, PackIndex};
+use super::{DataClock, Resumed, Sink, SinkOptions};
+use crate::files::durable_write;
+use anyhow::Result;
+use arrow_array::types::Int32Type;
+use arrow_array::{
+    ArrayRef, DictionaryArray, Float64Array, Int32Array, Int64Array, RecordBatch, StringArray,
+};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use heligear_core::analysis::{Band, Jump};
 use heligear_core::layout::tables::{self, Table, Values};
 use heligear_core::layout::{self, SummaryRecord, SummarySchema};
 use heligear_core::study::outcome::{Outcome, RunKey};
 use heligear_core::Study;
-use parquet::arrow::ArrowWriter;
+use parquet::arrow::arrow_writer::ArrowWriterOptions;
+use parquet::arrow::{add_encoded_arrow_schema_to_metadata, ArrowSchemaConverter, ArrowWriter};
 use parquet::basic::Compression;
-use parquet::column::writer::ColumnCloseResult;
-use parquet::file::metadata::{KeyValue, PageIndexPolicy, ParquetMetaData, ParquetMetaDataReader};
+use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
-use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::ColumnPath;
 use std::collections::BTreeMap;
-use std::fs::{self, File};
+use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
-
-/// The folder of the part files while a run goes on.
-pub const PARTS_DIR: &str = "parts";
 /// The summary as Parquet.
 pub const SUMMARY_FILE: &str = "summary.parquet";
 /// The per-run tables, by dataset stem.
@@ -54,14 +54,25 @@ pub fn dataset_file(table: &str) -> String {
     format!("{table}.parquet")
 }
 
-/// The part file of run `name`'s `table`.
-pub fn part_file(dir: &Path, name: &str, table: &str) -> PathBuf {
-    dir.join(PARTS_DIR).join(format!("{name}.{table}.parquet"))
+/// The growing file of each dataset while a run goes on.
+pub fn partial_files() -> [String; 3] {
+    TABLES.map(|t| format!("{t}.parquet.partial"))
 }
 
-/// Whether run `name` has all its part files.
-pub fn parts_complete(dir: &Path, name: &str) -> bool {
-    TABLES.iter().all(|t| part_file(dir, name, t).is_file())
+/// The runs an interrupted folder's growing datasets hold whole.
+pub struct PackedRuns([PackIndex; 3]);
+
+impl PackedRuns {
+    /// Reads the growing datasets in `dir`.
+    pub fn scan(dir: &Path) -> Result<PackedRuns> {
+        let [a, b, c] = TABLES.map(|t| PackIndex::scan(&pack::partial_file(dir, t)));
+        Ok(PackedRuns([a?, b?, c?]))
+    }
+
+    /// Whether run `name` has its data in every dataset.
+    pub fn complete(&self, name: &str) -> bool {
+        self.0.iter().all(|i| i.contains(name))
+    }
 }
 
 pub(super) struct ParquetSink<'a> {
@@ -71,6 +82,11 @@ pub(super) struct ParquetSink<'a> {
     schema: SummarySchema,
     options: SinkOptions,
     records: Mutex<BTreeMap<RunKey, SummaryRecord>>,
+    /// The growing datasets, by table (when runs write their data).
+    packs: Option<[Pack; 3]>,
+    /// How each table's parts are written.
+    formats: [PartFormat; 3],
+    clock: DataClock,
 }
 
 impl<'a> ParquetSink<'a> {
@@ -85,10 +101,13 @@ impl<'a> ParquetSink<'a> {
             case_files: false,
             ..options.clone()
         };
-        if options.case_files {
-            let parts = dir.join(PARTS_DIR);
-            fs::create_dir_all(&parts).with_context(|| format!("creating {}", parts.display()))?;
-        }
+        let resume = !resumed.summary.is_empty();
+        let packs = if options.case_files {
+            let [a, b, c] = TABLES.map(|t| Pack::open(dir, t, resume));
+            Some([a?, b?, c?])
+        } else {
+            None
+        };
         // A finished run's datasets come back when the run finishes again.
         for f in TABLES
             .map(dataset_file)
@@ -97,123 +116,44 @@ impl<'a> ParquetSink<'a> {
         {
             let _ = fs::remove_file(dir.join(f));
         }
+        let [a, b, c] = TABLES.map(|t| PartFormat::of(&options.config_hash, t));
         Ok(ParquetSink {
+            formats: [a?, b?, c?],
+            clock: DataClock::default(),
             tables: CsvSink::open(dir, study, resumed, table_options)?,
             dir: dir.to_path_buf(),
             study,
             schema: SummarySchema::of(study),
             options,
             records: Mutex::new(records),
+            packs,
         })
     }
 
-    /// zstd at level 1 (the per-run doubles are most of the bytes and
-    /// compress little more at higher levels); dictionaries for `status`
-    /// and `branch` only (a dictionary of distinct doubles costs a hash per
-    /// value and is given up after a page; `case`, one name per row group,
-    /// compresses to nothing); statistics, which cost a comparison per
-    /// value, for the columns a query selects rows by (`case`, time,
-    /// frequency and orders, the period), per row group.
+    /// Uncompressed: the doubles of a response are most of the bytes, and
+    /// compress by a fifth with Snappy at the cost of a third more writing
+    /// time. No offset index (a reader finds a run's rows through its row
+    /// group). Dictionaries for `case` (one name per row group, interned
+    /// once: the run's rows hold a 4-byte index run-length encoded to a few
+    /// bytes), `status` and `branch`; none for the doubles (a hash per
+    /// value, given up after a page). Row-group statistics for `case` and
+    /// `mesh_period`, so that a query for one run reads one row group.
     fn properties(&self, table: &str) -> WriterProperties {
-        let mut b = WriterProperties::builder()
-            .set_compression(Compression::SNAPPY)
-            .set_dictionary_enabled(false)
-            .set_statistics_enabled(EnabledStatistics::None)
-            .set_key_value_metadata(Some(vec![
-                KeyValue::new(
-                    "heligear_version".into(),
-                    heligear_core::VERSION.to_string(),
-                ),
-                KeyValue::new("config_hash".into(), self.options.config_hash.clone()),
-                KeyValue::new("table".into(), table.to_string()),
-            ]));
-        for text in ["status", "branch"] {
-            b = b.set_column_dictionary_enabled(ColumnPath::from(text), true);
-        }
-        for key in [
-            "case",
-            "time_s",
-            "frequency_hz",
-            "mesh_order",
-            "mesh_period",
-        ] {
-            b = b.set_column_statistics_enabled(ColumnPath::from(key), EnabledStatistics::Chunk);
-        }
-        b.build()
+        properties(&self.options.config_hash, table)
     }
 
-    /// Merges the parts of `table` of the runs with data, in run order,
-    /// into its dataset. The parts' row groups are copied as they are
-    /// (their encoded, compressed column chunks), not decoded and encoded
-    /// again; the dataset keeps the parts' key-value metadata, the Arrow
-    /// schema with the units included.
-    fn merge(&self, table: &str, names: &[String]) -> Result<()> {
+    /// An empty dataset of `table`'s schema (a study with no run that
+    /// finished with data).
+    fn write_empty(&self, table: &str) -> Result<()> {
         let out = self.dir.join(dataset_file(table));
-        let tmp = tmp_name(&out);
-        let result = (|| -> Result<()> {
-            let parts: Vec<(File, ParquetMetaData)> = names
-                .iter()
-                .map(|name| -> Result<(File, ParquetMetaData)> {
-                    let path = part_file(&self.dir, name, table);
-                    let f =
-                        File::open(&path).with_context(|| format!("opening {}", path.display()))?;
-                    let md = ParquetMetaDataReader::new()
-                        .with_page_index_policy(PageIndexPolicy::Optional)
-                        .parse_and_finish(&f)
-                        .with_context(|| format!("reading {}", path.display()))?;
-                    Ok((f, md))
-                })
-                .collect::<Result<_>>()?;
-            let file = File::create(&tmp)?;
-            let Some((_, first)) = parts.first() else {
-                // No run with data: an empty dataset of the table's schema.
-                let writer =
-                    ArrowWriter::try_new(file, table_schema(table), Some(self.properties(table)))?;
-                writer.close()?;
-                return finish_file(&tmp, &out);
-            };
-            let schema = first.file_metadata().schema_descr().root_schema_ptr();
-            let props = WriterProperties::builder()
-                .set_key_value_metadata(first.file_metadata().key_value_metadata().cloned())
-                .build();
-            let mut writer = SerializedFileWriter::new(file, schema, Arc::new(props))?;
-            for (input, md) in &parts {
-                if md.file_metadata().schema_descr().root_schema()
-                    != first.file_metadata().schema_descr().root_schema()
-                {
-                    return Err(anyhow!("a part of {table} has another schema"));
-                }
-                let page_index = md.page_index();
-                for (g, rg) in md.row_groups().iter().enumerate() {
-                    let mut out_rg = writer.next_row_group()?;
-                    for (c, column) in rg.columns().iter().enumerate() {
-                        out_rg.append_column(
-                            input,
-                            ColumnCloseResult {
-                                bytes_written: column.compressed_size() as u64,
-                                rows_written: rg.num_rows() as u64,
-                                metadata: column.clone(),
-                                bloom_filter: None,
-                                column_index: page_index
-                                    .and_then(|p| p.column_index(g, c))
-                                    .cloned(),
-                                offset_index: page_index
-                                    .and_then(|p| p.offset_index(g, c))
-                                    .cloned(),
-                            },
-                        )?;
-                    }
-                    out_rg.close()?;
-                }
-            }
-            writer.close()?;
-            finish_file(&tmp, &out)
-        })();
-        if let Err(e) = result {
-            let _ = fs::remove_file(&tmp);
-            return Err(e.context(format!("writing {}", out.display())));
-        }
-        Ok(())
+        let mut bytes = Vec::new();
+        let writer = ArrowWriter::try_new(
+            &mut bytes,
+            table_schema(table),
+            Some(self.properties(table)),
+        )?;
+        writer.close()?;
+        durable_write(&out, &bytes)
     }
 
     /// `summary.parquet` from the records, in run order.
@@ -268,16 +208,25 @@ impl<'a> ParquetSink<'a> {
         durable_write(&self.dir.join(SUMMARY_FILE), &bytes)
     }
 
-    /// Writes run `name`'s tables as part files.
-    fn write_parts(&self, name: &str, tables: [(&str, Table); 3]) -> Result<()> {
-        for (table, t) in tables {
-            let batch = case_batch(table, name, t)?;
-            let mut bytes = Vec::new();
-            let mut writer =
-                ArrowWriter::try_new(&mut bytes, batch.schema(), Some(self.properties(table)))?;
+    /// Appends run `name`'s tables to the datasets.
+    fn write_parts(&self, packs: &[Pack; 3], name: &str, tables: [(&str, Table); 3]) -> Result<()> {
+        for ((pack, format), (_, t)) in packs.iter().zip(&self.formats).zip(tables) {
+            let batch = case_batch(&format.schema, name, t)?;
+            // The data, a few kB of metadata, and no growing on the way.
+            let data: usize = batch
+                .columns()
+                .iter()
+                .map(|c| c.get_buffer_memory_size())
+                .sum();
+            let mut bytes = Vec::with_capacity(data + (64 << 10));
+            let mut writer = ArrowWriter::try_new_with_options(
+                &mut bytes,
+                batch.schema(),
+                format.options.clone(),
+            )?;
             writer.write(&batch)?;
             writer.close()?;
-            atomic_write(&part_file(&self.dir, name, table), &bytes)?;
+            pack.append(name, &bytes)?;
         }
         Ok(())
     }
@@ -288,7 +237,7 @@ impl Sink for ParquetSink<'_> {
         let key = outcome.key;
         let case = &self.study.cases[key.case];
         let name = key.name(case);
-        if self.options.case_files {
+        if let Some(packs) = &self.packs {
             if let Ok(m) = &outcome.result {
                 let sim = m
                     .record
@@ -296,14 +245,15 @@ impl Sink for ParquetSink<'_> {
                     .expect("a run that writes case files keeps its record");
                 let teeth = [case.pair.pinion.teeth, case.pair.gear.teeth].map(|z| z as usize);
                 let output = &self.study.output;
-                self.write_parts(
-                    &name,
-                    [
-                        ("timeseries", tables::timeseries(sim, output)),
-                        ("spectrum", tables::spectrum(sim, teeth, output)),
-                        ("poincare", tables::poincare(sim)),
-                    ],
-                )?;
+                let started = std::time::Instant::now();
+                let tables = [
+                    ("timeseries", tables::timeseries(sim, output)),
+                    ("spectrum", tables::spectrum(sim, teeth, output)),
+                    ("poincare", tables::poincare(sim)),
+                ];
+                let formed = self.clock.tables_since(started);
+                self.write_parts(packs, &name, tables)?;
+                self.clock.writing_since(formed);
             }
         }
         // The CSV tables last: their summary row marks the run finished.
@@ -321,37 +271,84 @@ impl Sink for ParquetSink<'_> {
 
     fn finish(&mut self) -> Result<BTreeMap<RunKey, SummaryRecord>> {
         let records = std::mem::take(&mut *self.records.lock().unwrap_or_else(|p| p.into_inner()));
-        if self.options.case_files {
+        let started = std::time::Instant::now();
+        if let Some(packs) = self.packs.take() {
             let names: Vec<String> = records
                 .iter()
                 .filter(|(_, r)| r.is_ok())
                 .map(|(_, r)| r.name.clone())
                 .collect();
-            for table in TABLES {
-                self.merge(table, &names)?;
+            for (pack, table) in packs.into_iter().zip(TABLES) {
+                if names.is_empty() {
+                    self.write_empty(table)?;
+                    let _ = fs::remove_file(pack::partial_file(&self.dir, table));
+                } else {
+                    pack.finish(&names, &self.dir.join(dataset_file(table)))?;
+                }
             }
         }
+        self.clock.writing_since(started);
         self.write_summary(&records)?;
         // summary.csv last: its presence means the others are complete.
-        let from_tables = self.tables.finish()?;
-        if self.options.case_files {
-            let parts = self.dir.join(PARTS_DIR);
-            fs::remove_dir_all(&parts)
-                .map_err(|e| anyhow!(e).context(format!("removing {}", parts.display())))?;
-        }
-        Ok(from_tables)
+        self.tables.finish()
     }
 
     fn sweep_analysis(&mut self, jumps: &[Jump], bands: &[Band]) -> Result<()> {
         self.tables.sweep_analysis(jumps, bands)
     }
+
+    fn clock(&self) -> &DataClock {
+        &self.clock
+    }
 }
 
-/// Flushes a written temporary file to the disk and renames it into place.
-fn finish_file(tmp: &Path, out: &Path) -> Result<()> {
-    File::open(tmp)?.sync_all()?;
-    fs::rename(tmp, out)?;
-    Ok(())
+/// The writer properties of `table`'s files (see [`ParquetSink::properties`]).
+fn properties(config_hash: &str, table: &str) -> WriterProperties {
+    let mut b = WriterProperties::builder()
+        .set_compression(Compression::UNCOMPRESSED)
+        .set_offset_index_disabled(true)
+        .set_write_batch_size(8192)
+        .set_dictionary_enabled(false)
+        .set_statistics_enabled(EnabledStatistics::None)
+        .set_key_value_metadata(Some(vec![
+            KeyValue::new(
+                "heligear_version".into(),
+                heligear_core::VERSION.to_string(),
+            ),
+            KeyValue::new("config_hash".into(), config_hash.to_string()),
+            KeyValue::new("table".into(), table.to_string()),
+        ]));
+    for text in ["case", "status", "branch"] {
+        b = b.set_column_dictionary_enabled(ColumnPath::from(text), true);
+    }
+    for key in ["case", "mesh_period"] {
+        b = b.set_column_statistics_enabled(ColumnPath::from(key), EnabledStatistics::Chunk);
+    }
+    b.build()
+}
+
+/// How a run's part of a dataset is written: the dataset's schema, and
+/// the writer's options with the Parquet schema and the encoded Arrow
+/// schema formed once.
+struct PartFormat {
+    schema: SchemaRef,
+    options: ArrowWriterOptions,
+}
+
+impl PartFormat {
+    fn of(config_hash: &str, table: &str) -> Result<PartFormat> {
+        let schema = table_schema(table);
+        let mut props = properties(config_hash, table);
+        add_encoded_arrow_schema_to_metadata(&schema, &mut props);
+        let descr = ArrowSchemaConverter::new().convert(&schema)?;
+        Ok(PartFormat {
+            schema,
+            options: ArrowWriterOptions::new()
+                .with_properties(props)
+                .with_parquet_schema(descr)
+                .with_skip_arrow_metadata(true),
+        })
+    }
 }
 
 /// The Arrow type of a per-run column.
@@ -371,7 +368,11 @@ fn table_schema(table: &str) -> SchemaRef {
         "spectrum" => layout::spectrum_header(),
         _ => layout::poincare_header(),
     };
-    let mut fields = vec![Field::new("case", DataType::Utf8, false)];
+    let mut fields = vec![Field::new(
+        "case",
+        DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
+        false,
+    )];
     fields.extend(header.iter().map(|n| {
         Field::new(n, column_type(n), false)
             .with_metadata([("unit".to_string(), tables::unit_of(n).to_string())])
@@ -380,12 +381,14 @@ fn table_schema(table: &str) -> SchemaRef {
 }
 
 /// One run's table as a record batch of the dataset's schema.
-fn case_batch(table: &str, name: &str, t: Table) -> Result<RecordBatch> {
-    let schema = table_schema(table);
+fn case_batch(schema: &SchemaRef, name: &str, t: Table) -> Result<RecordBatch> {
     let rows = t.rows();
-    let mut columns: Vec<ArrayRef> = vec![Arc::new(StringArray::from_iter_values(
-        std::iter::repeat_n(name, rows),
-    ))];
+    // One name, its index repeated: the writer interns it once.
+    let case = DictionaryArray::<Int32Type>::try_new(
+        Int32Array::from(vec![0; rows]),
+        Arc::new(StringArray::from(vec![name])),
+    )?;
+    let mut columns: Vec<ArrayRef> = vec![Arc::new(case)];
     for (c, f) in t.columns.into_iter().zip(schema.fields().iter().skip(1)) {
         debug_assert_eq!(&c.name, f.name());
         columns.push(match c.values {
@@ -395,5 +398,5 @@ fn case_batch(table: &str, name: &str, t: Table) -> Result<RecordBatch> {
             )),
         });
     }
-    Ok(RecordBatch::try_new(schema, columns)?)
+    Ok(RecordBatch::try_new(Arc::clone(schema), columns)?)
 }

@@ -62,7 +62,8 @@ def read_run(
 
     ``table`` is ``"summary"`` (one row per run, as ``summary.csv``) or one of
     the per-run tables ``"timeseries"``, ``"spectrum"``, ``"poincare"`` (all
-    runs in summary order, a ``case`` column first). ``backend`` is
+    runs in summary order, a categorical ``case`` column first: a
+    dictionary of the run names, as the Parquet datasets store it). ``backend`` is
     ``"pandas"``, ``"polars"`` or ``"arrow"`` (a ``pyarrow.Table``); by default
     the first of them that is installed. Parquet datasets are read when the
     folder has them, CSV files otherwise; numbers are the same doubles
@@ -110,7 +111,10 @@ def _read_csv(files: Sequence[tuple[Optional[str], Path]], kind: str) -> Any:
             if name is not None:
                 f.insert(0, "case", name)
             frames.append(f)
-        return pd.concat(frames, ignore_index=True)
+        out = pd.concat(frames, ignore_index=True)
+        if "case" in out.columns and files[0][0] is not None:
+            out["case"] = out["case"].astype("category")
+        return out
     if kind == "polars":
         pl = _import("polars", "heligear.read_run")
         frames = []
@@ -119,7 +123,10 @@ def _read_csv(files: Sequence[tuple[Optional[str], Path]], kind: str) -> Any:
             if name is not None:
                 f = f.insert_column(0, pl.lit(name).alias("case"))
             frames.append(f)
-        return pl.concat(frames)
+        out = pl.concat(frames)
+        if files[0][0] is not None:
+            out = out.with_columns(pl.col("case").cast(pl.Categorical))
+        return out
     pa = _import("pyarrow", "heligear.read_run")
     pacsv = _import("pyarrow.csv", "heligear.read_run")
     tables = []
@@ -128,4 +135,7 @@ def _read_csv(files: Sequence[tuple[Optional[str], Path]], kind: str) -> Any:
         if name is not None:
             t = t.add_column(0, "case", pa.array([name] * t.num_rows, pa.string()))
         tables.append(t)
-    return pa.concat_tables(tables)
+    out = pa.concat_tables(tables)
+    if files[0][0] is not None:
+        out = out.set_column(0, "case", out.column("case").dictionary_encode())
+    return out
