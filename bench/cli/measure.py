@@ -9,38 +9,15 @@ both. Peak memory is the largest resident set of the child processes
 """
 
 import argparse
-import json
 import os
 import shutil
 import statistics
-import subprocess
-import sys
-import time
 
-
-def run(cmd, with_memory=False):
-    """Wall-clock seconds of one run (and its peak resident set, kB)."""
-    t = time.perf_counter()
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(p.pid, 0)
-    dt = time.perf_counter() - t
-    err = p.stderr.read().decode(errors="replace")
-    p.stderr.close()
-    p.returncode = os.waitstatus_to_exitcode(status)
-    if p.returncode != 0:
-        sys.exit(f"failed ({p.returncode}): {' '.join(cmd)}\n{err}")
-    return (dt, usage.ru_maxrss) if with_memory else dt
+from common import grid, report, run
 
 
 def sweep(args, out, extra):
     return [args.heligear, "sweep", args.config, "--out", out, "--force", *extra]
-
-
-def grid(scales, speeds):
-    return [
-        "--set", "sweep.pitch_error.scale=[" + ",".join(str(s) for s in scales) + "]",
-        "--set", "sweep.operating.speed_rpm=[" + ",".join(str(s) for s in speeds) + "]",
-    ]
 
 
 def main():
@@ -111,12 +88,8 @@ def main():
                      f"{peak_kb / 1024:.0f} MB ({peak_kb / cases:.1f} kB per case)"))
 
     shutil.rmtree(out, ignore_errors=True)
-    with open(os.path.join(args.work, "cli.json"), "w") as fh:
-        json.dump(results, fh, indent=2)
-    print(f"heligear sweep, whole process, median of {args.runs} runs ({args.config})")
-    print("| measure | value |\n|---|---|")
-    for k, v in rows:
-        print(f"| {k} | {v} |")
+    report(args.work, "cli", f"heligear sweep, whole process, median of {args.runs} runs ({args.config})",
+           results, rows)
 
 
 if __name__ == "__main__":
