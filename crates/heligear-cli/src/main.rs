@@ -221,7 +221,7 @@ struct RunArgs {
     /// Output folder (default: output.directory of the config, else results/<config name>).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default, or 0: one per core; at most 4 per core).
     #[arg(long, short = 'j', value_name = "N")]
     jobs: Option<usize>,
     /// Write summary.csv and run.json only, no per-case time series and spectra.

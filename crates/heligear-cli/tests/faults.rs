@@ -34,7 +34,8 @@ fn an_unwritable_folder_is_a_clear_error_naming_the_path() {
     assert_io_fault(
         &o,
         &[
-            &format!("writing {}", ro.join("run.json").display()),
+            // The first write: the folder lock.
+            &format!("locking {}", ro.join(".heligear.lock").display()),
             "Read-only file system",
         ],
     );

@@ -46,8 +46,12 @@ fn sigkill_at_any_point_then_resume_gives_the_uninterrupted_folder_byte_for_byte
         "{first} then {second}"
     );
     assert_interrupted_folder(&dir, reference);
+    // The killed runs left their lock file, not their lock: the resume
+    // takes it, and removes the file when done.
+    assert!(dir.join(".heligear.lock").exists());
     let o = run(&resume(&dir));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(!dir.join(".heligear.lock").exists());
     let err = text(&o.stderr);
     assert!(
         err.contains(&format!("{second} of {LONG_CASES} cases already finished")),

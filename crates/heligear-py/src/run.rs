@@ -173,13 +173,27 @@ pub(crate) fn run_study(
     })
 }
 
-/// The `jobs` argument: a positive thread count, or None for all cores.
-pub(crate) fn jobs_arg(jobs: Option<i64>) -> PyResult<Option<usize>> {
+/// The `jobs` argument: a number of threads, None or 0 for one per core.
+/// More than the bound of threads per core are not started: a
+/// RuntimeWarning names what is used instead.
+pub(crate) fn jobs_arg(py: Python<'_>, jobs: Option<i64>) -> PyResult<Option<usize>> {
     match jobs {
-        None => Ok(None),
-        Some(n) if n >= 1 => Ok(Some(n as usize)),
+        None | Some(0) => Ok(None),
+        Some(n) if n >= 1 => {
+            let n = usize::try_from(n).unwrap_or(usize::MAX);
+            if let Some(note) = heligear_core::pool::clamp_note(Some(n)) {
+                let c = std::ffi::CString::new(note).unwrap_or_default();
+                PyErr::warn(
+                    py,
+                    &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(),
+                    &c,
+                    1,
+                )?;
+            }
+            Ok(Some(heligear_core::pool::thread_count(Some(n))))
+        }
         Some(n) => Err(PyValueError::new_err(format!(
-            "jobs must be a positive number of threads (or None for all cores), got {n}"
+            "jobs must be a number of threads, or 0 or None for one per core; got {n}"
         ))),
     }
 }

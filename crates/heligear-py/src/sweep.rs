@@ -297,8 +297,9 @@ pub(crate) fn _sweep_from_state(state: &Bound<'_, PyDict>) -> PyResult<PySweep> 
     Ok(s)
 }
 
-/// Runs every case of a sweep in parallel (rayon, `jobs` threads; None for
-/// all cores) with the GIL released, as the CLI's `sweep` does.
+/// Runs every case of a sweep in parallel (rayon, `jobs` threads; None or 0
+/// for one per core, at most 4 per core) with the GIL released, as the
+/// CLI's `sweep` does.
 ///
 /// `sweep` maps dotted paths to lists of values (`{"pitch_error.scale":
 /// [0, 1, 3]}`) and replaces the config's own `[sweep]` table; None runs
@@ -318,7 +319,7 @@ pub(crate) fn sweep(
     jobs: Option<i64>,
     keep_results: bool,
 ) -> PyResult<PySweep> {
-    let jobs = jobs_arg(jobs)?;
+    let jobs = jobs_arg(py, jobs)?;
     let mut core = config.inner.clone();
     drop(config);
     if let Some(sweep) = sweep {

@@ -136,11 +136,21 @@ def test_sweep_pickles_with_its_results(paper: heligear.Sweep) -> None:
     assert np.array_equal(r.time, paper.results[6].time)  # type: ignore[union-attr]
 
 
-def test_jobs_must_be_positive() -> None:
+def test_jobs_are_bounded() -> None:
     config = heligear.load_config(BASELINE)
-    for jobs in (0, -1):
-        with pytest.raises(ValueError, match="jobs must be a positive number"):
-            heligear.sweep(config, jobs=jobs)
+    config.set("solver.transient_mesh_periods", 4)
+    config.set("solver.recorded_mesh_periods", 4)
+    with pytest.raises(ValueError, match="jobs must be a number of threads"):
+        heligear.sweep(config, jobs=-1)
+    # 0 is one thread per core, as None and as the CLI's --jobs 0; far more
+    # threads than cores are not started, with a warning, and the results
+    # do not change.
+    scales = {"pitch_error.scale": [0, 1, 3]}
+    base = heligear.sweep(config, scales).to_csv()
+    assert heligear.sweep(config, scales, jobs=0).to_csv() == base
+    with pytest.warns(RuntimeWarning, match="threads asked for"):
+        huge = heligear.sweep(config, scales, jobs=2**62)
+    assert huge.to_csv() == base
 
 
 def test_continuation_sweeps_are_refused_not_run_differently() -> None:

@@ -61,7 +61,10 @@ fn own_entries() -> Vec<String> {
 
 pub(crate) fn prepare_fresh(dir: &Path, force: bool) -> Result<()> {
     let entries = match fs::read_dir(dir) {
-        Ok(e) => e.count(),
+        Ok(e) => e
+            .flatten()
+            .filter(|e| e.file_name() != super::lock::LOCK_FILE)
+            .count(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         Err(e) => {
             return Err(anyhow!(e).context(format!("reading output folder {}", dir.display())))

@@ -25,6 +25,7 @@
 //!   well as midway); resumable once there is room.
 
 mod folder;
+mod lock;
 mod print;
 mod run_json;
 mod size;
@@ -66,6 +67,9 @@ pub fn run_observed(
     observer: Option<Observer>,
 ) -> Result<(ExitCode, PathBuf)> {
     let started = Instant::now();
+    if let Some(note) = heligear_core::pool::clamp_note(args.jobs) {
+        eprintln!("note: {note}");
+    }
     let mut config = load(&args.config)?;
     if !sweep {
         let mut t = config.table().clone();
@@ -87,6 +91,13 @@ pub fn run_observed(
     let hash = study_hash(&study);
     let total = RunKey::all(&study).len();
 
+    // Held until the run returns: no other run writes this folder meanwhile
+    // (a folder to resume that does not exist is refused below).
+    let _lock = if args.resume.is_some() && !dir.is_dir() {
+        None
+    } else {
+        Some(lock::FolderLock::take(&dir)?)
+    };
     let (resumed, dropped) = match &args.resume {
         Some(resume) => {
             // Every check comes before the first change to the folder.

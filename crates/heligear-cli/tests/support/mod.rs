@@ -189,6 +189,10 @@ pub fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         };
         for e in entries.flatten() {
             let p = e.path();
+            if e.file_name() == ".heligear.lock" {
+                // The folder lock: held (and removed) by each run.
+                continue;
+            }
             if p.is_dir() {
                 walk(base, &p, out);
             } else {

@@ -91,7 +91,7 @@ where
     F: Fn(Outcome) + Sync,
 {
     let chains = chains(study).unwrap_or_default();
-    crate::pool::build(options.threads)?.install(|| {
+    crate::pool::build(options.threads, chains.len())?.install(|| {
         chains.par_iter().with_max_len(1).for_each(|chain| {
             let mut previous: Option<[f64; 10]> = None;
             for &key in chain {

@@ -158,7 +158,7 @@ where
     B: Fn(&[BatchCase<'_>]) -> Result<Vec<Result<T, SimulationError>>, IncompatibleBatch> + Sync,
     F: Fn(&Case, Result<T, SimulationError>) + Sync,
 {
-    let pool = crate::pool::build(threads)?;
+    let pool = crate::pool::build(threads, cases.len())?;
     let batch_cases: Vec<BatchCase<'_>> = cases
         .iter()
         .map(|c| BatchCase::new(&c.pair, &c.solver))

@@ -145,7 +145,7 @@ pub(crate) fn study(
     let mut cases = Vec::with_capacity(count);
     let mut reports = Vec::with_capacity(count);
     let pool = if count >= PARALLEL_VALIDATION && crate::pool::thread_count(threads) > 1 {
-        crate::pool::build(threads).ok()
+        crate::pool::build(threads, count).ok()
     } else {
         None
     };
