@@ -55,6 +55,13 @@ pub(crate) fn study(
     }
     let mut count: usize = 1;
     for (path, values) in &axes {
+        if let Some(why) = unsweepable(path) {
+            return Err(invalid(
+                &format!("sweep.\"{path}\""),
+                short_list(values),
+                why,
+            ));
+        }
         if values.is_empty() {
             return Err(invalid(
                 &format!("sweep.\"{path}\""),
@@ -258,6 +265,31 @@ pub(crate) fn remove_nested(sweep: &mut Table, path: &str) {
             }
         }
     }
+}
+
+/// Why `path` cannot be swept, if it cannot: what applies to the whole run
+/// (the output settings, the run's title and description, the
+/// continuation that orders the sweep) would label the cases differently
+/// and give them the same results.
+fn unsweepable(path: &str) -> Option<String> {
+    let head = path.split('.').next().unwrap_or(path);
+    match head {
+        "output" => Some(format!(
+            "the output settings apply to the whole run and cannot be swept; set {path} once, or run one sweep per value"
+        )),
+        "title" | "description" => Some(format!(
+            "{head} names the whole run and cannot be swept"
+        )),
+        "continuation" => Some(
+            "[continuation] orders the sweep itself and cannot be swept; run one sweep per setting".into(),
+        ),
+        _ => None,
+    }
+}
+
+/// A list of values as the message shows it.
+fn short_list(values: &[Value]) -> String {
+    short(&Value::Array(values.to_vec()))
 }
 
 pub(crate) fn flatten_sweep(
