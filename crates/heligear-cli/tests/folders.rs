@@ -15,7 +15,7 @@ fn a_second_run_into_a_folder_in_use_is_refused_with_the_holders_pid() {
     let args = with(long_sweep(), &["--out", &path_str(&dir)]);
     let mut a = spawn(&args);
     let partial = dir.join("summary.partial.csv");
-    wait_until(&mut a, "the first row", || whole_rows(&partial).len() >= 1);
+    wait_until(&mut a, "the first row", || !whole_rows(&partial).is_empty());
     // B, with --force as the attack did, and a resume: both refused, and
     // A's folder is untouched by them.
     let before = fs::read(dir.join("run.json")).unwrap();
