@@ -76,3 +76,75 @@ fn thread_requests_far_beyond_the_cores_are_bounded_with_a_note() {
         assert!(threads <= 4 * cores, "--jobs {jobs}: {threads} threads");
     }
 }
+
+/// Sends `signal` (a name for the shell's kill builtin) to `pid`.
+fn send(signal: &str, pid: u32) {
+    assert!(std::process::Command::new("sh")
+        .args(["-c", &format!("kill -{signal} {pid}")])
+        .status()
+        .unwrap()
+        .success());
+}
+
+#[test]
+fn sigterm_and_sighup_stop_a_sweep_as_ctrl_c_does_with_their_exit_codes() {
+    let reference = long_reference();
+    for (signal, code) in [("TERM", 143), ("HUP", 129)] {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join(signal);
+        let mut child = spawn(&with(long_sweep(), &["--out", &path_str(&dir)]));
+        let partial = dir.join("summary.partial.csv");
+        wait_until(&mut child, "2 rows", || whole_rows(&partial).len() >= 2);
+        send(signal, child.id());
+        let out = child.wait_with_output().unwrap();
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "SIG{signal}: {err}");
+        let rows = whole_rows(&partial).len();
+        assert!(rows < LONG_CASES, "SIG{signal} did not stop the sweep");
+        assert!(
+            err.contains(&format!(
+                "interrupted by SIG{signal}: {rows} of {LONG_CASES} cases finished"
+            )) && err.contains("resume with: "),
+            "{err}"
+        );
+        assert_eq!(run_json(&dir)["finished"], false);
+        assert_interrupted_folder(&dir, reference);
+        let o = run(&with(long_sweep(), &["--resume", &path_str(&dir)]));
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        assert_same_as_reference(&dir, reference);
+    }
+}
+
+#[test]
+fn an_interrupt_during_one_long_case_stops_it_instead_of_waiting_for_it() {
+    // One case of 40 million RK4 steps: the signal comes once it has
+    // started, and the run must end interrupted with the case not
+    // finished. Before the kernel read the stop request, the case ran to
+    // its end and the run exited 0 with its results.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("long");
+    let mut child = spawn(&strings(&[
+        "simulate",
+        "configs/baseline-lumped.toml",
+        "--set",
+        "solver.transient_mesh_periods=160000",
+        "--set",
+        "solver.recorded_mesh_periods=16",
+        "--summary-only",
+        "--out",
+        &path_str(&dir),
+    ]));
+    wait_until(&mut child, "the case started", || {
+        dir.join("summary.partial.csv").exists()
+    });
+    send("INT", child.id());
+    let out = child.wait_with_output().unwrap();
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted by SIGINT: 0 of 1 cases finished"),
+        "{err}"
+    );
+    assert!(whole_rows(&dir.join("summary.partial.csv")).is_empty());
+    assert_eq!(run_json(&dir)["finished"], false);
+}

@@ -93,7 +93,7 @@ fn a_row_cut_by_a_kill_is_redone_on_resume() {
 }
 
 #[test]
-fn ctrl_c_stops_after_the_cases_in_flight_exits_130_and_the_printed_command_resumes() {
+fn ctrl_c_stops_the_sweep_exits_130_and_the_printed_command_resumes() {
     let reference = long_reference();
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("int");
@@ -116,7 +116,7 @@ fn ctrl_c_stops_after_the_cases_in_flight_exits_130_and_the_printed_command_resu
     assert!(rows < LONG_CASES, "Ctrl-C did not stop the sweep: {err}");
     assert!(
         err.contains(&format!(
-            "interrupted: {rows} of {LONG_CASES} cases finished"
+            "interrupted by SIGINT: {rows} of {LONG_CASES} cases finished"
         )),
         "{err}"
     );

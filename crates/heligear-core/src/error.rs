@@ -87,6 +87,15 @@ pub enum SimulationError {
         /// The limit, m.
         limit: f64,
     },
+    /// The run was asked to stop (Ctrl-C, SIGTERM) before it finished: not
+    /// a result, and redone by a resume.
+    #[error("interrupted at t = {time:.6e} s (mesh period {mesh_period})")]
+    Interrupted {
+        /// Time of the check that saw the request, s.
+        time: f64,
+        /// Mesh periods integrated by then.
+        mesh_period: usize,
+    },
 }
 
 impl SimulationError {
@@ -94,7 +103,8 @@ impl SimulationError {
     pub fn time(&self) -> f64 {
         match self {
             SimulationError::NonFinite { time, .. }
-            | SimulationError::DisplacementLimit { time, .. } => *time,
+            | SimulationError::DisplacementLimit { time, .. }
+            | SimulationError::Interrupted { time, .. } => *time,
         }
     }
 }

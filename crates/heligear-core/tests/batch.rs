@@ -213,6 +213,7 @@ fn batched_lanes_are_bit_identical_to_one_case_path() {
             .iter()
             .zip(&initial)
             .map(|(c, &i)| BatchCase {
+                stop: None,
                 pair: &c.pair,
                 solver: &c.solver,
                 initial: i,
@@ -245,6 +246,7 @@ fn summary_metrics_are_bit_identical_to_full_metrics() {
             pair: &c.pair,
             solver: &c.solver,
             initial: i,
+            stop: None,
         })
         .collect();
     let summaries = summarize_batch(&batch).unwrap();
@@ -386,4 +388,42 @@ fn batches_group_compatible_cases_in_case_order() {
         simulate_batch(&mixed).unwrap_err(),
         IncompatibleBatch { case: 1 }
     );
+}
+
+#[test]
+fn a_stop_request_ends_every_lane_of_a_batch_as_interrupted() {
+    let (cases, _) = lanes();
+    let stop = std::sync::atomic::AtomicBool::new(true);
+    let batch: Vec<BatchCase> = cases
+        .iter()
+        .map(|c| BatchCase::new(&c.pair, &c.solver).with_stop(Some(&stop)))
+        .collect();
+    for results in [
+        summarize_batch(&batch)
+            .unwrap()
+            .into_iter()
+            .map(|r| r.map(|_| ()))
+            .collect::<Vec<_>>(),
+        simulate_batch(&batch)
+            .unwrap()
+            .into_iter()
+            .map(|r| r.map(|_| ()))
+            .collect(),
+    ] {
+        assert_eq!(results.len(), cases.len());
+        for r in results {
+            // Checked after the first mesh period.
+            assert!(
+                matches!(r, Err(SimulationError::Interrupted { mesh_period: 1, .. })),
+                "{r:?}"
+            );
+        }
+    }
+    // Not set: the batch runs to its end.
+    let go = std::sync::atomic::AtomicBool::new(false);
+    let batch: Vec<BatchCase> = cases
+        .iter()
+        .map(|c| BatchCase::new(&c.pair, &c.solver).with_stop(Some(&go)))
+        .collect();
+    assert!(summarize_batch(&batch).unwrap().iter().all(Result::is_ok));
 }

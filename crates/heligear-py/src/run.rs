@@ -87,7 +87,7 @@ pub(crate) struct Run {
 /// the core's study run (`keep`: the full simulations are kept; without it,
 /// the summary path, with the same metrics to the bit). Ctrl-C (any
 /// exception from a signal handler) skips the cases not started and is
-/// raised once those in flight finish.
+/// raised once those in flight stop (within a mesh period).
 pub(crate) fn run_study(
     py: Python<'_>,
     config: CoreConfig,

@@ -306,7 +306,7 @@ pub(crate) fn _sweep_from_state(state: &Bound<'_, PyDict>) -> PyResult<PySweep> 
 /// the config's `[sweep]`. Cases expand with the first path varying
 /// slowest. Results do not depend on `jobs`. `keep_results=True` keeps each
 /// case's full Result (`Sweep.results`). Ctrl-C skips the cases not started
-/// and raises KeyboardInterrupt once those in flight finish.
+/// and raises KeyboardInterrupt once those in flight stop (within a mesh period).
 ///
 /// Raises ConfigError (the CLI's message) when any case is invalid; a case
 /// that diverges does not raise (see `Sweep.status`).

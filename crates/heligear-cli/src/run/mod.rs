@@ -15,8 +15,11 @@
 //!
 //! Faults, and what they leave:
 //! - SIGKILL or power loss of the process: the finished runs; resumable;
-//! - Ctrl-C: the runs in flight finish, `run.json` says `finished: false`,
-//!   exit code 130; resumable (a second Ctrl-C exits at once, as a kill);
+//! - Ctrl-C, SIGTERM (a batch scheduler's time limit) or SIGHUP: the runs
+//!   in flight stop within a mesh period and are dropped, `run.json` says
+//!   `finished: false`, exit code 128 + the signal (130, 143, 129), the
+//!   resume command printed; resumable (a second signal exits at once, as
+//!   a kill);
 //! - a diverged case: a summary row with its status (where and when it
 //!   diverged) and empty metrics, the sweep goes on, exit code 1;
 //! - a full disk or an unwritable folder: the run stops after the runs in
@@ -25,6 +28,7 @@
 //!   well as midway); resumable once there is room.
 
 mod folder;
+mod interrupt;
 mod lock;
 mod print;
 mod run_json;
@@ -51,9 +55,6 @@ pub use run_json::study_hash;
 /// rows from two revisions. 2: online summary measures and the excitation
 /// table from one angle table.
 const RESULTS_REVISION: u64 = 2;
-
-/// Exit code after Ctrl-C (128 + SIGINT).
-const INTERRUPTED: u8 = 130;
 
 /// What a finished run leaves for an observer (the report): each outcome,
 /// with its record.
@@ -157,15 +158,7 @@ pub fn run_observed(
     }
 
     let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second Ctrl-C exits at once.
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(INTERRUPTED as i32);
-            }
-        });
-    }
+    let signal = interrupt::watch(stop.clone());
     let io_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let progress = print::Progress::new(total - finished.len());
     let options = RunOptions {
@@ -206,12 +199,16 @@ pub fn run_observed(
     }
     if done < total {
         run_json.write(false, done, None)?;
+        let by = signal
+            .name()
+            .map(|n| format!(" by {n}"))
+            .unwrap_or_default();
         eprintln!(
-            "interrupted: {done} of {total} cases finished and kept in {}; resume with: {}",
+            "interrupted{by}: {done} of {total} cases finished and kept in {}; resume with: {}",
             dir.display(),
             resume()
         );
-        return Ok((ExitCode::from(INTERRUPTED), dir));
+        return Ok((ExitCode::from(signal.exit_code()), dir));
     }
     let unfinished = || {
         format!(

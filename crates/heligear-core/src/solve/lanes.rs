@@ -160,6 +160,21 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
             .map(|e| Err(e.expect("failed lane")))
             .collect()
     };
+    // A stop request ends every lane (one load per mesh period).
+    let stop = cases[0].stop;
+    let stopped = |period: usize, step: u64| -> Option<Vec<Result<R::Output, SimulationError>>> {
+        stop.filter(|s| s.load(std::sync::atomic::Ordering::Relaxed))
+            .map(|_| {
+                (0..cases.len())
+                    .map(|l| {
+                        Err(SimulationError::Interrupted {
+                            time: step as f64 * h[l],
+                            mesh_period: period,
+                        })
+                    })
+                    .collect()
+            })
+    };
     // `h * 0.0` as in the one-case path: the start time of the check.
     if check(&mut y, 0, 0, &mut status) {
         return finish_failed(status);
@@ -170,6 +185,9 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
         step += spp as u64;
         if check(&mut y, period + 1, step, &mut status) {
             return finish_failed(status);
+        }
+        if let Some(out) = stopped(period + 1, step) {
+            return out;
         }
     }
     let mut rec = R::new(&models, &solver);
@@ -209,6 +227,9 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
             &mut status,
         ) {
             return finish_failed(status);
+        }
+        if let Some(out) = stopped(solver.transient_mesh_periods + period + 1, step) {
+            return out;
         }
     }
     (0..cases.len())

@@ -37,6 +37,7 @@ use crate::vocab::STATE_NAMES;
 use lanes::run_lanes;
 use record::FullRecorder;
 use serde::Serialize;
+use std::sync::atomic::AtomicBool;
 
 pub use contact::Contact;
 pub use kernel::{instruction_set, lanes, Kernel, LaneState, LANES, WIDE_LANES};
@@ -185,6 +186,7 @@ pub(crate) fn one_lane<R: lanes::Recorder<1>>(
         pair,
         solver,
         initial,
+        stop: None,
     };
     let one = std::slice::from_ref(&case);
     match pair.excitation.slots() {
@@ -209,6 +211,10 @@ pub struct BatchCase<'a> {
     pub solver: &'a SolverSettings,
     /// Where the integration starts.
     pub initial: InitialState,
+    /// A request to stop, checked after every mesh period of the batch
+    /// (the batch's first case's is the one read): once it is true, every
+    /// lane ends with [`SimulationError::Interrupted`].
+    pub stop: Option<&'a AtomicBool>,
 }
 
 impl<'a> BatchCase<'a> {
@@ -218,7 +224,13 @@ impl<'a> BatchCase<'a> {
             pair,
             solver,
             initial: InitialState::StaticEquilibrium,
+            stop: None,
         }
+    }
+
+    /// The case, stopped early when `stop` becomes true.
+    pub fn with_stop(self, stop: Option<&'a AtomicBool>) -> Self {
+        BatchCase { stop, ..self }
     }
 }
 

@@ -24,7 +24,7 @@ pub struct RunOptions<'a> {
     /// Worker threads (rayon's default, one per core, when `None`).
     pub threads: Option<usize>,
     /// When set and it becomes true, runs not yet started are skipped (runs
-    /// in flight finish and are reported).
+    /// in flight stop within a mesh period and are not reported).
     pub stop: Option<&'a AtomicBool>,
     /// Keep each run's whole record in its outcome. Without it a run keeps
     /// only its online measures (the summary path: memory independent of
@@ -100,8 +100,8 @@ where
 /// bit-identical to [`simulate`](crate::solve::simulate); `done` is called
 /// for the cases of a batch in case order when the batch finishes.
 ///
-/// When `stop` is given and becomes true, cases not yet started are skipped
-/// (cases in flight finish and are reported).
+/// When `stop` is given and becomes true, cases not yet started are skipped,
+/// and cases in flight stop within a mesh period and are not reported.
 pub fn for_each_case<F>(
     cases: &[Case],
     threads: Option<usize>,
@@ -161,7 +161,7 @@ where
     let pool = crate::pool::build(threads, cases.len())?;
     let batch_cases: Vec<BatchCase<'_>> = cases
         .iter()
-        .map(|c| BatchCase::new(&c.pair, &c.solver))
+        .map(|c| BatchCase::new(&c.pair, &c.solver).with_stop(stop))
         .collect();
     let batches = plan_batches(
         &batch_cases,
@@ -175,7 +175,10 @@ where
             let chunk: Vec<BatchCase<'_>> = batch.iter().map(|&i| batch_cases[i]).collect();
             let results = run(&chunk).expect("batches are planned from compatible cases");
             for (&i, result) in batch.iter().zip(results) {
-                done(cases[i], result);
+                // A case stopped midway has no result: it is not finished.
+                if !matches!(result, Err(SimulationError::Interrupted { .. })) {
+                    done(cases[i], result);
+                }
             }
         })
     });
