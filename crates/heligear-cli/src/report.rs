@@ -15,6 +15,7 @@ use heligear_core::measures::Measure;
 use heligear_core::study::config::Member;
 use heligear_core::study::outcome::{Outcome, RunKey};
 use heligear_core::study::sweep::for_each_case;
+use heligear_core::vocab::Sig;
 use heligear_core::{Case, Channel, Simulation, Study, STANDARD_GRAVITY};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -510,16 +511,18 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
     let pts = pts.into_inner().unwrap();
     let est = analysis::estimate_error(&pts, measured).map_err(|e| {
         BadInput(format!(
-            "{}: cannot estimate from {} {} = {measured:.6} g: {e}",
+            "{}: cannot estimate from {} {} = {} g: {e}",
             study.source_name,
             a.channel.name(),
-            a.measure.name()
+            a.measure.name(),
+            Sig(measured)
         ))
     })?;
     println!(
-        "measured {} {}: {measured:.6} g",
+        "measured {} {}: {} g",
         a.channel.name(),
-        a.measure.name()
+        a.measure.name(),
+        Sig(measured)
     );
     println!(
         "estimated pitch-error amplitude e_r: {:.3} um +- {:.3} um (1 sigma)",

@@ -218,10 +218,29 @@ fn estimate_recovers_a_known_pitch_error_from_a_simulated_measurement() {
         text.contains("ISO 1328-1:2013") && text.contains("class"),
         "{text}"
     );
-    // Outside the swept range (0.29 to 5.6 g): refused with a reason.
+    // Outside the swept range (0.29 to 5.6 g): refused with the advice
+    // that can help, the numbers with their unit and six digits.
     let o = heligear(&["estimate", "configs/baseline.toml", "--measured-g", "40"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("outside the swept range"));
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(
+        err.contains("is above the swept range 0.293298 to 5.61752 g")
+            && err.contains("larger scales"),
+        "{err}"
+    );
+    // Below the response with no error, no sweep can help; and a huge
+    // level prints in exponent form, not as 309 digits.
+    let o = heligear(&["estimate", "configs/baseline.toml", "--measured-g", "0.01"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(
+        err.contains("even with no pitch error") && !err.contains("extend the sweep"),
+        "{err}"
+    );
+    let o = heligear(&["estimate", "configs/baseline.toml", "--measured-g", "1e308"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(err.contains("= 1.00000e308 g") && err.len() < 400, "{err}");
     // Across scales 0 and 1 the relation falls: a level there is refused as not monotonic.
     let o = heligear(&["estimate", "configs/baseline.toml", "--measured-g", "0.35"]);
     assert_eq!(o.status.code(), Some(2));

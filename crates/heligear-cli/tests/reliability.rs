@@ -426,3 +426,32 @@ fn resume_redoes_rows_that_are_tampered_with_contradict_their_case_or_lack_their
     }
     assert_same_as_reference(&dir, &reference);
 }
+
+#[test]
+fn partial_tables_with_crlf_line_ends_resume_as_heligears_own() {
+    // An interrupted folder whose partial tables an editor saved with CRLF
+    // line ends: their rows are kept, not refused as other columns.
+    let args = quick(&["--set", &scales(4, 2.0)]);
+    let reference = reference_run("crlf-reference", &args, 0);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("crlf");
+    let o = run(&with(args.clone(), &["--out", &path_str(&dir)]));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for stem in ["summary", "analysis"] {
+        let text = fs::read_to_string(dir.join(format!("{stem}.csv"))).unwrap();
+        // The last row is dropped: one case is left to run.
+        let mut lines: Vec<&str> = text.lines().collect();
+        lines.pop();
+        let crlf: String = lines.iter().map(|l| format!("{l}\r\n")).collect();
+        fs::write(dir.join(format!("{stem}.partial.csv")), crlf).unwrap();
+        fs::remove_file(dir.join(format!("{stem}.csv"))).unwrap();
+    }
+    let mut meta = run_json(&dir);
+    meta["finished"] = false.into();
+    fs::write(dir.join("run.json"), meta.to_string()).unwrap();
+    let o = run(&with(args, &["--resume", &path_str(&dir)]));
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("3 of 4 cases already finished"), "{err}");
+    assert_same_as_reference(&dir, &reference);
+}

@@ -113,3 +113,42 @@ pub const STATE_NAMES: [&str; 10] = [
 pub const STATE_COLUMNS: [&str; 10] = [
     "y_p_m", "y_g_m", "z_p_m", "z_g_m", "x_m", "y_p_m_s", "y_g_m_s", "z_p_m_s", "z_g_m_s", "x_m_s",
 ];
+
+/// A number for a message: six significant digits, in exponent form when
+/// it is very large or very small (`1e308` prints as `1.00000e308`, not as
+/// 309 digits).
+#[derive(Debug, Clone, Copy)]
+pub struct Sig(pub f64);
+
+impl std::fmt::Display for Sig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        let a = x.abs();
+        if !x.is_finite() || a == 0.0 || (1e-4..1e7).contains(&a) {
+            // Six significant digits in fixed form.
+            let decimals = if a == 0.0 || !x.is_finite() {
+                6
+            } else {
+                (5 - a.log10().floor() as i32).clamp(0, 10) as usize
+            };
+            write!(f, "{x:.decimals$}")
+        } else {
+            write!(f, "{x:.5e}")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Sig;
+
+    #[test]
+    fn numbers_in_messages_keep_six_significant_digits() {
+        assert_eq!(Sig(1e308).to_string(), "1.00000e308");
+        assert_eq!(Sig(0.064).to_string(), "0.0640000");
+        assert_eq!(Sig(3.25).to_string(), "3.25000");
+        assert_eq!(Sig(123456.7).to_string(), "123457");
+        assert_eq!(Sig(-2.5e-9).to_string(), "-2.50000e-9");
+        assert_eq!(Sig(0.0).to_string(), "0.000000");
+    }
+}

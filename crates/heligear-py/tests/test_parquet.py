@@ -130,8 +130,12 @@ def test_read_run_gives_the_same_frame_from_csv_and_parquet(runs: tuple[Path, Pa
     b = heligear.read_run(pq_dir, name, backend="pandas")
     assert list(a.columns) == list(b.columns)
     assert len(a) == len(b) > 0
-    # The run names are categorical either way (one dictionary entry per run).
-    assert a["case"].dtype == b["case"].dtype == "category"
+    # A per-run table's run names are categorical either way (one
+    # dictionary entry per run); the summary's are plain strings.
+    if name != "summary":
+        assert a["case"].dtype == b["case"].dtype == "category"
+    else:
+        assert a["case"].dtype == b["case"].dtype
     for col in a.columns:
         x, y = a[col].tolist(), b[col].tolist()
         assert x == y or all(u == v or (u != u and v != v) for u, v in zip(x, y)), col

@@ -351,7 +351,8 @@ fn read_table(
         source = dir.join(layout::finished_file(stem));
     }
     let text = match fs::read(&source) {
-        Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+        // Line ends made CRLF by an editor read as heligear's own.
+        Ok(bytes) => String::from_utf8_lossy(&bytes).replace("\r\n", "\n"),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((rows, 0)),
         Err(e) => {
             return Err(anyhow!(e).context(format!("cannot resume: reading {}", source.display())))

@@ -10,6 +10,7 @@ pub mod claims;
 use crate::measures::Metrics;
 use crate::study::outcome::{Branch, RunKey};
 use crate::study::Study;
+use crate::vocab::Sig;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -293,7 +294,7 @@ pub enum EstimateError {
     #[error("the sweep has {0} distinct pitch-error amplitudes; at least 3 are needed to fit the relation")]
     TooFewPoints(usize),
     /// The response does not rise monotonically with the error.
-    #[error("the response is not monotonic in the pitch error: it falls from {y0:.6} to {y1:.6} between {e0} and {e1} um, so a level does not determine one error")]
+    #[error("the response is not monotonic in the pitch error: it falls from {} to {} g between {} and {} um, so a level does not determine one error", Sig(*y0), Sig(*y1), Sig(*e0), Sig(*e1))]
     NotMonotonic {
         /// Amplitudes at both ends of the falling step, um.
         e0: f64,
@@ -305,7 +306,7 @@ pub enum EstimateError {
         y1: f64,
     },
     /// The measurement is outside the simulated range.
-    #[error("the measured level {measured:.6} is outside the swept range {lo:.6} to {hi:.6}; extend the sweep of the pitch error")]
+    #[error("{}", out_of_range(*measured, *lo, *hi, *smallest_error))]
     OutOfRange {
         /// The measurement.
         measured: f64,
@@ -313,7 +314,33 @@ pub enum EstimateError {
         lo: f64,
         /// Highest simulated response.
         hi: f64,
+        /// The smallest swept pitch-error amplitude, um.
+        smallest_error: f64,
     },
+}
+
+/// The message of a level outside the simulated range, with the advice
+/// that can help: below the lowest level (the response at the smallest
+/// error) no error explains it; above the highest, a larger one might.
+fn out_of_range(measured: f64, lo: f64, hi: f64, smallest_error: f64) -> String {
+    let range = format!("the swept range {} to {} g", Sig(lo), Sig(hi));
+    if measured < lo && smallest_error > 0.0 {
+        format!(
+            "the measured level {} g is below {range}: the smallest swept pitch error ({} um) already gives more; sweep smaller errors, down to a scale of 0",
+            Sig(measured),
+            Sig(smallest_error)
+        )
+    } else if measured < lo {
+        format!(
+            "the measured level {} g is below {range}: even with no pitch error the mesh stiffness variation gives more, so no pitch error explains it; check the channel, the measure and the units of the measurement",
+            Sig(measured)
+        )
+    } else {
+        format!(
+            "the measured level {} g is above {range}; extend the sweep of the pitch error to larger scales",
+            Sig(measured)
+        )
+    }
 }
 
 /// Inverts `response(amplitude)` at `measured`. `points` are
@@ -336,7 +363,13 @@ pub fn estimate_error(points: &[(f64, f64)], measured: f64) -> Result<Estimate, 
     let lo = p.iter().map(|q| q.1).fold(f64::INFINITY, f64::min);
     let hi = p.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max);
     if !(measured >= lo && measured <= hi) {
-        return Err(EstimateError::OutOfRange { measured, lo, hi });
+        let smallest_error = p[0].0;
+        return Err(EstimateError::OutOfRange {
+            measured,
+            lo,
+            hi,
+            smallest_error,
+        });
     }
     let crossings: Vec<usize> = (0..p.len() - 1)
         .filter(|&i| {

@@ -46,14 +46,48 @@ pub struct Config {
     base_dir: Option<std::path::PathBuf>,
 }
 
+/// The largest config file read, bytes.
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// A multi-line message on one line, each line cut to 160 characters (a
+/// parse error quotes its source line, which can be kilobytes long).
+fn clipped_lines(message: &str) -> String {
+    const MAX: usize = 160;
+    message
+        .trim_end()
+        .lines()
+        .map(|l| match l.char_indices().nth(MAX) {
+            Some((at, _)) => format!("{}...", &l[..at]),
+            None => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 impl Config {
     /// Reads a config file. Non-UTF-8 bytes are refused with their offset.
     pub fn from_path(path: &std::path::Path) -> Result<Config, ConfigError> {
+        use std::io::Read;
         let name = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| ConfigError::Read {
+        let read_error = |e: std::io::Error| ConfigError::Read {
             source_name: name.clone(),
             message: format!("cannot read: {e}"),
-        })?;
+        };
+        // A config is a few kB; a file beyond the cap (or a device such as
+        // /dev/zero) is not read to its end.
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_CONFIG_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(read_error)?;
+        if bytes.len() as u64 > MAX_CONFIG_BYTES {
+            return Err(ConfigError::Read {
+                source_name: name,
+                message: format!(
+                    "larger than {} MB: not a config file",
+                    MAX_CONFIG_BYTES >> 20
+                ),
+            });
+        }
         let text = String::from_utf8(bytes).map_err(|e| ConfigError::Read {
             source_name: name.clone(),
             message: format!(
@@ -72,10 +106,7 @@ impl Config {
             .parse()
             .map_err(|e: toml::de::Error| ConfigError::Parse {
                 source_name: source_name.to_string(),
-                message: format!(
-                    "invalid TOML: {}",
-                    e.to_string().trim_end().replace('\n', " ")
-                ),
+                message: format!("invalid TOML: {}", clipped_lines(&e.to_string())),
             })?;
         if table.is_empty() {
             return Err(ConfigError::Parse {
