@@ -376,7 +376,19 @@ fn plot_cmd(args: &PlotArgs) -> Result<ExitCode> {
         parameter: args.parameter.clone(),
         channels: args.channel.clone(),
     };
-    let files = plot::plot_run_dir(&args.outdir, args.format.into(), &options)?;
+    // A garbled file of the folder is bad input (exit 2); a failure to read
+    // or write one is the machine's (exit 1).
+    let files = plot::plot_run_dir(&args.outdir, args.format.into(), &options).map_err(|e| {
+        if e.chain()
+            .any(|c| c.downcast_ref::<std::io::Error>().is_some())
+            || e.downcast_ref::<BadInput>().is_some()
+        {
+            e
+        } else {
+            let text: Vec<String> = e.chain().map(ToString::to_string).collect();
+            BadInput(text.join(": ")).into()
+        }
+    })?;
     for f in &files {
         println!("{}", f.display());
     }

@@ -528,7 +528,8 @@ fn a_column_without_values_is_an_error_naming_file_and_column() {
         },
     );
     let out = plot(&dir, &[]);
-    assert!(!out.status.success());
+    // Bad input, not a failure of the machine.
+    assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("summary.csv")
@@ -537,4 +538,17 @@ fn a_column_without_values_is_an_error_naming_file_and_column() {
         "{err}"
     );
     assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn garbled_files_of_a_folder_are_bad_input_naming_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    write_run(&dir, &Fake::default());
+    fs::write(dir.join("run.json"), "{garbage").unwrap();
+    let out = plot(&dir, &[]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("run.json: not valid JSON"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
 }
