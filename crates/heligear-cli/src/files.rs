@@ -52,3 +52,34 @@ pub fn tmp_name(path: &Path) -> PathBuf {
 pub fn is_tmp_name(name: &str) -> bool {
     name.starts_with('.') && name.ends_with(".tmp")
 }
+
+/// The list of files heligear wrote into a run folder whose names alone do
+/// not say so (plots, the report, the estimate), one relative path a line.
+pub const OWNED_LIST: &str = ".heligear-files";
+
+/// Adds `files` (paths under `dir`) to `dir`'s list of heligear's files.
+pub fn record_owned(dir: &Path, files: &[PathBuf]) -> Result<()> {
+    let list = dir.join(OWNED_LIST);
+    let mut names: std::collections::BTreeSet<String> = fs::read_to_string(&list)
+        .unwrap_or_default()
+        .lines()
+        .map(String::from)
+        .collect();
+    for f in files {
+        if let Ok(rel) = f.strip_prefix(dir) {
+            names.insert(rel.to_string_lossy().replace('\\', "/"));
+        }
+    }
+    let text: String = names.iter().map(|n| format!("{n}\n")).collect();
+    atomic_write(&list, text.as_bytes())
+}
+
+/// The files `dir`'s list names (relative paths).
+pub fn owned_list(dir: &Path) -> Vec<String> {
+    fs::read_to_string(dir.join(OWNED_LIST))
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| !l.is_empty())
+        .map(String::from)
+        .collect()
+}

@@ -156,6 +156,9 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
         serde_json::to_string_pretty(&json)?,
     )
     .context("writing report.json")?;
+    let mut owned: Vec<std::path::PathBuf> = plots.iter().map(|(_, rel)| dir.join(rel)).collect();
+    owned.extend([dir.join("report.md"), dir.join("report.json")]);
+    crate::files::record_owned(&dir, &owned)?;
     println!("report: {}", dir.join("report.md").display());
     for c in &claims {
         println!("  {:<24} {}", c.id, c.verdict);
@@ -569,6 +572,7 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
             &dir.join("estimate.json"),
             serde_json::to_string_pretty(&json)?.as_bytes(),
         )?;
+        crate::files::record_owned(dir, &[dir.join("estimate.json")])?;
     }
     Ok(ExitCode::SUCCESS)
 }

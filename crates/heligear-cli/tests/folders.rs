@@ -148,3 +148,49 @@ fn an_interrupt_during_one_long_case_stops_it_instead_of_waiting_for_it() {
     assert!(whole_rows(&dir.join("summary.partial.csv")).is_empty());
     assert_eq!(run_json(&dir)["finished"], false);
 }
+
+#[test]
+fn force_replaces_only_heligears_files_and_refuses_beside_a_users() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let args = quick(&["--out", &path_str(&dir)]);
+    let o = run(&with(args.clone(), &["--plot"]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(dir.join("plots").is_dir());
+    // heligear's own files, plots included, are replaced.
+    let o = run(&with(args.clone(), &["--force", "--plot"]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let before = tree(&dir);
+    // A user's files where heligear writes: refused, nothing removed.
+    for (path, what) in [
+        ("cases/mine/measurement.csv", "measured"),
+        ("plots/my_hand_drawn.svg", "<svg/>"),
+        ("report.md", "# my notes"),
+    ] {
+        let p = dir.join(path);
+        fs::create_dir_all(p.parent().unwrap()).unwrap();
+        fs::write(&p, what).unwrap();
+        let o = run(&with(args.clone(), &["--force"]));
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{path}: {err}");
+        // A foreign folder in cases/ is named as a whole.
+        let named = path.strip_suffix("/measurement.csv").unwrap_or(path);
+        assert!(
+            err.contains("files heligear did not write") && err.contains(named),
+            "{path}: {err}"
+        );
+        assert_eq!(fs::read_to_string(&p).unwrap(), what);
+        fs::remove_file(&p).unwrap();
+        if path.starts_with("cases/mine") {
+            fs::remove_dir(p.parent().unwrap()).unwrap();
+        }
+        assert_eq!(tree(&dir), before, "{path}");
+    }
+    // A user's file beside heligear's, in no place heligear writes, stays.
+    fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let o = run(&with(args, &["--force"]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(fs::read_to_string(dir.join("notes.txt")).unwrap(), "mine");
+    // The plots of the earlier run went with it.
+    assert!(!dir.join("plots").exists());
+}

@@ -196,5 +196,6 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
         ))
         .into());
     }
+    crate::files::record_owned(dir, &written)?;
     Ok(written)
 }

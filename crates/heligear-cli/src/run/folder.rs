@@ -5,7 +5,7 @@ use super::RESULTS_REVISION;
 use crate::files::is_tmp_name;
 use crate::sink::{parquet, Resumed};
 use crate::{BadInput, RunArgs};
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use heligear_core::layout::{self, csv, SummarySchema};
 use heligear_core::study::outcome::RunKey;
 use heligear_core::study::OutputFormat;
@@ -80,15 +80,135 @@ pub(crate) fn prepare_fresh(dir: &Path, force: bool) -> Result<()> {
         ))
         .into());
     }
-    for name in own_entries() {
-        let p = dir.join(name);
-        if p.is_dir() {
-            fs::remove_dir_all(&p).with_context(|| format!("removing {}", p.display()))?;
-        } else if p.exists() {
-            fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
+    let (own, foreign) = owned_files(dir)?;
+    if !foreign.is_empty() {
+        let shown: Vec<String> = foreign
+            .iter()
+            .take(3)
+            .map(|p| p.display().to_string())
+            .collect();
+        let more = match foreign.len() {
+            n if n > 3 => format!(" and {} more", n - 3),
+            _ => String::new(),
+        };
+        return Err(BadInput(format!(
+            "{}: --force replaces only heligear's own files, and the folder holds files heligear did not write where it writes: {}{more}; move them away, or choose another --out folder",
+            dir.display(),
+            shown.join(", ")
+        ))
+        .into());
+    }
+    for p in &own {
+        let removed = if p.is_dir() {
+            fs::remove_dir_all(p)
+        } else {
+            fs::remove_file(p)
+        };
+        match removed {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(anyhow!(e).context(format!("removing {}", p.display()))),
         }
     }
+    // The folders heligear writes into go when nothing else is left in them.
+    for sub in [layout::CASES_DIR, layout::PLOTS_DIR] {
+        let _ = fs::remove_dir(dir.join(sub));
+    }
     Ok(())
+}
+
+/// The files and folders of `dir` that heligear wrote, and those it did not
+/// write where it would write (in `cases/`, in `plots/`, under its file
+/// names). heligear's are: its tables, datasets and `run.json` in a folder
+/// whose `run.json` is heligear's; the case folders of the runs that
+/// `run.json` names, holding only heligear's case files; and the files of
+/// its list (`.heligear-files`: plots, report, estimate).
+fn owned_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
+    let run_json: Option<serde_json::Value> = fs::read_to_string(dir.join(layout::RUN_JSON))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .filter(|v: &serde_json::Value| v.get("heligear_version").is_some());
+    let listed: std::collections::BTreeSet<String> =
+        crate::files::owned_list(dir).into_iter().collect();
+    let (mut own, mut foreign) = (Vec::new(), Vec::new());
+    let by_list = ["report.md", "report.json", "estimate.json"];
+    for name in own_entries() {
+        let p = dir.join(&name);
+        if !p.exists() || name == layout::CASES_DIR || name == layout::PLOTS_DIR {
+            continue;
+        }
+        let mine = if by_list.contains(&name.as_str()) {
+            listed.contains(&name)
+        } else {
+            run_json.is_some()
+        };
+        if mine {
+            own.push(p);
+        } else {
+            foreign.push(p);
+        }
+    }
+    if dir.join(crate::files::OWNED_LIST).exists() {
+        own.push(dir.join(crate::files::OWNED_LIST));
+    }
+    // Temporaries of an interrupted write.
+    for e in fs::read_dir(dir).into_iter().flatten().flatten() {
+        if is_tmp_name(&e.file_name().to_string_lossy()) {
+            own.push(e.path());
+        }
+    }
+    let runs: Vec<String> = run_json
+        .as_ref()
+        .and_then(|v| v.get("cases"))
+        .and_then(|c| c.as_array())
+        .map(|cases| {
+            cases
+                .iter()
+                .filter_map(|c| c.get("name").and_then(|n| n.as_str()).map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    let case_files = [
+        layout::TIMESERIES_FILE,
+        layout::SPECTRUM_FILE,
+        layout::POINCARE_FILE,
+    ];
+    let cases = fs::read_dir(dir.join(layout::CASES_DIR));
+    for e in cases.into_iter().flatten().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let base = name
+            .strip_prefix('.')
+            .and_then(|n| n.strip_suffix(".tmp"))
+            .unwrap_or(&name);
+        // A run's folder: its case's name, with a branch suffix for a
+        // continuation.
+        let a_run = runs.iter().any(|r| {
+            base == r
+                || base
+                    .strip_prefix(r.as_str())
+                    .is_some_and(|t| t.starts_with('-'))
+        });
+        let only_case_files = fs::read_dir(e.path()).is_ok_and(|files| {
+            files
+                .flatten()
+                .all(|f| case_files.contains(&f.file_name().to_string_lossy().as_ref()))
+        });
+        if a_run && only_case_files {
+            own.push(e.path());
+        } else {
+            foreign.push(e.path());
+        }
+    }
+    let plots = fs::read_dir(dir.join(layout::PLOTS_DIR));
+    for e in plots.into_iter().flatten().flatten() {
+        let rel = format!("{}/{}", layout::PLOTS_DIR, e.file_name().to_string_lossy());
+        if listed.contains(&rel) {
+            own.push(e.path());
+        } else {
+            foreign.push(e.path());
+        }
+    }
+    Ok((own, foreign))
 }
 
 /// Refuses to resume a folder that is not a heligear run of this config.
