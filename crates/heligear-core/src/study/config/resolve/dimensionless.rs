@@ -33,7 +33,8 @@ pub(crate) fn resolve_dimensionless(
     let omega = c.positive("dimensionless.omega", d.omega)?;
     let omega = c.range("dimensionless.omega", omega, 1e-3, 1e3, "")?;
     let zeta = c.ratio("dimensionless.damping_ratio", d.damping_ratio)?;
-    let f_n = c.finite("dimensionless.f_n", d.f_n)?;
+    // The mean load, positive as the torque of the other forms.
+    let f_n = c.positive("dimensionless.f_n", d.f_n)?;
     let scale = c.non_negative("dimensionless.error_scale", d.error_scale)?;
     let mesh = RawMesh {
         base_helix_angle_deg: Some(0.0),

@@ -250,7 +250,7 @@ pub(crate) fn resolve_geometry(
             }
         }
     }
-    let torque = c.within(
+    let torque = c.positive_up_to(
         "operating.pinion_torque_nm",
         raw.operating.pinion_torque_nm,
         MAX_TORQUE_NM,

@@ -251,7 +251,7 @@ pub(crate) fn resolve(
     let half_backlash =
         c.non_negative_up_to("mesh.backlash_um", m.backlash_um, MAX_DISPLACEMENT_UM, "um")?
             * 0.5e-6;
-    let pinion_torque = c.within(
+    let pinion_torque = c.positive_up_to(
         "operating.pinion_torque_nm",
         raw.operating.pinion_torque_nm,
         MAX_TORQUE_NM,

@@ -19,6 +19,9 @@ pub const MIN_STEPS_PER_NATURAL_PERIOD: f64 = 8.0;
 /// Steps per natural period that `steps_per_mesh_period = "auto"` aims for.
 pub const AUTO_STEPS_PER_NATURAL_PERIOD: f64 = 16.0;
 
+/// The most RK4 steps per mesh period a run may take.
+const MAX_STEPS_PER_MESH_PERIOD: usize = 1 << 20;
+
 pub(crate) fn resolve_solver(
     raw: &RawSolver,
     pair: &GearPair,
@@ -61,16 +64,30 @@ pub(crate) fn resolve_solver(
     let per_natural = |spp: usize| spp as f64 * mesh_hz * 2.0 * PI / w_max;
     let (spp, note) = match &raw.steps_per_mesh_period {
         StepsSetting::Count(n) => {
-            let spp = c.count("solver.steps_per_mesh_period", *n, 4, 1 << 20)?;
+            let spp = c.count(
+                "solver.steps_per_mesh_period",
+                *n,
+                4,
+                MAX_STEPS_PER_MESH_PERIOD as i64,
+            )?;
             let per = per_natural(spp);
             // A NaN frequency is refused too.
             if per.is_nan() || per < MIN_STEPS_PER_NATURAL_PERIOD {
-                let need = hz((MIN_STEPS_PER_NATURAL_PERIOD * w_max / (2.0 * PI * mesh_hz)).ceil());
+                let need = (MIN_STEPS_PER_NATURAL_PERIOD * w_max / (2.0 * PI * mesh_hz)).ceil();
+                // Advice the solver can follow: a count within its bound,
+                // else the inputs that put the frequency out of reach.
+                let advice = if need <= MAX_STEPS_PER_MESH_PERIOD as f64 {
+                    format!("use {} or more, or \"auto\"", hz(need))
+                } else {
+                    format!(
+                        "that needs more than the most allowed, {MAX_STEPS_PER_MESH_PERIOD}: check the masses, inertias and stiffnesses for a unit mistake"
+                    )
+                };
                 return Err(c.err(
                     "solver.steps_per_mesh_period",
                     spp,
                     &format!(
-                        "too few for RK4 at the highest natural frequency {w_hz} Hz: {per:.2} steps per its period, at least {MIN_STEPS_PER_NATURAL_PERIOD} needed (use {need} or more, or \"auto\")",
+                        "too few for RK4 at the highest natural frequency {w_hz} Hz: {per:.2} steps per its period, at least {MIN_STEPS_PER_NATURAL_PERIOD} needed ({advice})",
                     ),
                 ));
             }
@@ -78,7 +95,9 @@ pub(crate) fn resolve_solver(
         }
         StepsSetting::Word(w) if w == "auto" => {
             let mut spp = 32usize;
-            while per_natural(spp) < AUTO_STEPS_PER_NATURAL_PERIOD && spp < (1 << 20) {
+            while per_natural(spp) < AUTO_STEPS_PER_NATURAL_PERIOD
+                && spp < MAX_STEPS_PER_MESH_PERIOD
+            {
                 spp *= 2;
             }
             let per = per_natural(spp);
