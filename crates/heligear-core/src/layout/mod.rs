@@ -287,7 +287,12 @@ pub fn parse_periodicity(text: &str) -> Option<Periodicity> {
 
 /// Parses the contact regime as `analysis.csv` writes it.
 pub fn parse_impact(text: &str) -> Option<Impact> {
-    [Impact::NoImpact, Impact::SingleSided, Impact::DoubleSided]
-        .into_iter()
-        .find(|i| i.to_string() == text)
+    [
+        Impact::NoImpact,
+        Impact::SingleSided,
+        Impact::DoubleSided,
+        Impact::BackSide,
+    ]
+    .into_iter()
+    .find(|i| i.to_string() == text)
 }

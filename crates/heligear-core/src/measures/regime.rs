@@ -50,8 +50,11 @@ pub enum Impact {
     NoImpact,
     /// The teeth separate but never touch the back flank.
     SingleSided,
-    /// Back-side contact occurs.
+    /// Back-side contact occurs, and so does drive-side contact or a gap.
     DoubleSided,
+    /// The back flanks stay in contact over the whole record: no impact,
+    /// the load carried on the back side.
+    BackSide,
 }
 
 impl std::fmt::Display for Impact {
@@ -60,6 +63,7 @@ impl std::fmt::Display for Impact {
             Impact::NoImpact => "no impact",
             Impact::SingleSided => "single-sided impact",
             Impact::DoubleSided => "double-sided impact",
+            Impact::BackSide => "back-side contact",
         })
     }
 }
@@ -91,7 +95,9 @@ pub fn classify_period(poincare: &[[f64; 10]]) -> Periodicity {
 
 /// Contact regime from the separation and back-side fractions.
 pub fn classify_impact(separation_fraction: f64, backside_fraction: f64) -> Impact {
-    if backside_fraction > 0.0 {
+    if backside_fraction >= 1.0 {
+        Impact::BackSide
+    } else if backside_fraction > 0.0 {
         Impact::DoubleSided
     } else if separation_fraction > 0.0 {
         Impact::SingleSided
@@ -146,5 +152,23 @@ mod tests {
         assert_eq!(classify_period(&ap), Periodicity::Aperiodic);
         assert_eq!(classify_period(&p1[..2]), Periodicity::Undetermined);
         assert_eq!(classify_period(&p1[..3]), Periodicity::Period(1));
+    }
+
+    #[test]
+    fn contact_regimes_follow_the_contact_shares() {
+        assert_eq!(classify_impact(0.0, 0.0), Impact::NoImpact);
+        assert_eq!(classify_impact(0.2, 0.0), Impact::SingleSided);
+        assert_eq!(classify_impact(0.2, 0.1), Impact::DoubleSided);
+        // Back flanks in contact throughout: no impact at all.
+        assert_eq!(classify_impact(0.0, 1.0), Impact::BackSide);
+        assert_eq!(Impact::BackSide.to_string(), "back-side contact");
+        for i in [
+            Impact::NoImpact,
+            Impact::SingleSided,
+            Impact::DoubleSided,
+            Impact::BackSide,
+        ] {
+            assert_eq!(crate::layout::parse_impact(&i.to_string()), Some(i));
+        }
     }
 }
