@@ -487,6 +487,7 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
             path,
             a.column.unwrap_or(&format!("{}_m_s2", a.channel.name())),
             base.pair.mesh_frequency_hz(),
+            base.pair.pinion_speed_rpm,
             a.measure,
         )?,
         _ => {
@@ -577,7 +578,17 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn measured_from_csv(path: &Path, column: &str, mesh_hz: f64, measure: Measure) -> Result<f64> {
+/// How far the record's mesh tone may lie from the config's mesh
+/// frequency: 1 %, or the record's own resolution when that is coarser.
+const MESH_TONE_TOLERANCE: f64 = 0.01;
+
+fn measured_from_csv(
+    path: &Path,
+    column: &str,
+    mesh_hz: f64,
+    speed_rpm: f64,
+    measure: Measure,
+) -> Result<f64> {
     let text = fs::read_to_string(path)
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", path.display())))?;
     let mut lines = text.lines();
@@ -617,6 +628,7 @@ fn measured_from_csv(path: &Path, column: &str, mesh_hz: f64, measure: Measure) 
             }
         }
     }
+    check_mesh_tone(path, &t, &a, mesh_hz, speed_rpm)?;
     let g = if column.ends_with("_g") {
         1.0
     } else {
@@ -642,4 +654,91 @@ fn measured_from_csv(path: &Path, column: &str, mesh_hz: f64, measure: Measure) 
         ))
         .into()),
     }
+}
+
+/// Refuses a record whose mesh tone is not at the config's mesh frequency.
+/// The strongest tone between 0.3 and 3.5 times it must be mesh order 1, 2
+/// or 3 within [`MESH_TONE_TOLERANCE`] (or the record's resolution); for
+/// order 2 or 3, order 1 must be there too (a tenth of it or more). A time
+/// axis in other units, or a record at another speed, puts it elsewhere.
+/// Prints the tone and the speed it means.
+fn check_mesh_tone(path: &Path, t: &[f64], a: &[f64], mesh_hz: f64, speed_rpm: f64) -> Result<()> {
+    let n = t.len();
+    let span = if n > 1 {
+        (t[n - 1] - t[0]) * n as f64 / (n - 1) as f64
+    } else {
+        0.0
+    };
+    let too_short = || -> anyhow::Error {
+        BadInput(format!(
+            "{}: the record ({} s) is too short, or too coarsely sampled, to find its mesh tone near {} Hz",
+            path.display(),
+            Sig(span),
+            Sig(mesh_hz)
+        ))
+        .into()
+    };
+    let (tone, peak) =
+        analysis::strongest_tone(t, a, 0.3 * mesh_hz, 3.5 * mesh_hz).ok_or_else(too_short)?;
+    let tolerance = MESH_TONE_TOLERANCE.max(1.0 / (span * mesh_hz));
+    let ratio = tone / mesh_hz;
+    let order = ratio.round();
+    let near = (1.0..=3.0).contains(&order) && (ratio / order - 1.0).abs() <= tolerance;
+    let first = if near && order > 1.0 {
+        analysis::strongest_tone(
+            t,
+            a,
+            mesh_hz * (1.0 - tolerance),
+            mesh_hz * (1.0 + tolerance),
+        )
+        .filter(|(_, amp)| *amp >= 0.1 * peak)
+    } else if near {
+        Some((tone, peak))
+    } else {
+        None
+    };
+    // A stretched time axis (or a record at half the speed) puts mesh
+    // order 1 at half the mesh frequency, with order 2 where order 1
+    // belongs: a tone there of 0.3 times order 1's or more gives it away.
+    let half = first.and_then(|(_, a1)| {
+        analysis::strongest_tone(
+            t,
+            a,
+            0.5 * mesh_hz * (1.0 - tolerance),
+            0.5 * mesh_hz * (1.0 + tolerance),
+        )
+        .filter(|(_, ah)| *ah >= 0.3 * a1)
+    });
+    if let (Some((fh, ah)), Some((_, a1))) = (half, first) {
+        return Err(BadInput(format!(
+            "{}: the record has a tone at {} Hz, half the config's mesh frequency {} Hz, {} times as strong as the one at the mesh frequency: its time axis looks stretched by 2 (time_s in other units?), or the record was taken near {} rpm",
+            path.display(),
+            Sig(fh),
+            Sig(mesh_hz),
+            Sig(ah / a1),
+            Sig(0.5 * speed_rpm)
+        ))
+        .into());
+    }
+    let Some((f1, _)) = first else {
+        return Err(BadInput(format!(
+            "{}: the record's strongest tone is at {} Hz, {} times the config's mesh frequency {} Hz at {} rpm, not mesh order 1, 2 or 3 (tolerance {:.1} %): if it is the mesh tone, the record was taken near {} rpm; set operating.speed_rpm to the speed of the measurement, or check that time_s is in seconds",
+            path.display(),
+            Sig(tone),
+            Sig(ratio),
+            Sig(mesh_hz),
+            Sig(speed_rpm),
+            100.0 * tolerance,
+            Sig(speed_rpm * ratio)
+        ))
+        .into());
+    };
+    println!(
+        "record: mesh tone at {} Hz ({:+.2} % from {} Hz), a speed of {} rpm",
+        Sig(f1),
+        100.0 * (f1 / mesh_hz - 1.0),
+        Sig(mesh_hz),
+        Sig(speed_rpm * f1 / mesh_hz)
+    );
+    Ok(())
 }

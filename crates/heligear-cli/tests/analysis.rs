@@ -49,6 +49,10 @@ fn verdicts(dir: &Path) -> serde_json::Map<String, serde_json::Value> {
         .collect()
 }
 
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
 #[test]
 fn report_verdicts_are_computed_from_the_run() {
     // The same study twice: with the pitch error, and with a zero error at
@@ -209,6 +213,62 @@ fn estimate_recovers_a_known_pitch_error_from_a_simulated_measurement() {
         serde_json::from_str(&fs::read_to_string(tmp.path().join("e/estimate.json")).unwrap())
             .unwrap();
     let est = v["estimate"]["amplitude_um"].as_f64().unwrap();
+    assert!(
+        text(&o.stdout).contains("record: mesh tone at 625.0"),
+        "{}",
+        text(&o.stdout)
+    );
+    // The same record with its time axis stretched by 2 (time in other
+    // units) is refused, not inverted to a wrong error.
+    let csv = fs::read_to_string(&ts).unwrap();
+    let mut lines = csv.lines();
+    let mut stretched = format!("{}\n", lines.next().unwrap());
+    for l in lines {
+        let (t, rest) = l.split_once(',').unwrap();
+        stretched.push_str(&format!("{:?},{rest}\n", 2.0 * t.parse::<f64>().unwrap()));
+    }
+    let bad = tmp.path().join("stretched.csv");
+    fs::write(&bad, stretched).unwrap();
+    let r = heligear(&[
+        "estimate",
+        "configs/baseline.toml",
+        "--measured-csv",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2), "{}", text(&r.stderr));
+    assert!(
+        text(&r.stderr).contains("stretched by 2"),
+        "{}",
+        text(&r.stderr)
+    );
+    // A record taken at 1650 rpm against the config's 1500: refused with
+    // the speed the record says.
+    let m2 = tmp.path().join("m2");
+    ok(&heligear(&[
+        "simulate",
+        "configs/baseline.toml",
+        "--out",
+        m2.to_str().unwrap(),
+        "--set",
+        "pitch_error.scale=4",
+        "--set",
+        "operating.speed_rpm=1650",
+        "--set",
+        "output.timeseries_mesh_periods=128",
+    ]));
+    let ts2 = m2.join("cases/case-000/timeseries.csv");
+    let r = heligear(&[
+        "estimate",
+        "configs/baseline.toml",
+        "--measured-csv",
+        ts2.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2), "{}", text(&r.stderr));
+    let err = text(&r.stderr);
+    assert!(
+        err.contains("taken near 1649.") || err.contains("taken near 1650."),
+        "{err}"
+    );
     // The torsional mesh-order-1 amplitude is linear in the error to 1 %
     // between scales 3 and 5 (increments 1.079 and 1.086 g per 2 x e_r):
     // interpolation recovers 26 um to better than 1 %.

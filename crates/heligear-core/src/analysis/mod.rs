@@ -463,6 +463,69 @@ pub fn amplitude_at(time: &[f64], signal: &[f64], f_hz: f64) -> Option<f64> {
     Some(2.0 * re.hypot(im) / m as f64)
 }
 
+/// The strongest tone of a uniformly sampled record between `lo_hz` and
+/// `hi_hz`: its frequency, Hz, and its Hann-windowed DFT magnitude (in the
+/// signal's unit, for comparing tones of one record): the largest Hann-windowed DFT
+/// amplitude on a grid of a quarter of the record's resolution, refined by
+/// a parabola through its neighbours (a tone is found to a small fraction
+/// of `1 / T`). `None` for a record too short to resolve the band.
+pub fn strongest_tone(time: &[f64], signal: &[f64], lo_hz: f64, hi_hz: f64) -> Option<(f64, f64)> {
+    let n = time.len().min(signal.len());
+    if n < 16 || !(lo_hz > 0.0 && hi_hz > lo_hz) {
+        return None;
+    }
+    let dt = (time[n - 1] - time[0]) / (n - 1) as f64;
+    if dt.is_nan() || dt <= 0.0 {
+        return None;
+    }
+    let span = n as f64 * dt;
+    let df = 0.25 / span;
+    let steps = ((hi_hz - lo_hz) / df).ceil() as usize;
+    if !(3..=200_000).contains(&steps) {
+        return None;
+    }
+    let mean = signal[..n].iter().sum::<f64>() / n as f64;
+    let windowed: Vec<f64> = (0..n)
+        .map(|k| {
+            let hann = 0.5 - 0.5 * (std::f64::consts::TAU * k as f64 / (n - 1) as f64).cos();
+            hann * (signal[k] - mean)
+        })
+        .collect();
+    let amplitude = |f: f64| {
+        let w = std::f64::consts::TAU * f * dt;
+        // The phasor turned step by step (one complex product per sample).
+        let (c, s) = (w.cos(), -w.sin());
+        let (mut pr, mut pi) = (1.0f64, 0.0f64);
+        let (mut re, mut im) = (0.0, 0.0);
+        for v in &windowed {
+            re += v * pr;
+            im += v * pi;
+            (pr, pi) = (pr * c - pi * s, pr * s + pi * c);
+        }
+        re.hypot(im)
+    };
+    let values: Vec<f64> = (0..=steps)
+        .map(|j| amplitude(lo_hz + j as f64 * df))
+        .collect();
+    let (j, _) = values
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))?;
+    let f = lo_hz + j as f64 * df;
+    let peak = values[j] / (0.25 * n as f64);
+    if j == 0 || j == steps {
+        return Some((f, peak));
+    }
+    let (a, b, c) = (values[j - 1], values[j], values[j + 1]);
+    let denom = a - 2.0 * b + c;
+    let shift = if denom != 0.0 {
+        0.5 * (a - c) / denom
+    } else {
+        0.0
+    };
+    Some((f + shift.clamp(-0.5, 0.5) * df, peak))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -523,5 +586,26 @@ mod tests {
         assert_eq!(b.len(), 1);
         assert_eq!(b[0].x, [3.0, 4.0]);
         assert!(hysteresis_bands(&x, &up, &up).is_empty());
+    }
+
+    #[test]
+    fn the_strongest_tone_is_found_to_a_fraction_of_the_resolution() {
+        // 200 periods of 625 Hz sampled at 64 per period, with a weaker
+        // second harmonic and an offset: found within 0.05 / T.
+        let f0 = 625.0;
+        let dt = 1.0 / (64.0 * f0);
+        let t: Vec<f64> = (0..12_800).map(|k| k as f64 * dt).collect();
+        let a: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                3.0 + (std::f64::consts::TAU * f0 * 1.003 * t).sin()
+                    + 0.4 * (std::f64::consts::TAU * 2.0 * f0 * t).cos()
+            })
+            .collect();
+        let (f, amp) = strongest_tone(&t, &a, 0.6 * f0, 1.6 * f0).unwrap();
+        // The Hann window's coherent gain is 1/2: a unit sine reads about 1.
+        assert!((amp - 1.0).abs() < 0.1, "{amp}");
+        let resolution = 1.0 / (t.len() as f64 * dt);
+        assert!((f - 1.003 * f0).abs() < 0.05 * resolution, "{f}");
     }
 }
