@@ -360,8 +360,13 @@ fn absurd_magnitudes_are_refused_with_their_bound() {
         ),
         (
             "operating.pinion_torque_nm",
-            "-1e10",
-            "from -1e9 to 1e9 N m",
+            "1e10",
+            "expected a positive value up to 1e9 N m",
+        ),
+        (
+            "operating.pinion_torque_nm",
+            "-200",
+            "expected a positive value, got -200",
         ),
         ("mesh.backlash_um", "1e6", "from 0 to 1e5 um"),
         (
