@@ -26,10 +26,9 @@ fn zero_helix_angle_gives_exactly_zero_axial_channels() {
 fn unloaded_perfect_gears_stay_at_rest() {
     // No torque, no pitch error: the teeth touch at delta_n = b_n with zero
     // force, so no stiffness variation can move them. Every channel is zero.
-    let case = baseline_case(&[
-        ("operating.pinion_torque_nm", "0"),
-        ("pitch_error.scale", "0"),
-    ]);
+    // (A config refuses a torque of zero; the model itself takes it.)
+    let mut case = baseline_case(&[("pitch_error.scale", "0")]);
+    case.pair.pinion_torque = 0.0;
     let sim = simulate(&case.pair, &case.solver).unwrap();
     for ch in Channel::ALL {
         assert!(sim.channel(ch).iter().all(|&a| a == 0.0), "{}", ch.name());
