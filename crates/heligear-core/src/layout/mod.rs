@@ -296,3 +296,20 @@ pub fn parse_impact(text: &str) -> Option<Impact> {
     .into_iter()
     .find(|i| i.to_string() == text)
 }
+
+#[cfg(test)]
+mod impact_tests {
+    use super::*;
+
+    #[test]
+    fn every_contact_regime_reads_back_as_written() {
+        for i in [
+            Impact::NoImpact,
+            Impact::SingleSided,
+            Impact::DoubleSided,
+            Impact::BackSide,
+        ] {
+            assert_eq!(parse_impact(&i.to_string()), Some(i));
+        }
+    }
+}

@@ -162,13 +162,5 @@ mod tests {
         // Back flanks in contact throughout: no impact at all.
         assert_eq!(classify_impact(0.0, 1.0), Impact::BackSide);
         assert_eq!(Impact::BackSide.to_string(), "back-side contact");
-        for i in [
-            Impact::NoImpact,
-            Impact::SingleSided,
-            Impact::DoubleSided,
-            Impact::BackSide,
-        ] {
-            assert_eq!(crate::layout::parse_impact(&i.to_string()), Some(i));
-        }
     }
 }
