@@ -213,6 +213,7 @@ fn estimate_recovers_a_known_pitch_error_from_a_simulated_measurement() {
         serde_json::from_str(&fs::read_to_string(tmp.path().join("e/estimate.json")).unwrap())
             .unwrap();
     let est = v["estimate"]["amplitude_um"].as_f64().unwrap();
+    // The baseline's mesh frequency: 25 pinion teeth at 1500 rpm, 625 Hz.
     assert!(
         text(&o.stdout).contains("record: mesh tone at 625.0"),
         "{}",

@@ -19,10 +19,8 @@ fn a_second_run_into_a_folder_in_use_is_refused_with_the_holders_pid() {
     // B, with --force as the attack did, and a resume: both refused, and
     // A's folder is untouched by them.
     let before = fs::read(dir.join("run.json")).unwrap();
-    for extra in [
-        vec!["--out", path_str(&dir).leak() as &str, "--force"],
-        vec!["--resume", path_str(&dir).leak() as &str],
-    ] {
+    let d = path_str(&dir);
+    for extra in [vec!["--out", &d, "--force"], vec!["--resume", &d]] {
         let o = run(&with(long_sweep(), &extra));
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");

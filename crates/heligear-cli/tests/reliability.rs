@@ -410,9 +410,7 @@ fn resume_redoes_rows_that_are_tampered_with_contradict_their_case_or_lack_their
     fs::write(dir.join("summary.partial.csv"), partial).unwrap();
     fs::remove_file(dir.join("summary.csv")).unwrap();
     fs::rename(dir.join("analysis.csv"), dir.join("analysis.partial.csv")).unwrap();
-    let mut meta = run_json(&dir);
-    meta["finished"] = false.into();
-    fs::write(dir.join("run.json"), meta.to_string()).unwrap();
+    mark_unfinished(&dir);
 
     let o = run(&with(args, &["--resume", &path_str(&dir)]));
     let err = text(&o.stderr);
@@ -446,9 +444,7 @@ fn partial_tables_with_crlf_line_ends_resume_as_heligears_own() {
         fs::write(dir.join(format!("{stem}.partial.csv")), crlf).unwrap();
         fs::remove_file(dir.join(format!("{stem}.csv"))).unwrap();
     }
-    let mut meta = run_json(&dir);
-    meta["finished"] = false.into();
-    fs::write(dir.join("run.json"), meta.to_string()).unwrap();
+    mark_unfinished(&dir);
     let o = run(&with(args, &["--resume", &path_str(&dir)]));
     let err = text(&o.stderr);
     assert!(o.status.success(), "{err}");

@@ -93,6 +93,17 @@ impl<'a> CsvSink<'a> {
     }
 }
 
+impl CsvSink<'_> {
+    /// Every summary record so far, by run (those kept from an
+    /// interrupted run included).
+    pub(super) fn records(&self) -> BTreeMap<RunKey, SummaryRecord> {
+        self.records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+}
+
 impl Sink for CsvSink<'_> {
     fn record(&self, outcome: &Outcome) -> Result<()> {
         let key = outcome.key;

@@ -43,7 +43,7 @@ use parquet::schema::types::ColumnPath;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 /// The summary as Parquet.
 pub const SUMMARY_FILE: &str = "summary.parquet";
 /// The per-run tables, by dataset stem.
@@ -81,7 +81,6 @@ pub(super) struct ParquetSink<'a> {
     study: &'a Study,
     schema: SummarySchema,
     options: SinkOptions,
-    records: Mutex<BTreeMap<RunKey, SummaryRecord>>,
     /// The growing datasets, by table (when runs write their data).
     packs: Option<[Pack; 3]>,
     /// How each table's parts are written.
@@ -96,7 +95,6 @@ impl<'a> ParquetSink<'a> {
         resumed: Resumed,
         options: SinkOptions,
     ) -> Result<Self> {
-        let records = resumed.summary.clone();
         let table_options = SinkOptions {
             case_files: false,
             ..options.clone()
@@ -125,7 +123,6 @@ impl<'a> ParquetSink<'a> {
             study,
             schema: SummarySchema::of(study),
             options,
-            records: Mutex::new(records),
             packs,
         })
     }
@@ -257,12 +254,7 @@ impl Sink for ParquetSink<'_> {
             }
         }
         // The CSV tables last: their summary row marks the run finished.
-        self.tables.record(outcome)?;
-        self.records
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .insert(key, SummaryRecord::of(self.study, outcome));
-        Ok(())
+        self.tables.record(outcome)
     }
 
     fn finished(&self) -> usize {
@@ -270,7 +262,8 @@ impl Sink for ParquetSink<'_> {
     }
 
     fn finish(&mut self) -> Result<BTreeMap<RunKey, SummaryRecord>> {
-        let records = std::mem::take(&mut *self.records.lock().unwrap_or_else(|p| p.into_inner()));
+        // The CSV sink's records: every finished run, resumed ones included.
+        let records = self.tables.records();
         let started = std::time::Instant::now();
         if let Some(packs) = self.packs.take() {
             let names: Vec<String> = records

@@ -142,6 +142,14 @@ pub fn whole_rows(file: &Path) -> Vec<String> {
         .collect()
 }
 
+/// Marks a finished folder's run.json unfinished, as an interruption
+/// leaves it.
+pub fn mark_unfinished(dir: &Path) {
+    let mut meta = run_json(dir);
+    meta["finished"] = false.into();
+    fs::write(dir.join("run.json"), meta.to_string()).unwrap();
+}
+
 pub fn run_json(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&fs::read_to_string(dir.join("run.json")).unwrap()).unwrap()
 }
