@@ -416,12 +416,56 @@ fn resume_redoes_rows_that_are_tampered_with_contradict_their_case_or_lack_their
     let err = text(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(
-        err.contains("1 of 6 cases already finished") && err.contains("rows could not be kept"),
+        err.contains("1 of 6 cases already finished")
+            && err.contains("5 finished cases could not be kept"),
         "{err}"
     );
     for k in 0..5 {
         assert!(dir.join("cases").join(format!("case-00{k}")).is_dir());
     }
+    assert_same_as_reference(&dir, &reference);
+}
+
+#[test]
+fn a_pasted_config_hash_does_not_let_another_config_finish_the_folder() {
+    // A 6-case sweep at the baseline torque, interrupted after 3 cases. The
+    // user resumes it at another torque and pastes that config's hash into
+    // run.json to get past the check. Each row carries the fingerprint of
+    // its own case's parameters, so the 3 rows of the other torque are
+    // redone: the folder ends as an uninterrupted run at the new torque.
+    let base = quick(&["--set", &scales(6, 2.0)]);
+    let other = with(base.clone(), &["--set", "operating.pinion_torque_nm=150"]);
+    let reference = reference_run("pasted-hash-reference", &other, 0);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("pasted");
+    let o = run(&with(base, &["--out", &path_str(&dir)]));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for stem in ["summary", "analysis"] {
+        let text = fs::read_to_string(dir.join(format!("{stem}.csv"))).unwrap();
+        let kept: String = text.split_inclusive('\n').take(4).collect();
+        fs::write(dir.join(format!("{stem}.partial.csv")), kept).unwrap();
+        fs::remove_file(dir.join(format!("{stem}.csv"))).unwrap();
+    }
+    for k in 3..6 {
+        fs::remove_dir_all(dir.join("cases").join(format!("case-00{k}"))).unwrap();
+    }
+    mark_unfinished(&dir);
+    // Without the paste, the resume is refused.
+    let o = run(&with(other.clone(), &["--resume", &path_str(&dir)]));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("different config"));
+    let mut meta = run_json(&dir);
+    meta["config_hash"] = run_json(&reference)["config_hash"].clone();
+    fs::write(dir.join("run.json"), meta.to_string()).unwrap();
+
+    let o = run(&with(other, &["--resume", &path_str(&dir)]));
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("0 of 6 cases already finished")
+            && err.contains("3 finished cases could not be kept"),
+        "{err}"
+    );
     assert_same_as_reference(&dir, &reference);
 }
 

@@ -427,3 +427,36 @@ fn a_stop_request_ends_every_lane_of_a_batch_as_interrupted() {
         .collect();
     assert!(summarize_batch(&batch).unwrap().iter().all(Result::is_ok));
 }
+
+#[test]
+fn a_case_fingerprint_names_its_physics_not_its_place_in_the_sweep() {
+    // The same scale at two places of a sweep has one fingerprint; another
+    // scale, another torque or another step count has another. The study's
+    // fingerprint is not any case's.
+    let text = include_str!("../../../configs/baseline-lumped.toml");
+    let mut config = Config::from_toml_str(text, "baseline-lumped.toml").unwrap();
+    config.set("sweep.pitch_error.scale", "[1, 3, 1]").unwrap();
+    let study = config.study().unwrap();
+    let f: Vec<String> = (0..3).map(|k| study.case_fingerprint(k)).collect();
+    assert_eq!(f[0], f[2]);
+    assert_ne!(f[0], f[1]);
+    assert!(f.iter().all(|h| h.len() == 16));
+    assert!(!f.contains(&study.fingerprint()));
+    for (path, value) in [
+        ("operating.pinion_torque_nm", "150"),
+        ("solver.steps_per_mesh_period", "384"),
+        ("output.timeseries_mesh_periods", "2"),
+    ] {
+        let mut other = config.clone();
+        other.set(path, value).unwrap();
+        let other = other.study().unwrap();
+        assert_ne!(other.case_fingerprint(0), f[0], "{path}");
+        assert_ne!(other.fingerprint(), study.fingerprint(), "{path}");
+    }
+    // The title changes neither.
+    let mut titled = config.clone();
+    titled.set("title", "\"another title\"").unwrap();
+    let titled = titled.study().unwrap();
+    assert_eq!(titled.case_fingerprint(0), f[0]);
+    assert_eq!(titled.fingerprint(), study.fingerprint());
+}

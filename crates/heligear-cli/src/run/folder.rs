@@ -329,9 +329,13 @@ fn shell_word(s: &str) -> String {
 /// each table that a resume keeps, and how many it could not keep.
 pub(crate) struct ReadBack {
     pub(crate) resumed: Resumed,
-    /// Rows that were not kept (cut, tampered with, contradicting their
-    /// run, duplicated, or missing their case files): their runs are redone.
-    pub(crate) dropped: usize,
+    /// Runs with a row in some table that were not kept (a row cut,
+    /// tampered with, contradicting its run, of other parameters,
+    /// duplicated, or missing its case files): they are redone.
+    pub(crate) redone: usize,
+    /// Lines that name no run of this study (cut before the name, or of
+    /// another sweep): ignored.
+    pub(crate) stray: usize,
 }
 
 /// Reads the tables of an interrupted run of `study` back.
@@ -350,17 +354,23 @@ pub(crate) fn read_back(
 ) -> Result<ReadBack> {
     let schema = SummarySchema::of(study);
     let keys = layout::keys_by_name(study);
-    let mut dropped = 0;
-    let mut take = |stem: &str, header: &[String]| -> Result<BTreeMap<RunKey, String>> {
-        let (rows, bad) = read_table(dir, stem, header, &keys)?;
-        dropped += bad;
-        Ok(rows)
+    let mut stray = 0;
+    let mut take = |stem: &str, header: &[String]| -> Result<TableRows> {
+        let table = read_table(dir, stem, header, &keys)?;
+        stray += table.stray;
+        Ok(table)
     };
-    let summary_lines = take(layout::SUMMARY, &schema.header())?;
+    // A whole summary row is the mark of a finished run: the runs it names
+    // and that are not kept are the ones redone.
+    let TableRows {
+        rows: summary_lines,
+        seen,
+        ..
+    } = take(layout::SUMMARY, &schema.header())?;
     let analysis_header: Vec<String> = layout::ANALYSIS_HEADER.map(String::from).to_vec();
-    let analysis_lines = take(layout::ANALYSIS, &analysis_header)?;
+    let analysis_lines = take(layout::ANALYSIS, &analysis_header)?.rows;
     let state_lines = if study.continuation.is_some() {
-        take(layout::FINAL_STATES, &layout::final_states_header())?
+        take(layout::FINAL_STATES, &layout::final_states_header())?.rows
     } else {
         BTreeMap::new()
     };
@@ -371,7 +381,7 @@ pub(crate) fn read_back(
     let mut resumed = Resumed::default();
     for (key, line) in &summary_lines {
         let case = &study.cases[key.case];
-        let ok = match csv::parse_summary_line(&schema, line) {
+        match csv::parse_summary_line(&schema, line) {
             Ok(r) => {
                 let agrees = r.branch == key.branch
                     && r.values
@@ -390,29 +400,24 @@ pub(crate) fn read_back(
                     };
                 if agrees && files {
                     resumed.summary.insert(*key, r);
-                    true
-                } else {
-                    false
                 }
             }
-            Err(_) => false,
-        };
-        dropped += usize::from(!ok);
+            Err(_) => continue,
+        }
     }
+    // A row of another case's parameters (a folder whose run.json was
+    // edited to pass for this config's) is dropped, and its run redone.
     for (key, line) in &analysis_lines {
         match csv::parse_analysis_line(line) {
-            Ok((_, a)) => {
-                resumed.analysis.insert(*key, a);
+            Ok(a) if a.params_hash == study.case_fingerprint(key.case) => {
+                resumed.analysis.insert(*key, a.record);
             }
-            Err(_) => dropped += 1,
+            _ => continue,
         }
     }
     for (key, line) in &state_lines {
-        match csv::parse_final_state_line(line) {
-            Ok((_, s)) => {
-                resumed.states.insert(*key, s);
-            }
-            Err(_) => dropped += 1,
+        if let Ok((_, s)) = csv::parse_final_state_line(line) {
+            resumed.states.insert(*key, s);
         }
     }
     // A run is finished when every table has its row and they agree.
@@ -437,11 +442,15 @@ pub(crate) fn read_back(
             .into_keys()
             .collect();
     }
-    dropped += resumed.summary.keys().filter(|k| !keep.contains(k)).count();
+    let redone = seen.iter().filter(|k| !keep.contains(k)).count();
     resumed.summary.retain(|k, _| keep.contains(k));
     resumed.analysis.retain(|k, _| keep.contains(k));
     resumed.states.retain(|k, _| keep.contains(k));
-    Ok(ReadBack { resumed, dropped })
+    Ok(ReadBack {
+        resumed,
+        redone,
+        stray,
+    })
 }
 
 /// Whether a case folder holds its three files.
@@ -455,16 +464,27 @@ fn case_folder_complete(dir: &Path) -> bool {
     .all(|f| dir.join(f).is_file())
 }
 
+/// What a table of an interrupted run holds.
+#[derive(Default)]
+struct TableRows {
+    /// The whole lines, by run.
+    rows: BTreeMap<RunKey, String>,
+    /// Every run a whole line names (kept or not).
+    seen: std::collections::BTreeSet<RunKey>,
+    /// Lines naming no run of this study.
+    stray: usize,
+}
+
 /// The whole lines of `STEM.partial.csv` (or `STEM.csv` of a finished run)
-/// by run, with the count of lines left out. A line cut by an interruption
-/// (no newline, or another number of fields than the header), naming no run
-/// of this study, or naming a run twice is left out: its run is redone.
+/// by run. A line cut by an interruption (no newline) or naming a run twice
+/// is left out, and its run is redone; a line naming no run of this study
+/// is counted as stray.
 fn read_table(
     dir: &Path,
     stem: &str,
     header: &[String],
     keys: &BTreeMap<String, RunKey>,
-) -> Result<(BTreeMap<RunKey, String>, usize)> {
+) -> Result<TableRows> {
     let mut rows = BTreeMap::new();
     let mut source = dir.join(layout::partial_file(stem));
     if !source.exists() {
@@ -473,7 +493,7 @@ fn read_table(
     let text = match fs::read(&source) {
         // Line ends made CRLF by an editor read as heligear's own.
         Ok(bytes) => String::from_utf8_lossy(&bytes).replace("\r\n", "\n"),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((rows, 0)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(TableRows::default()),
         Err(e) => {
             return Err(anyhow!(e).context(format!("cannot resume: reading {}", source.display())))
         }
@@ -484,9 +504,9 @@ fn read_table(
         Some(first) if first == header_line => {}
         // A header cut by the interruption: no row was written after it.
         Some(first) if !first.ends_with('\n') && header_line.starts_with(first) => {
-            return Ok((rows, 0))
+            return Ok(TableRows::default())
         }
-        None => return Ok((rows, 0)),
+        None => return Ok(TableRows::default()),
         Some(_) => {
             return Err(BadInput(format!(
                 "{}: cannot resume: its columns are not the ones this config gives; use a new --out folder",
@@ -495,24 +515,29 @@ fn read_table(
             .into())
         }
     }
-    let mut seen: BTreeMap<RunKey, usize> = BTreeMap::new();
-    let mut dropped = 0;
+    let mut count: BTreeMap<RunKey, usize> = BTreeMap::new();
+    let mut stray = 0;
     for line in lines {
         let name = csv::split(line.trim_end_matches('\n')).swap_remove(0);
         match keys.get(&name) {
             Some(&k) if line.ends_with('\n') => {
-                *seen.entry(k).or_default() += 1;
+                *count.entry(k).or_default() += 1;
                 rows.insert(k, line.to_string());
             }
-            _ => dropped += 1,
+            // The line being written when the run stopped.
+            Some(_) => {}
+            None => stray += 1,
         }
     }
     // A run named twice: neither row is trusted.
-    for (k, n) in seen {
-        if n > 1 {
-            rows.remove(&k);
-            dropped += n;
+    for (k, n) in &count {
+        if *n > 1 {
+            rows.remove(k);
         }
     }
-    Ok((rows, dropped))
+    Ok(TableRows {
+        rows,
+        seen: count.into_keys().collect(),
+        stray,
+    })
 }

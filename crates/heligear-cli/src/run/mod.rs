@@ -105,11 +105,11 @@ pub fn run_observed(
             folder::check_resumable(resume, &hash, args.summary_only, format)?;
             let back = folder::read_back(resume, &study, case_files, format)?;
             folder::remove_temporaries(resume);
-            (back.resumed, back.dropped)
+            (back.resumed, (back.redone, back.stray))
         }
         None => {
             folder::prepare_fresh(&dir, args.force)?;
-            (Resumed::default(), 0)
+            (Resumed::default(), (0, 0))
         }
     };
     fs::create_dir_all(&dir)
@@ -145,11 +145,15 @@ pub fn run_observed(
         },
     )?;
     if args.resume.is_some() {
-        let redone = if dropped > 0 {
-            format!(" ({dropped} rows could not be kept and their runs are redone)")
-        } else {
-            String::new()
+        let (redone, stray) = dropped;
+        let mut redone = match redone {
+            0 => String::new(),
+            1 => "; 1 finished case could not be kept (a row damaged, edited, duplicated, of other parameters, or missing its files) and is redone".to_string(),
+            n => format!("; {n} finished cases could not be kept (a row damaged, edited, duplicated, of other parameters, or missing its files) and are redone"),
         };
+        if stray > 0 {
+            redone.push_str(&format!("; {stray} rows naming no case of this config are left out"));
+        }
         eprintln!(
             "resuming {}: {} of {total} cases already finished{redone}",
             dir.display(),

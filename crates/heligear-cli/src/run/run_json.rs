@@ -8,39 +8,11 @@ use anyhow::Result;
 use heligear_core::study::report::parameter_report;
 use heligear_core::study::OutputFormat;
 use heligear_core::{Config, Study};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// FNV-1a (64 bit) of the resolved study: the cases, the continuation and
-/// the output settings that shape the case files (not the folder name).
-/// Stable across runs and platforms.
+/// The resolved study's fingerprint ([`Study::fingerprint`]).
 pub fn study_hash(study: &Study) -> String {
-    /// FNV-1a over the bytes written, so that the JSON of a large study is
-    /// hashed as it is serialised, never held in memory.
-    struct Fnv(u64);
-    impl Write for Fnv {
-        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-            for b in buf {
-                self.0 ^= *b as u64;
-                self.0 = self.0.wrapping_mul(0x100000001b3);
-            }
-            Ok(buf.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
-    let mut h = Fnv(0xcbf29ce484222325);
-    let _ = serde_json::to_writer(
-        &mut h,
-        &(
-            &study.cases,
-            &study.continuation,
-            study.output.timeseries_mesh_periods,
-            study.output.spectrum_max_order,
-        ),
-    );
-    format!("{:016x}", h.0)
+    study.fingerprint()
 }
 
 /// `run.json`: what was run (the config, its hash, the derived parameters

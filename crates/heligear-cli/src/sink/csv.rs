@@ -49,7 +49,10 @@ impl<'a> CsvSink<'a> {
         let analysis_rows = resumed
             .analysis
             .iter()
-            .map(|(k, r)| (*k, csv::analysis_line(&name(k), r.as_ref())))
+            .map(|(k, r)| {
+                let hash = study.case_fingerprint(k.case);
+                (*k, csv::analysis_line(&name(k), r.as_ref(), &hash))
+            })
             .collect();
         let summary = Stream::open(dir, layout::SUMMARY, &schema.header(), summary_rows)?;
         let analysis = Stream::open(
@@ -132,8 +135,9 @@ impl Sink for CsvSink<'_> {
             states.push(key, csv::final_state_line(&name, outcome.final_state()))?;
         }
         let analysis = AnalysisRecord::of(outcome);
+        let hash = self.study.case_fingerprint(key.case);
         self.analysis
-            .push(key, csv::analysis_line(&name, analysis.as_ref()))?;
+            .push(key, csv::analysis_line(&name, analysis.as_ref(), &hash))?;
         let record = SummaryRecord::of(self.study, outcome);
         self.summary
             .push(key, csv::summary_line(&self.schema, &record))?;

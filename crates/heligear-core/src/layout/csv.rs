@@ -187,32 +187,51 @@ pub fn parse_summary_line(schema: &SummarySchema, line: &str) -> Result<SummaryR
     })
 }
 
-/// One line of `analysis.csv` (with its newline); the fields after the
-/// name are empty for a failed run.
-pub fn analysis_line(name: &str, r: Option<&AnalysisRecord>) -> String {
+/// One line of `analysis.csv` (with its newline): the run's name, its
+/// regime (empty for a failed run) and its case's fingerprint.
+pub fn analysis_line(name: &str, r: Option<&AnalysisRecord>, params_hash: &str) -> String {
     match r {
         Some(r) => format!(
-            "{name},{},{},{:e},{:e}\n",
+            "{name},{},{},{:e},{:e},{params_hash}\n",
             r.regime.periodicity, r.regime.impact, r.separation_fraction, r.backside_fraction
         ),
-        None => format!("{name},,,,\n"),
+        None => format!("{name},,,,,{params_hash}\n"),
     }
 }
 
-/// Reads an `analysis.csv` line back: the run's name and its record
-/// (`None` for a failed run).
-pub fn parse_analysis_line(line: &str) -> Result<(String, Option<AnalysisRecord>), RowError> {
+/// An `analysis.csv` line read back: the run's name, its record (`None`
+/// for a failed run) and its case's fingerprint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisLine {
+    /// The run's name.
+    pub name: String,
+    /// The regime of a finished run, `None` for a failed one.
+    pub record: Option<AnalysisRecord>,
+    /// The fingerprint of the case's resolved parameters.
+    pub params_hash: String,
+}
+
+/// Reads an `analysis.csv` line back.
+pub fn parse_analysis_line(line: &str) -> Result<AnalysisLine, RowError> {
     let f = line_fields(line, super::ANALYSIS_HEADER.len())?;
-    if f[1..].iter().all(String::is_empty) {
-        return Ok((f[0].clone(), None));
+    let params_hash = f[5].clone();
+    if params_hash.len() != 16 || !params_hash.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(bad("params_hash", &f[5], "16 hexadecimal digits"));
+    }
+    if f[1..5].iter().all(String::is_empty) {
+        return Ok(AnalysisLine {
+            name: f[0].clone(),
+            record: None,
+            params_hash,
+        });
     }
     let periodicity = super::parse_periodicity(&f[1])
         .ok_or_else(|| bad("periodicity", &f[1], "period-N or aperiodic"))?;
     let impact =
         super::parse_impact(&f[2]).ok_or_else(|| bad("impact", &f[2], "a contact regime"))?;
-    Ok((
-        f[0].clone(),
-        Some(AnalysisRecord {
+    Ok(AnalysisLine {
+        name: f[0].clone(),
+        record: Some(AnalysisRecord {
             regime: Regime {
                 periodicity,
                 impact,
@@ -220,7 +239,8 @@ pub fn parse_analysis_line(line: &str) -> Result<(String, Option<AnalysisRecord>
             separation_fraction: finite("separation_fraction", &f[3])?,
             backside_fraction: finite("backside_fraction", &f[4])?,
         }),
-    ))
+        params_hash,
+    })
 }
 
 /// One line of `final_states.csv` (with its newline): the state in
@@ -329,5 +349,39 @@ mod tests {
             parse_summary_line(&schema, good.trim_end()),
             Err(RowError::Cut)
         );
+    }
+
+    #[test]
+    fn analysis_lines_read_back_with_their_fingerprint() {
+        use crate::measures::{Impact, Periodicity};
+        let r = AnalysisRecord {
+            regime: Regime {
+                periodicity: Periodicity::Period(2),
+                impact: Impact::SingleSided,
+            },
+            separation_fraction: 0.25,
+            backside_fraction: 0.0,
+        };
+        let hash = "0123456789abcdef";
+        for rec in [Some(r), None] {
+            let line = analysis_line("case-007", rec.as_ref(), hash);
+            let back = parse_analysis_line(&line).unwrap();
+            assert_eq!(
+                back,
+                AnalysisLine {
+                    name: "case-007".into(),
+                    record: rec,
+                    params_hash: hash.into(),
+                }
+            );
+        }
+        // A fingerprint that is not one, or none at all.
+        for bad in ["", "xyz", "0123456789abcdeg", "0123456789abcdef0"] {
+            let line = analysis_line("case-007", Some(&r), bad);
+            assert!(matches!(
+                parse_analysis_line(&line),
+                Err(RowError::Field { .. })
+            ));
+        }
     }
 }

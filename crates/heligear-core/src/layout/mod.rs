@@ -61,13 +61,16 @@ pub fn partial_file(stem: &str) -> String {
     format!("{stem}.partial.csv")
 }
 
-/// Columns of `analysis.csv`.
-pub const ANALYSIS_HEADER: [&str; 5] = [
+/// Columns of `analysis.csv`: the run, its regime, and the fingerprint of
+/// the case's resolved parameters ([`Study::case_fingerprint`]) that a
+/// resume checks against its plan.
+pub const ANALYSIS_HEADER: [&str; 6] = [
     "case",
     "periodicity",
     "impact",
     "separation_fraction",
     "backside_fraction",
+    "params_hash",
 ];
 
 /// Columns of `jumps.csv`.

@@ -224,3 +224,57 @@ pub struct Study {
     /// Continuation, when the config asks for it.
     pub continuation: Option<Continuation>,
 }
+
+impl Study {
+    /// The fingerprint of the whole study (`run.json`'s `config_hash`): its
+    /// cases, the continuation and the output settings that shape the case
+    /// files (not the folder name, title or format).
+    pub fn fingerprint(&self) -> String {
+        fingerprint(&(
+            &self.cases,
+            &self.continuation,
+            self.output.timeseries_mesh_periods,
+            self.output.spectrum_max_order,
+        ))
+    }
+
+    /// The fingerprint of one case's resolved parameters (`params_hash` in
+    /// `analysis.csv`): its gear pair and solver settings, with the study's
+    /// continuation and the output settings that shape its results. Two
+    /// cases with the same physics have the same fingerprint whatever their
+    /// names and positions; a resumed row is kept only when its fingerprint
+    /// is the plan's.
+    pub fn case_fingerprint(&self, case: usize) -> String {
+        let c = &self.cases[case];
+        fingerprint(&(
+            &c.pair,
+            &c.solver,
+            &self.continuation,
+            self.output.timeseries_mesh_periods,
+            self.output.spectrum_max_order,
+        ))
+    }
+}
+
+/// FNV-1a (64 bit, as 16 hex digits) of a value's JSON, hashed as it is
+/// serialised (a large study is never held as text). Stable across runs,
+/// platforms and thread counts; a check against mistakes, not a seal
+/// against forgery.
+pub fn fingerprint<T: Serialize + ?Sized>(value: &T) -> String {
+    struct Fnv(u64);
+    impl std::io::Write for Fnv {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            for b in buf {
+                self.0 ^= *b as u64;
+                self.0 = self.0.wrapping_mul(0x100000001b3);
+            }
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut h = Fnv(0xcbf29ce484222325);
+    let _ = serde_json::to_writer(&mut h, value);
+    format!("{:016x}", h.0)
+}
