@@ -1,6 +1,9 @@
 //! Memory stays bounded whatever the case count: a 10,000-case
 //! summary-only sweep written as Parquet, measured as the child process's
-//! peak resident set (`wait4`).
+//! peak resident set (`wait4`). The memory estimate in `run.json`, which the
+//! run is checked against before it starts, is within 10 % of the measured
+//! peak for short and long records, batches on one and two threads, a
+//! continuation and the 10,000-case sweep.
 //!
 //! The bound, 200 MB, is the study itself (each case's parameters, its
 //! report and its summary row, planned before the first case runs: 114 MB
@@ -77,10 +80,136 @@ fn a_10000_case_summary_only_parquet_sweep_stays_within_its_bound() {
     assert_eq!(rows, 10_001);
     assert!(out.join("summary.parquet").is_file());
     eprintln!("peak resident set: {:.1} MB", peak as f64 / 1e6);
+    assert_estimate_within_10_percent(&out, "10,000 summary-only cases");
     assert!(
         peak <= BOUND_BYTES,
         "peak resident set {:.1} MB above the bound of {:.1} MB",
         peak as f64 / 1e6,
         BOUND_BYTES as f64 / 1e6
     );
+}
+
+/// The run's estimate of its peak memory against its measured peak, both
+/// in its run.json. The peak is the process's own high-water mark
+/// (`VmHWM`): `wait4`'s `ru_maxrss` would count the test process, from
+/// which the child was spawned, for the small runs.
+fn assert_estimate_within_10_percent(out: &std::path::Path, what: &str) {
+    let meta = run_json(out);
+    let estimate = meta["memory"]["estimated_peak_bytes"].as_f64().unwrap();
+    let peak = meta["memory"]["measured_peak_bytes"].as_f64().unwrap();
+    let ratio = estimate / peak;
+    eprintln!(
+        "{what}: estimated {:.1} MB, measured {:.1} MB, ratio {ratio:.3}",
+        estimate / 1e6,
+        peak / 1e6
+    );
+    assert!(
+        (0.9..=1.1).contains(&ratio),
+        "{what}: estimated {:.1} MB against a measured peak of {:.1} MB",
+        estimate / 1e6,
+        peak / 1e6
+    );
+}
+
+#[test]
+fn the_memory_estimate_is_within_10_percent_of_the_measured_peak() {
+    // Full records (case files on): one short and one long record (128 and
+    // 8000 mesh periods of 256 steps: 15 MB and 290 MB), 16 cases in
+    // batches on one and on two threads (up to 16 records alive at once),
+    // and a continuation along speed with `auto` steps (a record length per
+    // speed, one run at a time).
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep16 = "sweep.pitch_error.scale=[0,1,2,3,4,5,6,7,8,9,10,11,12,13,14,15]";
+    let runs: [(&str, Vec<&str>); 5] = [
+        (
+            "128 mesh periods",
+            vec!["simulate", "configs/baseline.toml"],
+        ),
+        (
+            "8000 mesh periods",
+            vec![
+                "simulate",
+                "configs/baseline.toml",
+                "--set",
+                "solver.recorded_mesh_periods=8000",
+            ],
+        ),
+        (
+            "16 cases on 1 thread",
+            vec![
+                "sweep",
+                "configs/baseline.toml",
+                "--set",
+                sweep16,
+                "--set",
+                "solver.recorded_mesh_periods=1000",
+                "--jobs",
+                "1",
+            ],
+        ),
+        (
+            "16 cases on 2 threads",
+            vec![
+                "sweep",
+                "configs/baseline.toml",
+                "--set",
+                sweep16,
+                "--set",
+                "solver.recorded_mesh_periods=1000",
+                "--jobs",
+                "2",
+            ],
+        ),
+        (
+            "continuation along speed",
+            vec![
+                "sweep",
+                "configs/speed-sweep.toml",
+                "--set",
+                "solver.recorded_mesh_periods=1000",
+            ],
+        ),
+    ];
+    for (k, (what, args)) in runs.iter().enumerate() {
+        let out = tmp.path().join(format!("run-{k}"));
+        let mut args = strings(args);
+        args.extend(strings(&["--out", &path_str(&out)]));
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0), "{what}: {}", text(&o.stderr));
+        assert_estimate_within_10_percent(&out, what);
+    }
+}
+
+#[test]
+fn the_memory_limit_is_what_the_process_can_get() {
+    // Under an address-space limit of about 1 GB (`ulimit -v`), a record of
+    // 40,000 mesh periods (1.4 GB at its peak) is refused before it starts,
+    // naming the limit, where the fixed 16 GB limit once let it abort in
+    // its allocation; a 128-period run still goes through under it.
+    let tmp = tempfile::tempdir().unwrap();
+    let limited = |set: &str, out: &str| {
+        let bin = env!("CARGO_BIN_EXE_heligear");
+        let script = format!(
+            "ulimit -v 1000000 && exec '{bin}' simulate configs/baseline.toml --set {set} --out '{}'",
+            tmp.path().join(out).display()
+        );
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(script)
+            .current_dir(root())
+            .output()
+            .unwrap();
+        (o.status.code(), text(&o.stderr))
+    };
+    let (code, err) = limited("solver.recorded_mesh_periods=40000", "big");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("GB of memory at its peak")
+            && err.contains("address-space limit (ulimit -v)")
+            && err.contains("--summary-only"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("big").exists(), "nothing may be written");
+    let (code, err) = limited("solver.recorded_mesh_periods=128", "small");
+    assert_eq!(code, Some(0), "{err}");
 }

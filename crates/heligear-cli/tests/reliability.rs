@@ -325,7 +325,7 @@ fn a_study_far_beyond_reason_asks_for_force_with_the_estimate_and_writes_nothing
         (
             vec!["solver.recorded_mesh_periods=1000000"],
             false,
-            "GB of memory",
+            "GB of memory at its peak (7 runs in flight",
         ),
         // 2^20 steps per period over 1e6 periods: beyond 1e12 RK4 steps.
         (
@@ -334,7 +334,7 @@ fn a_study_far_beyond_reason_asks_for_force_with_the_estimate_and_writes_nothing
                 "solver.steps_per_mesh_period=1048576",
             ],
             true,
-            "RK4 steps (limit 1e12)",
+            "far beyond the usual size: 7 cases, 7.34e12 RK4 steps (limit 1e12)",
         ),
     ] {
         let mut args = strings(&["sweep", "configs/baseline-lumped.toml"]);
@@ -347,7 +347,6 @@ fn a_study_far_beyond_reason_asks_for_force_with_the_estimate_and_writes_nothing
         let o = run(&with(args, &["--out", &path_str(&dir)]));
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
-        assert!(err.contains("far beyond the usual size"), "{err}");
         assert!(err.contains(fragment), "{err}");
         assert!(err.contains("--force"), "{err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");

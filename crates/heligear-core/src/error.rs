@@ -96,6 +96,16 @@ pub enum SimulationError {
         /// Mesh periods integrated by then.
         mesh_period: usize,
     },
+    /// The memory for the record could not be allocated (before the
+    /// integration started): the machine, a container limit or an
+    /// address-space limit does not give it.
+    #[error("the record of {samples} samples needs about {} of memory, which could not be allocated; record fewer mesh periods, use fewer steps per mesh period, or keep only the summary (--summary-only)", crate::memory::human_bytes(*bytes))]
+    OutOfMemory {
+        /// Recorded samples of the run.
+        samples: usize,
+        /// Bytes asked for.
+        bytes: f64,
+    },
 }
 
 impl SimulationError {
@@ -105,6 +115,7 @@ impl SimulationError {
             SimulationError::NonFinite { time, .. }
             | SimulationError::DisplacementLimit { time, .. }
             | SimulationError::Interrupted { time, .. } => *time,
+            SimulationError::OutOfMemory { .. } => 0.0,
         }
     }
 }

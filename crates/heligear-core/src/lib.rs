@@ -55,6 +55,7 @@ pub mod geometry;
 pub mod integrate;
 pub mod layout;
 pub mod measures;
+pub mod memory;
 pub mod modal;
 pub mod model;
 pub mod params;

@@ -2,7 +2,8 @@
 
 use crate::common::baseline_case;
 use heligear_core::model::backlash;
-use heligear_core::{simulate, Channel};
+use heligear_core::solve::{simulate_batch, BatchCase};
+use heligear_core::{simulate, Channel, SimulationError};
 
 #[test]
 fn zero_helix_angle_gives_exactly_zero_axial_channels() {
@@ -89,4 +90,40 @@ fn full_load_baseline_never_separates() {
     let sim = simulate(&case.pair, &case.solver).unwrap();
     assert_eq!(sim.separation_fraction, 0.0);
     assert_eq!(sim.backside_fraction, 0.0);
+}
+
+#[test]
+fn a_record_beyond_memory_is_an_error_before_any_step_not_an_abort() {
+    // 2^40 recorded mesh periods of 256 steps: 2^48 samples, 2.5e16 bytes
+    // of record. The allocation is fallible: the run fails at once with the
+    // bytes it asked for, alone and in a batch, and no step is integrated
+    // (the transient of 10^9 mesh periods would take hours).
+    let case = baseline_case(&[]);
+    let (pair, mut solver) = (case.pair, case.solver);
+    solver.transient_mesh_periods = 1_000_000_000;
+    solver.recorded_mesh_periods = 1 << 40;
+    match simulate(&pair, &solver) {
+        Err(SimulationError::OutOfMemory { samples, bytes }) => {
+            assert_eq!(samples, 256 << 40);
+            // 11 series of doubles a sample, and a Poincaré state a period.
+            let want = 88.0 * 2f64.powi(48) + 80.0 * 2f64.powi(40);
+            assert!((bytes / want - 1.0).abs() < 1e-12, "{bytes}");
+        }
+        other => panic!("expected OutOfMemory, got {:?}", other.map(|_| ())),
+    }
+    let cases = [
+        BatchCase::new(&pair, &solver),
+        BatchCase::new(&pair, &solver),
+    ];
+    let out = simulate_batch(&cases).unwrap();
+    assert_eq!(out.len(), 2);
+    assert!(out
+        .iter()
+        .all(|r| matches!(r, Err(SimulationError::OutOfMemory { .. }))));
+    // The message says what to do.
+    let text = simulate(&pair, &solver).unwrap_err().to_string();
+    assert!(
+        text.contains("could not be allocated") && text.contains("--summary-only"),
+        "{text}"
+    );
 }

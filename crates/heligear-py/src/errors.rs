@@ -30,6 +30,57 @@ create_exception!(
      time of the failed check in s, `case` the case name."
 );
 
+/// `MemoryLimitError(HeligearError, MemoryError)`, made at import (a class
+/// of two bases, which `create_exception!` cannot make).
+static MEMORY_LIMIT_ERROR: pyo3::sync::PyOnceLock<Py<pyo3::types::PyType>> =
+    pyo3::sync::PyOnceLock::new();
+
+/// Makes `MemoryLimitError` for the module.
+pub(crate) fn memory_limit_error_type(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyType>> {
+    let t = MEMORY_LIMIT_ERROR.get_or_try_init(py, || -> PyResult<_> {
+        let bases = pyo3::types::PyTuple::new(
+            py,
+            [
+                py.get_type::<HeligearError>(),
+                py.get_type::<pyo3::exceptions::PyMemoryError>(),
+            ],
+        )?;
+        let dict = pyo3::types::PyDict::new(py);
+        dict.set_item("__module__", "heligear")?;
+        dict.set_item(
+            "__doc__",
+            "A run that needs more memory than the machine gives, raised before it              allocates (or when the allocation of its record fails).
+
+             A MemoryError and a HeligearError. `needed` and `available` are in bytes              (`available` is None when the failure came from the allocation itself).",
+        )?;
+        dict.set_item("needed", f64::NAN)?;
+        dict.set_item("available", py.None())?;
+        let t = py
+            .import("builtins")?
+            .getattr("type")?
+            .call1(("MemoryLimitError", bases, dict))?;
+        Ok(t.cast_into::<pyo3::types::PyType>()?.unbind())
+    })?;
+    Ok(t.bind(py).clone())
+}
+
+/// A `MemoryLimitError` with its message and numbers.
+pub(crate) fn memory_limit_error(
+    py: Python<'_>,
+    message: String,
+    needed: f64,
+    available: Option<f64>,
+) -> PyErr {
+    let t = match memory_limit_error_type(py) {
+        Ok(t) => t,
+        Err(e) => return e,
+    };
+    let err = PyErr::from_type(t, message);
+    let _ = err.value(py).setattr("needed", needed);
+    let _ = err.value(py).setattr("available", available);
+    err
+}
+
 pub(crate) fn config_error(py: Python<'_>, e: &CoreConfigError) -> PyErr {
     let err = ConfigError::new_err(e.to_string());
     // Setting an attribute on a fresh exception instance cannot fail in practice.
@@ -38,6 +89,9 @@ pub(crate) fn config_error(py: Python<'_>, e: &CoreConfigError) -> PyErr {
 }
 
 pub(crate) fn integration_error(py: Python<'_>, e: &SimulationError, case: &str) -> PyErr {
+    if let SimulationError::OutOfMemory { bytes, .. } = e {
+        return memory_limit_error(py, format!("{case}: {e}"), *bytes, None);
+    }
     let err = IntegrationError::new_err(e.to_string());
     let _ = err.value(py).setattr("time", e.time());
     let _ = err.value(py).setattr("case", case);

@@ -59,6 +59,7 @@ fn _heligear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HeligearError", py.get_type::<HeligearError>())?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("IntegrationError", py.get_type::<IntegrationError>())?;
+    m.add("MemoryLimitError", errors::memory_limit_error_type(py)?)?;
     // Defaults of the attributes set on raised instances.
     py.get_type::<ConfigError>().setattr("key", py.None())?;
     py.get_type::<IntegrationError>()

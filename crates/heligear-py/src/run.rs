@@ -2,9 +2,11 @@
 //! [`run`](heligear_core::study::sweep::run), the very call the CLI makes,
 //! with Ctrl-C checked while it goes on.
 
-use crate::errors::{config_error, HeligearError};
+use crate::errors::{config_error, memory_limit_error, HeligearError};
 use heligear_core::layout::{csv, SummaryRecord, SummarySchema};
 use heligear_core::measures::spectrum::Spectrum;
+use heligear_core::memory::human_bytes;
+use heligear_core::study::footprint::Keep;
 use heligear_core::study::outcome::{Outcome, RunKey};
 use heligear_core::study::report::{parameter_report, ParameterReport};
 use heligear_core::study::sweep::{self, RunOptions};
@@ -72,6 +74,9 @@ pub(crate) struct CaseOutcome {
 
 enum RunFailure {
     Config(CoreConfigError),
+    /// The study needs more memory than is available: (message, needed,
+    /// available).
+    Memory(String, f64, f64),
     Unsupported(String),
     Threads(String),
     Interrupted(PyErr),
@@ -105,6 +110,25 @@ pub(crate) fn run_study(
                  the cases independently",
                 study.source_name
             )));
+        }
+        // The memory check comes before any allocation of a record.
+        let keep_as = if keep { Keep::All } else { Keep::Summary };
+        let need = study.memory_estimate(jobs, keep_as);
+        if let Some((available, what)) = heligear_core::memory::available_bytes() {
+            if need.bytes > available {
+                return Err(RunFailure::Memory(
+                    format!(
+                        "{}: the run needs about {} of memory at its peak ({} records kept, {} threads), and {what} is {}; record fewer mesh periods, use fewer steps per mesh period, or keep only the summaries (keep_results=False)",
+                        study.source_name,
+                        human_bytes(need.bytes),
+                        need.in_flight,
+                        need.threads,
+                        human_bytes(available),
+                    ),
+                    need.bytes,
+                    available,
+                ));
+            }
         }
         let schema = SummarySchema::of(&study);
         let slots: Mutex<BTreeMap<RunKey, CaseOutcome>> = Mutex::new(BTreeMap::new());
@@ -167,6 +191,9 @@ pub(crate) fn run_study(
     });
     result.map_err(|f| match f {
         RunFailure::Config(e) => config_error(py, &e),
+        RunFailure::Memory(m, needed, available) => {
+            memory_limit_error(py, m, needed, Some(available))
+        }
         RunFailure::Unsupported(m) => HeligearError::new_err(m),
         RunFailure::Threads(m) => HeligearError::new_err(format!("running the cases: {m}")),
         RunFailure::Interrupted(e) => e,

@@ -88,7 +88,7 @@ pub fn run_observed(
     let keep_records = case_files || observer.is_some();
 
     let format = args.data_format.unwrap_or(study.output.format);
-    let estimate = size::check_size(&study, args, !keep_records, format)?;
+    let size = size::check_size(&study, args, !keep_records, format)?;
     let hash = study_hash(&study);
     let total = RunKey::all(&study).len();
 
@@ -130,8 +130,9 @@ pub fn run_observed(
         })
         .collect();
     let mut run_json = run_json::RunJson::new(&dir, &config, &study, &hash, total, args, format);
+    run_json.set_memory(&size);
     run_json.write(false, finished.len(), None)?;
-    if let Some(note) = estimate.and_then(|e| e.note(format, total)) {
+    if let Some(note) = size.output.and_then(|e| e.note(format, total)) {
         eprintln!("{note}");
     }
     let mut sink = sink::open(
@@ -152,7 +153,9 @@ pub fn run_observed(
             n => format!("; {n} finished cases could not be kept (a row damaged, edited, duplicated, of other parameters, or missing its files) and are redone"),
         };
         if stray > 0 {
-            redone.push_str(&format!("; {stray} rows naming no case of this config are left out"));
+            redone.push_str(&format!(
+                "; {stray} rows naming no case of this config are left out"
+            ));
         }
         eprintln!(
             "resuming {}: {} of {total} cases already finished{redone}",
@@ -224,6 +227,7 @@ pub fn run_observed(
     let records = sink.finish().with_context(unfinished)?;
     let wall = started.elapsed().as_secs_f64();
     run_json.set_data_time(sink.clock());
+    run_json.set_measured_peak();
     run_json
         .write(true, records.len(), Some(wall))
         .with_context(unfinished)?;

@@ -67,6 +67,26 @@ impl RunJson {
         self.flush(finished)
     }
 
+    /// Records the memory the run was estimated to need at its peak, and
+    /// the limit it was checked against.
+    pub(crate) fn set_memory(&mut self, size: &super::size::SizeCheck) {
+        let (limit, what) = size.memory_limit;
+        self.value["memory"] = serde_json::json!({
+            "estimated_peak_bytes": size.memory.bytes.round(),
+            "runs_in_flight": size.memory.in_flight,
+            "limit_bytes": limit.round(),
+            "limit_from": what,
+        });
+    }
+
+    /// Records the peak resident memory the run reached (Linux), beside its
+    /// estimate.
+    pub(crate) fn set_measured_peak(&mut self) {
+        if let Some(peak) = heligear_core::memory::peak_resident_bytes() {
+            self.value["memory"]["measured_peak_bytes"] = peak.into();
+        }
+    }
+
     /// Records where the time of the runs' data went (thread-seconds).
     pub(crate) fn set_data_time(&mut self, clock: &crate::sink::DataClock) {
         let (tables, writing) = clock.totals();

@@ -5,6 +5,7 @@
 use crate::{BadInput, RunArgs};
 use anyhow::Result;
 use heligear_core::layout;
+use heligear_core::study::footprint::{Keep, MemoryEstimate};
 use heligear_core::study::outcome::RunKey;
 use heligear_core::study::OutputFormat;
 use heligear_core::Study;
@@ -60,60 +61,47 @@ impl OutputEstimate {
 }
 
 fn human(bytes: f64) -> String {
-    if bytes >= 1e9 {
-        format!("{:.1} GB", bytes / 1e9)
-    } else if bytes >= 1e6 {
-        format!("{:.1} MB", bytes / 1e6)
-    } else {
-        format!("{:.0} kB", (bytes / 1e3).ceil())
-    }
+    heligear_core::memory::human_bytes(bytes)
 }
 /// RK4 steps (all cases) beyond which a sweep asks for `--force`.
 const MAX_TOTAL_STEPS: f64 = 1e12;
-/// Memory for the records of the cases in flight beyond which a sweep asks for `--force`.
-const MAX_MEMORY_BYTES: f64 = 16e9;
-/// Bytes a simulation keeps per recorded sample: time, five accelerations,
-/// mesh force, deflection, transmission error, two angular accelerations.
-const RECORD_BYTES_PER_SAMPLE: f64 = 11.0 * 8.0;
+/// The memory limit where the available memory cannot be read.
+const FALLBACK_MEMORY_BYTES: f64 = 16e9;
 
-/// Refuses (unless `--force`) a study beyond the limits; returns the
-/// estimate of its per-case output when it writes one.
+/// What a study needs, checked before it runs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SizeCheck {
+    /// The per-case output, when the run writes case files.
+    pub(crate) output: Option<OutputEstimate>,
+    /// The memory at the peak.
+    pub(crate) memory: MemoryEstimate,
+    /// The memory limit it was checked against (what is available, or
+    /// 16 GB where that is unknown), with what sets it.
+    pub(crate) memory_limit: (f64, &'static str),
+}
+
+/// Refuses (unless `--force`) a study beyond the limits: 10^12 RK4 steps,
+/// 20 GB of case files, and more memory at its peak than the machine has
+/// available (its `MemAvailable`, a container's limit or `ulimit -v`).
 pub(crate) fn check_size(
     study: &Study,
     args: &RunArgs,
     summary_path: bool,
     format: OutputFormat,
-) -> Result<Option<OutputEstimate>> {
+) -> Result<SizeCheck> {
     let mut steps = 0.0;
     let mut numbers = 0.0;
     let runs_per_case = RunKey::all(study).len() as f64 / study.cases.len().max(1) as f64;
-    // Each worker integrates a batch of LANES cases (one run at a time on a
-    // continuation chain) and keeps their whole records until they are written.
-    let threads = heligear_core::pool::thread_count(args.jobs);
-    let lanes = if study.continuation.is_some() {
-        1
+    let keep = if summary_path {
+        Keep::Summary
     } else {
-        heligear_core::solve::lanes()
+        Keep::UntilWritten
     };
-    let in_flight = study.cases.len().min(threads * lanes) as f64;
-    // The summary path keeps no samples: one mesh period of the folded
-    // record per channel, the mesh-order basis and the Poincaré section.
-    let largest_case = study
-        .cases
-        .iter()
-        .map(|c| {
-            let (spp, recorded) = (
-                c.solver.steps_per_mesh_period as f64,
-                c.solver.recorded_mesh_periods as f64,
-            );
-            if summary_path {
-                spp * (5.0 + 6.0) * 8.0 + recorded * 10.0 * 8.0
-            } else {
-                spp * recorded * RECORD_BYTES_PER_SAMPLE
-            }
-        })
-        .fold(0.0, f64::max);
-    let memory = in_flight * largest_case;
+    let memory = study.memory_estimate(args.jobs, keep);
+    let memory_limit = heligear_core::memory::available_bytes().unwrap_or((
+        FALLBACK_MEMORY_BYTES,
+        "a fixed 16 GB (the available memory is unknown here)",
+    ));
     for c in &study.cases {
         let s = &c.solver;
         steps +=
@@ -136,13 +124,29 @@ pub(crate) fn check_size(
     }
     let estimate = OutputEstimate { numbers };
     let bytes = estimate.bytes(format);
-    let output = (!args.summary_only).then_some(estimate);
+    let checked = SizeCheck {
+        output: (!args.summary_only).then_some(estimate),
+        memory,
+        memory_limit,
+    };
     if args.force {
-        return Ok(output);
+        return Ok(checked);
     }
-    if steps > MAX_TOTAL_STEPS || bytes > MAX_OUTPUT_BYTES || memory > MAX_MEMORY_BYTES {
+    let (limit, what) = memory_limit;
+    if memory.bytes > limit {
         return Err(BadInput(format!(
-            "{}: the study is far beyond the usual size: {} cases, {:.2e} RK4 steps (limit {:.0e}), about {:.1} GB of case files as {} (limit {:.0} GB), about {:.1} GB of memory for the {} cases in flight (limit {:.0} GB); pass --force to run it anyway, or --summary-only to skip the case files",
+            "{}: the study needs about {} of memory at its peak ({} runs in flight on {} threads), and {what} is {}; pass --summary-only (memory independent of the record's length), record fewer mesh periods, use fewer --jobs, or pass --force to run it anyway",
+            study.source_name,
+            human(memory.bytes),
+            memory.in_flight,
+            memory.threads,
+            human(limit),
+        ))
+        .into());
+    }
+    if steps > MAX_TOTAL_STEPS || bytes > MAX_OUTPUT_BYTES {
+        return Err(BadInput(format!(
+            "{}: the study is far beyond the usual size: {} cases, {:.2e} RK4 steps (limit {:.0e}), about {:.1} GB of case files as {} (limit {:.0} GB); pass --force to run it anyway, or --summary-only to skip the case files",
             study.source_name,
             study.cases.len(),
             steps,
@@ -150,13 +154,10 @@ pub(crate) fn check_size(
             bytes / 1e9,
             format.name(),
             MAX_OUTPUT_BYTES / 1e9,
-            memory / 1e9,
-            in_flight,
-            MAX_MEMORY_BYTES / 1e9
         ))
         .into());
     }
-    Ok(output)
+    Ok(checked)
 }
 
 #[cfg(test)]

@@ -21,13 +21,13 @@ struct Transform {
 }
 
 thread_local! {
-    /// One FFT planner per thread: it keeps the plan (and twiddles) of each
-    /// size, so that the spectra of a sweep are planned once per thread.
-    /// The plan of a size does not depend on the thread, so neither do the
-    /// bits of a spectrum.
-    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
-        std::cell::RefCell::new(RealFftPlanner::new());
-    /// The buffers of the last size transformed on this thread.
+    /// The plan and buffers of the last size transformed on this thread:
+    /// a sweep's records of one length are planned once per thread. A new
+    /// length gets a new plan from a fresh planner, and the old one is
+    /// freed, so that a sweep over many record lengths (a speed sweep with
+    /// `auto` steps) keeps one plan per thread, not one per length. The plan
+    /// of a size does not depend on the planner's history or the thread, so
+    /// neither do the bits of a spectrum.
     static TRANSFORM: std::cell::RefCell<Option<Transform>> =
         const { std::cell::RefCell::new(None) };
 }
@@ -51,7 +51,9 @@ pub fn amplitude_spectrum_bins(signal: &[f64], bins: usize) -> Vec<f64> {
     TRANSFORM.with(|t| {
         let mut t = t.borrow_mut();
         if t.as_ref().is_none_or(|t| t.fft.len() != n) {
-            let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n));
+            // The old plan and buffers go before the new ones are made.
+            *t = None;
+            let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
             *t = Some(Transform {
                 input: fft.make_input_vec(),
                 output: fft.make_output_vec(),

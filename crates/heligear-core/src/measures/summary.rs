@@ -149,7 +149,11 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
     type Output = Summary;
     const READS_STATE: bool = false;
 
-    fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self {
+    fn new(
+        models: &[GearPairModel; L],
+        solver: &SolverSettings,
+        _used: usize,
+    ) -> Result<Self, SimulationError> {
         let spp = solver.steps_per_mesh_period;
         let period = models[0].table().period_mesh_periods();
         let plan = RecordPlan {
@@ -158,7 +162,7 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
             period,
             teeth: models[0].pair().shaft_teeth(),
         };
-        SummaryRecorder {
+        Ok(SummaryRecorder {
             stats: plan.stats(),
             plan,
             bases: plan.bases(spp * solver.recorded_mesh_periods),
@@ -169,7 +173,7 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
                 Vec::with_capacity(solver.recorded_mesh_periods / period.max(1))
             }),
             amplitudes: None,
-        }
+        })
     }
 
     fn cycle_start(&mut self, y: &LaneState<L>) {

@@ -23,8 +23,15 @@ pub(crate) trait Recorder<const L: usize>: Sized {
     type Output;
     /// Whether [`sample`](Self::sample) reads the state at the step's start.
     const READS_STATE: bool;
-    /// A recorder for the lanes' models and solver settings.
-    fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self;
+    /// A recorder for the lanes' models and solver settings, of which the
+    /// first `used` lanes are cases (the others pad the batch and are
+    /// dropped). Fails, before anything is integrated, when its memory
+    /// cannot be allocated.
+    fn new(
+        models: &[GearPairModel; L],
+        solver: &SolverSettings,
+        used: usize,
+    ) -> Result<Self, SimulationError>;
     /// Called at the start of each recorded period of the excitation.
     fn cycle_start(&mut self, y: &LaneState<L>);
     /// One recorded sample: state at step start (zeros unless
@@ -175,6 +182,12 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
                     .collect()
             })
     };
+    // The record's memory first: a run that cannot hold it fails before
+    // any step, with the bytes it asked for.
+    let mut rec = match R::new(&models, &solver, cases.len()) {
+        Ok(r) => r,
+        Err(e) => return (0..cases.len()).map(|_| Err(e.clone())).collect(),
+    };
     // `h * 0.0` as in the one-case path: the start time of the check.
     if check(&mut y, 0, 0, &mut status) {
         return finish_failed(status);
@@ -190,7 +203,6 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
             return out;
         }
     }
-    let mut rec = R::new(&models, &solver);
     let mut contact = ContactCounts::<L, S>::new(
         std::array::from_fn(|l| models[l].pair().half_backlash),
         cycle,

@@ -133,6 +133,21 @@ pub struct Simulation {
 }
 
 impl Simulation {
+    /// Series of doubles a record keeps per sample: time, five
+    /// accelerations, mesh force, deflection, transmission error, two
+    /// angular accelerations.
+    pub const SERIES: usize = 11;
+
+    /// Bytes of the record of one run with these solver settings, whose
+    /// excitation repeats every `cycle` mesh periods: its series and its
+    /// Poincaré section (buffers are reserved exactly, so this is what is
+    /// allocated).
+    pub fn record_bytes(solver: &SolverSettings, cycle: usize) -> f64 {
+        let n = (solver.steps_per_mesh_period * solver.recorded_mesh_periods) as f64;
+        let sections = (solver.recorded_mesh_periods / cycle.max(1)) as f64;
+        n * (Self::SERIES * 8) as f64 + sections * 80.0
+    }
+
     /// A simulation with no record.
     pub(crate) fn empty() -> Simulation {
         Simulation {

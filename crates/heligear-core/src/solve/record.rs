@@ -4,6 +4,7 @@ use super::contact::Contact;
 use super::kernel::{Lane, LaneState, StageMesh};
 use super::lanes::Recorder;
 use super::{Simulation, SolverSettings};
+use crate::error::SimulationError;
 use crate::model::GearPairModel;
 use crate::vocab::X;
 
@@ -18,41 +19,73 @@ impl super::lanes::RecorderFamily for Full {
 /// Keeps everything [`Simulation`] holds.
 pub(crate) struct FullRecorder<const L: usize> {
     sims: [Simulation; L],
+    /// The lanes that are cases (the rest pad the batch).
+    used: usize,
 }
 
 impl<const L: usize> Recorder<L> for FullRecorder<L> {
     type Output = Simulation;
     const READS_STATE: bool = true;
 
-    fn new(models: &[GearPairModel; L], solver: &SolverSettings) -> Self {
+    fn new(
+        models: &[GearPairModel; L],
+        solver: &SolverSettings,
+        used: usize,
+    ) -> Result<Self, SimulationError> {
         let spp = solver.steps_per_mesh_period;
-        let n = spp * solver.recorded_mesh_periods;
         let cycle = models[0].table().period_mesh_periods();
-        FullRecorder {
-            sims: std::array::from_fn(|l| Simulation {
+        let Some(n) = spp.checked_mul(solver.recorded_mesh_periods) else {
+            return Err(SimulationError::OutOfMemory {
+                samples: usize::MAX,
+                bytes: used as f64 * Simulation::record_bytes(solver, cycle),
+            });
+        };
+        let sections = solver.recorded_mesh_periods / cycle.max(1);
+        // Only the lanes that are cases keep a record; the padding lanes of
+        // a batch keep none. Every buffer is reserved fallibly, so that a
+        // record the machine cannot hold is an error, not an abort.
+        let failed = || SimulationError::OutOfMemory {
+            samples: n,
+            bytes: used as f64 * Simulation::record_bytes(solver, cycle),
+        };
+        let series = |l: usize| -> Result<Vec<f64>, SimulationError> {
+            let mut v = Vec::new();
+            if l < used {
+                v.try_reserve_exact(n).map_err(|_| failed())?;
+            }
+            Ok(v)
+        };
+        let mut sims: [Simulation; L] = std::array::from_fn(|_| Simulation::empty());
+        for (l, sim) in sims.iter_mut().enumerate() {
+            let mut poincare = Vec::new();
+            if l < used {
+                poincare.try_reserve_exact(sections).map_err(|_| failed())?;
+            }
+            *sim = Simulation {
                 mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
                 steps_per_mesh_period: spp,
                 recorded_mesh_periods: solver.recorded_mesh_periods,
                 period_mesh_periods: cycle,
                 shaft_teeth: models[l].pair().shaft_teeth(),
-                time: Vec::with_capacity(n),
-                acceleration: std::array::from_fn(|_| Vec::with_capacity(n)),
-                mesh_force: Vec::with_capacity(n),
-                mesh_deflection: Vec::with_capacity(n),
-                transmission_error: Vec::with_capacity(n),
-                pinion_angular_acceleration: Vec::with_capacity(n),
-                gear_angular_acceleration: Vec::with_capacity(n),
+                time: series(l)?,
+                acceleration: [series(l)?, series(l)?, series(l)?, series(l)?, series(l)?],
+                mesh_force: series(l)?,
+                mesh_deflection: series(l)?,
+                transmission_error: series(l)?,
+                pinion_angular_acceleration: series(l)?,
+                gear_angular_acceleration: series(l)?,
                 separation_fraction: 0.0,
                 backside_fraction: 0.0,
                 pair_contact_fractions: Vec::new(),
-                poincare: Vec::with_capacity(solver.recorded_mesh_periods / cycle.max(1)),
+                poincare,
                 final_state: [0.0; 10],
-            }),
+            };
         }
+        Ok(FullRecorder { sims, used })
     }
 
     fn cycle_start(&mut self, y: &LaneState<L>) {
-        for (l, sim) in self.sims.iter_mut().enumerate() {
+        for (l, sim) in self.sims.iter_mut().enumerate().take(self.used) {
             sim.poincare.push(std::array::from_fn(|i| y[i][l]));
         }
     }
@@ -67,7 +100,7 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
         mesh: &StageMesh<L>,
         error: &Lane<L>,
     ) {
-        for l in 0..L {
+        for l in 0..self.used {
             let sim = &mut self.sims[l];
             let model = &models[l];
             sim.time.push(step as f64 * model.step());

@@ -10,6 +10,7 @@
 
 pub mod config;
 pub mod continuation;
+pub mod footprint;
 pub mod outcome;
 pub mod report;
 pub mod sweep;

@@ -53,6 +53,12 @@ class IntegrationError(HeligearError):
     time: float
     case: str
 
+class MemoryLimitError(HeligearError, MemoryError):
+    """A run that needs more memory than the machine gives, raised before it allocates."""
+
+    needed: float
+    available: float | None
+
 @final
 class Config:
     """A heligear config: a TOML table and the source name used in messages.

@@ -1,0 +1,122 @@
+//! The memory a study needs while it runs, estimated before it runs.
+//!
+//! What a run holds, per worker thread and per run in flight:
+//!
+//! - the process itself, its tables and thread stacks: [`BASE_BYTES`];
+//! - the plan: each case's parameters, report and summary row,
+//!   [`PLAN_BYTES_PER_CASE`];
+//! - a run that keeps its record: [`Simulation::record_bytes`], 88 bytes a
+//!   sample (its buffers are reserved exactly);
+//! - a thread that analyses records: the real FFT of a whole record, its
+//!   input, output and scratch buffers and plan, kept for the next record
+//!   of that length: [`TRANSFORM_BYTES_PER_SAMPLE`];
+//! - a run on the summary path: one mesh period of the folded record per
+//!   channel, the mesh-order bases and the Poincaré section.
+//!
+//! A plain sweep runs batches of [`lanes`](crate::solve::lanes) cases per
+//! thread, so up to `threads * lanes` records are alive at once; a
+//! continuation runs one run per chain and thread. Measured against the
+//! peak resident memory of the CLI (`crates/heligear-cli/tests/memory.rs`),
+//! the estimate is within 10 % for full records from 128 to 40,000 mesh
+//! periods, for 16-case batches on 1 and 2 threads, for a continuation
+//! sweep and for a 10,000-case summary-only sweep.
+
+use super::Study;
+use crate::solve::Simulation;
+
+/// The process, its tables and thread stacks, before any record (10.8 to 11.2 MB
+/// measured for one summary-path case of the baseline).
+pub const BASE_BYTES: f64 = 10e6;
+
+/// Bytes of the plan per case: its resolved parameters, its report and its
+/// summary row (114 MB measured for a 10,000-case summary-only sweep, less
+/// the base).
+pub const PLAN_BYTES_PER_CASE: f64 = 10.5e3;
+
+/// Bytes per recorded sample of a thread's spectrum transform: realfft's
+/// input (8), its complex output (8), the inner complex FFT's scratch and
+/// twiddles, and the amplitudes formed: 51 to 61 measured on the baseline
+/// for records of 3000 to 40,000 mesh periods (a prime count included),
+/// the peak less the record's 88 bytes a sample.
+pub const TRANSFORM_BYTES_PER_SAMPLE: f64 = 54.0;
+
+/// Bytes per recorded sample of a run's five whole spectra, when they are
+/// kept with the record: per channel `N/2 + 1` frequencies and amplitudes.
+pub const SPECTRA_BYTES_PER_SAMPLE: f64 = 5.0 * 2.0 * 8.0 / 2.0;
+
+/// What a run keeps of each record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keep {
+    /// Only the online measures (the summary path).
+    Summary,
+    /// Each record until it is written (the CLI with case files).
+    UntilWritten,
+    /// Every record to the end, with its five whole spectra (Python's
+    /// `simulate`, and `sweep` with `keep_results=True`).
+    All,
+}
+
+/// The memory a study needs at its peak.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MemoryEstimate {
+    /// Bytes at the peak.
+    pub bytes: f64,
+    /// Runs whose records are alive together at the peak.
+    pub in_flight: usize,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+impl Study {
+    /// The memory this study needs at its peak on `threads` workers (one
+    /// per core for `None`), keeping records as `keep` says.
+    pub fn memory_estimate(&self, threads: Option<usize>, keep: Keep) -> MemoryEstimate {
+        let runs = super::outcome::RunKey::all(self).len();
+        let work = match &self.continuation {
+            Some(_) => super::continuation::chains(self).map_or(0, |c| c.len()),
+            None => self.cases.len(),
+        };
+        let threads = crate::pool::thread_count(threads).min(work.max(1));
+        let lanes = if self.continuation.is_some() {
+            1
+        } else {
+            crate::solve::lanes()
+        };
+        let in_flight = match keep {
+            Keep::All => runs,
+            _ => runs.min(threads * lanes),
+        };
+        let mut record = 0.0f64;
+        let mut samples = 0.0f64;
+        for c in &self.cases {
+            let s = &c.solver;
+            let cycle = c.pair.excitation.period_mesh_periods().max(1);
+            let bytes = match keep {
+                Keep::Summary => {
+                    (s.steps_per_mesh_period * (5 + 6) * 8) as f64
+                        + (s.recorded_mesh_periods / cycle * 80) as f64
+                }
+                Keep::UntilWritten => Simulation::record_bytes(s, cycle),
+                Keep::All => {
+                    Simulation::record_bytes(s, cycle)
+                        + (s.steps_per_mesh_period * s.recorded_mesh_periods) as f64
+                            * SPECTRA_BYTES_PER_SAMPLE
+                }
+            };
+            record = record.max(bytes);
+            samples = samples.max((s.steps_per_mesh_period * s.recorded_mesh_periods) as f64);
+        }
+        let transform = match keep {
+            Keep::Summary => 0.0,
+            _ => threads.min(in_flight) as f64 * samples * TRANSFORM_BYTES_PER_SAMPLE,
+        };
+        MemoryEstimate {
+            bytes: BASE_BYTES
+                + self.cases.len() as f64 * PLAN_BYTES_PER_CASE
+                + in_flight as f64 * record
+                + transform,
+            in_flight,
+            threads,
+        }
+    }
+}
