@@ -369,6 +369,9 @@ fn plot_cmd(args: &PlotArgs) -> Result<ExitCode> {
         ))
         .into());
     }
+    // Plots go into the folder (and its list of heligear's files): not while
+    // another run, report or plot writes it.
+    let _lock = run::lock::FolderLock::take(&args.outdir)?;
     let options = plot::PlotOptions {
         mesh_periods: args.mesh_periods,
         max_order: args.max_order,

@@ -45,6 +45,39 @@ fn a_second_run_into_a_folder_in_use_is_refused_with_the_holders_pid() {
 }
 
 #[test]
+fn plot_takes_the_folder_lock_too() {
+    // A finished folder whose lock another process holds (here the test,
+    // through the same OS lock on .heligear.lock): `plot` is refused with
+    // the holder's PID and writes nothing; once the lock is let go it plots,
+    // and removes the lock file when done.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("plotted");
+    let o = run(&quick(&["--out", &path_str(&dir)]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let lock_path = dir.join(".heligear.lock");
+    let mut held = fs::File::create(&lock_path).unwrap();
+    held.lock().unwrap();
+    std::io::Write::write_all(&mut held, std::process::id().to_string().as_bytes()).unwrap();
+    let plot = strings(&["plot", &path_str(&dir)]);
+    let o = run(&plot);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "in use by heligear process {}",
+            std::process::id()
+        )),
+        "{err}"
+    );
+    assert!(!dir.join("plots").exists());
+    drop(held);
+    let o = run(&plot);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(dir.join("plots").is_dir());
+    assert!(!lock_path.exists());
+}
+
+#[test]
 fn thread_requests_far_beyond_the_cores_are_bounded_with_a_note() {
     let tmp = tempfile::tempdir().unwrap();
     let reference = tmp.path().join("reference");

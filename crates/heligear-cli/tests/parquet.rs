@@ -332,7 +332,7 @@ fn a_killed_parquet_sweep_resumes_to_the_uninterrupted_run() {
     assert!(
         err.contains(&format!("{rows} of {LONG_CASES} cases already finished"))
             || err.contains(&format!(
-                "{} of {LONG_CASES} cases already finished (1 rows could not be kept",
+                "{} of {LONG_CASES} cases already finished; 1 finished case could not be kept",
                 rows - 1
             )),
         "{err}"

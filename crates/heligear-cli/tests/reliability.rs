@@ -392,7 +392,8 @@ fn resume_redoes_rows_that_are_tampered_with_contradict_their_case_or_lack_their
         .to_string();
     // case-000: a metric replaced by text; case-001: a metric beyond f64;
     // case-002: a swept value that contradicts the case; case-003: its case
-    // folder deleted; case-004: a duplicate appended later with other numbers.
+    // folder deleted; case-004: a duplicate appended later with other
+    // numbers; case-005: its time series cut in the middle of a line.
     let field = |row: &str, k: usize, v: &str| {
         let mut f: Vec<&str> = row.trim_end().split(',').collect();
         f[k] = v;
@@ -402,6 +403,9 @@ fn resume_redoes_rows_that_are_tampered_with_contradict_their_case_or_lack_their
     rows[1] = field(&rows[1], 5, "-1e999");
     rows[2] = field(&rows[2], 2, "99");
     fs::remove_dir_all(dir.join("cases").join("case-003")).unwrap();
+    let series = dir.join("cases").join("case-005").join("timeseries.csv");
+    let whole = fs::read(&series).unwrap();
+    fs::write(&series, &whole[..whole.len() / 2 + 7]).unwrap();
     let duplicate = field(&rows[4], 5, "1e0");
     rows.push(duplicate);
     let mut partial = format!("{header}\n");
@@ -415,11 +419,11 @@ fn resume_redoes_rows_that_are_tampered_with_contradict_their_case_or_lack_their
     let err = text(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(
-        err.contains("1 of 6 cases already finished")
-            && err.contains("5 finished cases could not be kept"),
+        err.contains("0 of 6 cases already finished")
+            && err.contains("6 finished cases could not be kept"),
         "{err}"
     );
-    for k in 0..5 {
+    for k in 0..6 {
         assert!(dir.join("cases").join(format!("case-00{k}")).is_dir());
     }
     assert_same_as_reference(&dir, &reference);

@@ -80,3 +80,46 @@ def test_sweep_releases_the_gil(counter: Callable[[], int]) -> None:
     after = counter()
     assert s.status == ["ok"] * 3
     assert after > before
+
+
+INTERRUPTED = """
+import sys
+import heligear
+
+config = heligear.load_config(sys.argv[1])
+# About 5 * 10^8 RK4 steps in one case: tens of minutes uninterrupted.
+config.set("solver.transient_mesh_periods", 2_000_000)
+print("ready", flush=True)
+try:
+    heligear.{call}
+except KeyboardInterrupt:
+    print("KeyboardInterrupt", flush=True)
+else:
+    print("finished", flush=True)
+"""
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT is a POSIX signal")
+@pytest.mark.parametrize(
+    "call", ["simulate(config)", "sweep(config, {'pitch_error.scale': [1, 2, 3]}, jobs=1)"]
+)
+def test_ctrl_c_inside_one_long_case_raises_keyboard_interrupt(call: str) -> None:
+    # One long case: the kernel checks the stop flag every mesh period, and
+    # the caller checks Python's signals while it waits, so Ctrl-C raises
+    # KeyboardInterrupt in the middle of the case instead of after it.
+    import signal
+    import subprocess
+
+    p = subprocess.Popen(
+        [sys.executable, "-c", INTERRUPTED.replace("{call}", call), str(BASELINE)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert p.stdout is not None
+    assert p.stdout.readline().strip() == "ready"
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    # The timeout only guards the test run: the case itself would take far longer.
+    out, _ = p.communicate(timeout=120)
+    assert out.strip() == "KeyboardInterrupt", out
+    assert p.returncode == 0

@@ -453,15 +453,35 @@ pub(crate) fn read_back(
     })
 }
 
-/// Whether a case folder holds its three files.
+/// Whether a case folder holds its three files, each whole: its header
+/// line first and a newline last (a file cut or emptied by hand is not; a
+/// folder is renamed into place only once all three are written).
 fn case_folder_complete(dir: &Path) -> bool {
     [
-        layout::TIMESERIES_FILE,
-        layout::SPECTRUM_FILE,
-        layout::POINCARE_FILE,
+        (layout::TIMESERIES_FILE, layout::timeseries_header()),
+        (layout::SPECTRUM_FILE, layout::spectrum_header()),
+        (layout::POINCARE_FILE, layout::poincare_header()),
     ]
     .iter()
-    .all(|f| dir.join(f).is_file())
+    .all(|(f, header)| whole_table_file(&dir.join(f), &csv::header_line(header)))
+}
+
+/// Whether `path` starts with `header` (with its newline) and ends with a
+/// newline after at least one row, read from its two ends only.
+fn whole_table_file(path: &Path, header: &str) -> bool {
+    use std::io::{Read, Seek, SeekFrom};
+    let Ok(mut f) = fs::File::open(path) else {
+        return false;
+    };
+    let mut head = vec![0u8; header.len()];
+    let mut last = [0u8; 1];
+    let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+    len > header.len() as u64
+        && f.read_exact(&mut head).is_ok()
+        && head == header.as_bytes()
+        && f.seek(SeekFrom::End(-1)).is_ok()
+        && f.read_exact(&mut last).is_ok()
+        && last[0] == b'\n'
 }
 
 /// What a table of an interrupted run holds.

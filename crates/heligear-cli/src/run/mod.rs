@@ -29,7 +29,7 @@
 
 mod folder;
 mod interrupt;
-mod lock;
+pub(crate) mod lock;
 mod print;
 mod run_json;
 mod size;
