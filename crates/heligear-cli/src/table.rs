@@ -344,6 +344,15 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
                 "",
             ),
             ("RK4 step", e(d.step_s), "s"),
+            (
+                "mesh damping in separation",
+                if d.mesh_damping_in_separation {
+                    "yes (the paper's model)".to_string()
+                } else {
+                    "no: only in contact".to_string()
+                },
+                "",
+            ),
         ],
     );
     let _ = writeln!(s, "  {}", r.step_note);

@@ -107,12 +107,62 @@ pub struct GearPair {
     pub excitation: Excitation,
     /// Mesh damping `c_m`, N s/m.
     pub mesh_damping: f64,
+    /// When the mesh damping acts: always (the paper's model, the default)
+    /// or only while the teeth are in contact. Left out of the serialised
+    /// pair when it is the default, so that the fingerprints of existing
+    /// studies stay as they were.
+    #[serde(default, skip_serializing_if = "DampingScope::is_always")]
+    pub mesh_damping_scope: DampingScope,
     /// Half backlash `b_n` along the normal line of action, m.
     pub half_backlash: f64,
     /// Pinion torque `T_p`, N m (the gear torque is in static balance).
     pub pinion_torque: f64,
     /// Pinion speed, rev/min.
     pub pinion_speed_rpm: f64,
+}
+
+/// When the viscous mesh damping `c_m delta_n'` acts (config key
+/// `mesh.damping_in_separation`, `dimensionless.damping_in_separation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingScope {
+    /// In contact and in separation alike (`true`, the default): the paper's
+    /// model, in which the damper pulls the teeth while they are apart.
+    #[default]
+    Always,
+    /// Only while the teeth are in contact (`false`), as much of the later
+    /// literature models it: the mesh force is exactly zero whenever the
+    /// teeth are apart.
+    InContact,
+}
+
+impl DampingScope {
+    /// `Always` for `true`, `InContact` for `false`.
+    pub fn from_in_separation(in_separation: bool) -> Self {
+        if in_separation {
+            DampingScope::Always
+        } else {
+            DampingScope::InContact
+        }
+    }
+
+    /// Whether the damping acts while the teeth are apart.
+    pub fn in_separation(self) -> bool {
+        self == DampingScope::Always
+    }
+
+    /// The damping coefficient that acts while the teeth are apart, for a
+    /// mesh damping `c_m`: `c_m`, or zero.
+    pub fn separation_damping(self, mesh_damping: f64) -> f64 {
+        match self {
+            DampingScope::Always => mesh_damping,
+            DampingScope::InContact => 0.0,
+        }
+    }
+
+    fn is_always(&self) -> bool {
+        *self == DampingScope::Always
+    }
 }
 
 impl GearPair {
@@ -193,6 +243,7 @@ impl GearPair {
         let k = &self.excitation.mesh_stiffness;
         let e = &self.excitation.pitch_error;
         GearPair {
+            mesh_damping_scope: self.mesh_damping_scope,
             pinion: body(&self.pinion),
             gear: body(&self.gear),
             base_helix_angle: self.base_helix_angle,

@@ -52,6 +52,7 @@ fn reference(
         time: Vec::new(),
         acceleration: Default::default(),
         mesh_force: Vec::new(),
+        contact_force: Vec::new(),
         mesh_deflection: Vec::new(),
         transmission_error: Vec::new(),
         pinion_angular_acceleration: Vec::new(),
@@ -79,6 +80,7 @@ fn reference(
             }
             sim.acceleration[4].push(dy[9] - error_acc[p]);
             sim.mesh_force.push(mesh.force);
+            sim.contact_force.push(mesh.contact_force);
             sim.mesh_deflection.push(mesh.deflection);
             sim.transmission_error.push(y[X] - ex.error);
             let (ap, ag) = model.angular_accelerations(mesh.force);
@@ -124,6 +126,11 @@ fn assert_same(a: &Simulation, b: &Simulation, what: &str) {
         bits(&a.mesh_force),
         bits(&b.mesh_force),
         "{what}: mesh force"
+    );
+    assert_eq!(
+        bits(&a.contact_force),
+        bits(&b.contact_force),
+        "{what}: contact force"
     );
     assert_eq!(
         bits(&a.mesh_deflection),

@@ -7,6 +7,7 @@ mod convergence;
 mod frequency_response;
 mod geometric_baseline;
 mod limits;
+mod mesh_damping;
 mod modes;
 mod nondimensional;
 mod tooth_errors;

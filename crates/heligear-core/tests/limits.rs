@@ -94,8 +94,8 @@ fn full_load_baseline_never_separates() {
 
 #[test]
 fn a_record_beyond_memory_is_an_error_before_any_step_not_an_abort() {
-    // 2^40 recorded mesh periods of 256 steps: 2^48 samples, 2.5e16 bytes
-    // of record. The allocation is fallible: the run fails at once with the
+    // 2^40 recorded mesh periods of 256 steps: 2^48 samples
+    // of record (2.7e16 bytes). The allocation is fallible: the run fails at once with the
     // bytes it asked for, alone and in a batch, and no step is integrated
     // (the transient of 10^9 mesh periods would take hours).
     let case = baseline_case(&[]);
@@ -105,8 +105,8 @@ fn a_record_beyond_memory_is_an_error_before_any_step_not_an_abort() {
     match simulate(&pair, &solver) {
         Err(SimulationError::OutOfMemory { samples, bytes }) => {
             assert_eq!(samples, 256 << 40);
-            // 11 series of doubles a sample, and a Poincaré state a period.
-            let want = 88.0 * 2f64.powi(48) + 80.0 * 2f64.powi(40);
+            // 12 series of doubles a sample, and a Poincaré state a period.
+            let want = 96.0 * 2f64.powi(48) + 80.0 * 2f64.powi(40);
             assert!((bytes / want - 1.0).abs() < 1e-12, "{bytes}");
         }
         other => panic!("expected OutOfMemory, got {:?}", other.map(|_| ())),

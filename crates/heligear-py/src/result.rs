@@ -19,13 +19,14 @@ use pyo3::types::PyDict;
 pub(crate) type Array1 = Py<PyArray1<f64>>;
 
 /// Names of the non-acceleration series of a result, in storage order.
-pub(crate) const SERIES: [&str; 6] = [
+pub(crate) const SERIES: [&str; 7] = [
     "time",
     "mesh_force",
     "mesh_deflection",
     "transmission_error",
     "pinion_angular_acceleration",
     "gear_angular_acceleration",
+    "contact_force",
 ];
 
 pub(crate) fn channel_index(channel: &str) -> PyResult<usize> {
@@ -132,6 +133,7 @@ impl PyResult_ {
                 arr(sim.transmission_error)?,
                 arr(sim.pinion_angular_acceleration)?,
                 arr(sim.gear_angular_acceleration)?,
+                arr(sim.contact_force)?,
             ],
             acceleration: vec![arr(a0)?, arr(a1)?, arr(a2)?, arr(a3)?, arr(a4)?],
             poincare,
@@ -222,6 +224,14 @@ impl PyResult_ {
     #[getter]
     fn mesh_force(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
         self.series_at(py, 1)
+    }
+
+    /// Contact force, N: the mesh force while the teeth are in contact,
+    /// exactly zero while they are apart (where, in the paper's model, the
+    /// mesh damping still acts and `mesh_force` can pull).
+    #[getter]
+    fn contact_force(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.series_at(py, 6)
     }
 
     /// Normal mesh deflection `delta_n`, m.
@@ -469,9 +479,16 @@ impl PyResult_ {
 pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> PyResult<PyResult_> {
     let d = state;
     check_format(d)?;
+    // States of versions before the contact force have none: NaN stands in.
     let series = SERIES
         .iter()
-        .map(|k| state_array(d, k))
+        .map(|k| match (*k, d.get_item(k)?) {
+            ("contact_force", None) => {
+                let n = state_array(d, "time")?.bind(py).len();
+                Ok(numpy::PyArray1::from_vec(py, vec![f64::NAN; n]).unbind())
+            }
+            _ => state_array(d, k),
+        })
         .collect::<PyResult<Vec<_>>>()?;
     let n = series[0].bind(py).shape()[0];
     let acceleration = state_arrays(d, "acceleration", Channel::ALL.len())?;

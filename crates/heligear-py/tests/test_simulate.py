@@ -25,6 +25,7 @@ def test_arrays_have_the_record_shape_and_float64(result: heligear.Result) -> No
     series = [
         result.time,
         result.mesh_force,
+        result.contact_force,
         result.mesh_deflection,
         result.transmission_error,
         result.pinion_angular_acceleration,
@@ -117,7 +118,15 @@ def test_result_pickles_with_all_its_arrays(result: heligear.Result) -> None:
     assert again.summary_row == result.summary_row
     assert again.summary == result.summary
     assert again.parameters == result.parameters
-    for name in ["time", "mesh_force", "mesh_deflection", "transmission_error", "poincare", "final_state"]:
+    for name in [
+        "time",
+        "mesh_force",
+        "contact_force",
+        "mesh_deflection",
+        "transmission_error",
+        "poincare",
+        "final_state",
+    ]:
         a, b = getattr(result, name), getattr(again, name)
         assert np.array_equal(a, b)
         assert not b.flags.writeable
@@ -152,3 +161,28 @@ def test_simulate_ignores_the_sweep_as_the_cli_does(result: heligear.Result) -> 
     config = heligear.load_config(BASELINE)
     config.set("sweep.operating.speed_rpm", [1000, 2000])
     assert heligear.simulate(config).summary_row == result.summary_row
+
+
+def test_without_damping_in_separation_the_forces_vanish_while_the_teeth_are_apart() -> None:
+    # 7000 rpm with the pitch error scaled by 9: the teeth separate. With
+    # mesh.damping_in_separation = false the mesh force is exactly zero
+    # while they are apart; with the paper's damping it pulls there, and the
+    # contact force is zero there in both.
+    config = heligear.load_config(BASELINE)
+    config.set("operating.speed_rpm", 7000)
+    config.set("pitch_error.scale", 9)
+    config.set("solver.recorded_mesh_periods", 32)
+    on = heligear.simulate(config)
+    config.set("mesh.damping_in_separation", False)
+    off = heligear.simulate(config)
+    assert off.parameters["derived"]["mesh_damping_in_separation"] is False
+    assert on.parameters["derived"]["mesh_damping_in_separation"] is True
+    for r in (on, off):
+        b = r.parameters["resolved"]["half_backlash"]
+        apart = np.abs(r.mesh_deflection) <= b
+        assert 0.1 < apart.mean() < 0.9
+        assert (r.contact_force[apart] == 0.0).all()
+        assert np.array_equal(r.contact_force[~apart], r.mesh_force[~apart])
+    b = off.parameters["resolved"]["half_backlash"]
+    assert (off.mesh_force[np.abs(off.mesh_deflection) <= b] == 0.0).all()
+    assert (on.mesh_force[np.abs(on.mesh_deflection) <= b] < 0.0).any()

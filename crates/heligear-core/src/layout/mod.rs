@@ -111,6 +111,7 @@ pub fn timeseries_header() -> Vec<String> {
     h.extend(
         [
             "mesh_force_n",
+            "contact_force_n",
             "mesh_deflection_m",
             "transmission_error_m",
             "pinion_angular_acceleration_rad_s2",

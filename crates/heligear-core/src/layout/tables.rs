@@ -107,6 +107,7 @@ pub fn timeseries(sim: &Simulation, output: &OutputSettings) -> Table {
     values.extend(Channel::ALL.iter().map(|&c| window(sim.channel(c))));
     for v in [
         &sim.mesh_force,
+        &sim.contact_force,
         &sim.mesh_deflection,
         &sim.transmission_error,
         &sim.pinion_angular_acceleration,
@@ -171,7 +172,7 @@ mod tests {
         assert_eq!(
             units,
             [
-                "s", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "N", "m", "m", "rad/s^2",
+                "s", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "N", "N", "m", "m", "rad/s^2",
                 "rad/s^2"
             ]
         );

@@ -49,6 +49,9 @@ pub struct Coefficients {
     pub half_backlash: f64,
     /// Mesh damping `c_m`, N s/m.
     pub mesh_damping: f64,
+    /// The mesh damping while the teeth are apart: `c_m` (the paper's
+    /// model) or zero ([`DampingScope`](crate::params::DampingScope)).
+    pub separation_damping: f64,
     /// Support damping per support coordinate, N s/m.
     pub support_damping: [f64; 4],
     /// Support stiffness per support coordinate, N/m.
@@ -76,6 +79,9 @@ impl Coefficients {
             sin_b: pair.base_helix_angle.sin(),
             half_backlash: pair.half_backlash,
             mesh_damping: pair.mesh_damping,
+            separation_damping: pair
+                .mesh_damping_scope
+                .separation_damping(pair.mesh_damping),
             support_damping: supports.map(|s| s.damping()),
             support_stiffness: supports.map(|s| s.stiffness()),
             inverse_mass: std::array::from_fn(|i| {
@@ -100,7 +106,9 @@ pub fn mesh_deflection(c: &Coefficients, ex: &MeshInputs, y: &[f64; 10]) -> (f64
     (deflection, rate)
 }
 
-/// The normal mesh force `F_n = k(t) f(delta_n) + c_m delta_n'`, N.
+/// The normal mesh force `F_n = k(t) f(delta_n) + c_m delta_n'`, N (with
+/// the damping only in contact when the pair's
+/// [`DampingScope`](crate::params::DampingScope) says so).
 #[inline(always)]
 pub fn mesh_force(c: &Coefficients, ex: &MeshInputs, deflection: f64, rate: f64) -> f64 {
     mesh_force_in::<1>(c, &[ex.stiffness], &[0.0], deflection, rate)
@@ -121,6 +129,19 @@ pub fn mesh_force_in<const S: usize>(
     deflection: f64,
     rate: f64,
 ) -> f64 {
+    mesh_forces_in(c, stiffness, opening, deflection, rate).0
+}
+
+/// [`mesh_force_in`] and whether the teeth are in contact (some pair's
+/// elastic force is not zero).
+#[inline(always)]
+pub fn mesh_forces_in<const S: usize>(
+    c: &Coefficients,
+    stiffness: &[f64; S],
+    opening: &[f64; S],
+    deflection: f64,
+    rate: f64,
+) -> (f64, bool) {
     let b = c.half_backlash;
     let mut f = if S == 1 {
         stiffness[0] * backlash(deflection, b)
@@ -130,7 +151,15 @@ pub fn mesh_force_in<const S: usize>(
     for (k, o) in stiffness.iter().zip(opening).skip(1) {
         f += k * backlash(deflection - o, b);
     }
-    f + c.mesh_damping * rate
+    // With no elastic force the teeth are apart: the damping that acts
+    // then is `c_m` or zero. With the default both are `c_m`, the same bits.
+    let contact = f != 0.0;
+    let damping = if contact {
+        c.mesh_damping
+    } else {
+        c.separation_damping
+    };
+    (f + damping * rate, contact)
 }
 
 /// Acceleration of a support coordinate `q` (velocity `v`) under the
@@ -158,6 +187,9 @@ pub struct Rhs {
     pub deflection: f64,
     /// Normal mesh force `F_n`, N.
     pub force: f64,
+    /// The contact force: `F_n` while the teeth are in contact, zero while
+    /// they are apart (whatever the damping does then), N.
+    pub contact_force: f64,
 }
 
 /// Accelerations of a state under the mesh inputs `ex`.
@@ -216,7 +248,8 @@ pub fn accelerations_in<const S: usize>(
     y: &[f64; 10],
 ) -> Rhs {
     let (deflection, rate) = mesh_deflection(c, ex, y);
-    let force = mesh_force_in(c, stiffness, opening, deflection, rate);
+    let (force, contact) = mesh_forces_in(c, stiffness, opening, deflection, rate);
+    let contact_force = if contact { force } else { 0.0 };
     let fy = force * c.cos_b;
     let fz = force * c.sin_b;
     // -F_n d(delta_n)/dq for q = y_p, y_g, z_p, z_g.
@@ -260,6 +293,7 @@ pub fn accelerations_in<const S: usize>(
         acceleration,
         deflection,
         force,
+        contact_force,
     }
 }
 
@@ -272,6 +306,7 @@ pub fn mesh_gradient(cos_b: f64, sin_b: f64) -> [f64; 5] {
         sin_b,
         half_backlash: 0.0,
         mesh_damping: 0.0,
+        separation_damping: 0.0,
         support_damping: [0.0; 4],
         support_stiffness: [0.0; 4],
         inverse_mass: [0.0; 4],

@@ -29,6 +29,8 @@ pub struct MeshState {
     pub deflection: f64,
     /// Normal mesh force `F_n`, N.
     pub force: f64,
+    /// The force while the teeth are in contact, zero while apart, N.
+    pub contact_force: f64,
 }
 
 /// The dimensional gear-pair model, ready to integrate: the coefficients of
@@ -110,9 +112,17 @@ impl GearPairModel {
     pub fn mesh(&self, ex: &MeshInputs, y: &State) -> MeshState {
         let y: &[f64; 10] = y.as_ref();
         let (deflection, rate) = force::mesh_deflection(&self.coefficients, ex, y);
+        let (force, contact) = force::mesh_forces_in::<1>(
+            &self.coefficients,
+            &[ex.stiffness],
+            &[0.0],
+            deflection,
+            rate,
+        );
         MeshState {
             deflection,
-            force: force::mesh_force(&self.coefficients, ex, deflection, rate),
+            force,
+            contact_force: if contact { force } else { 0.0 },
         }
     }
 

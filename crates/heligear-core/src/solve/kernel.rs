@@ -83,6 +83,7 @@ struct LaneCoefficients<const L: usize> {
     sin_b: Lane<L>,
     half_backlash: Lane<L>,
     mesh_damping: Lane<L>,
+    separation_damping: Lane<L>,
     support_damping: [Lane<L>; 4],
     support_stiffness: [Lane<L>; 4],
     inverse_mass: [Lane<L>; 4],
@@ -99,6 +100,7 @@ impl<const L: usize> LaneCoefficients<L> {
             sin_b: lane(&|c| c.sin_b),
             half_backlash: lane(&|c| c.half_backlash),
             mesh_damping: lane(&|c| c.mesh_damping),
+            separation_damping: lane(&|c| c.separation_damping),
             support_damping: std::array::from_fn(|i| lane(&|c| c.support_damping[i])),
             support_stiffness: std::array::from_fn(|i| lane(&|c| c.support_stiffness[i])),
             inverse_mass: std::array::from_fn(|i| lane(&|c| c.inverse_mass[i])),
@@ -115,6 +117,7 @@ impl<const L: usize> LaneCoefficients<L> {
             sin_b: self.sin_b[l],
             half_backlash: self.half_backlash[l],
             mesh_damping: self.mesh_damping[l],
+            separation_damping: self.separation_damping[l],
             support_damping: std::array::from_fn(|i| self.support_damping[i][l]),
             support_stiffness: std::array::from_fn(|i| self.support_stiffness[i][l]),
             inverse_mass: std::array::from_fn(|i| self.inverse_mass[i][l]),
@@ -151,6 +154,8 @@ impl<const L: usize, const S: usize> GridPoint<L, S> {
 pub(crate) struct StageMesh<const L: usize> {
     pub(crate) deflection: Lane<L>,
     pub(crate) force: Lane<L>,
+    /// The force while the teeth are in contact, zero while apart.
+    pub(crate) contact_force: Lane<L>,
 }
 
 /// The RK4 kernel of `L` lanes and `S` terms of the mesh force: the
@@ -277,6 +282,7 @@ impl<const L: usize, const S: usize> Kernel<L, S> {
         let mut mesh = StageMesh {
             deflection: [0.0; L],
             force: [0.0; L],
+            contact_force: [0.0; L],
         };
         for l in 0..L {
             let state: [f64; 10] = std::array::from_fn(|i| y[i][l]);
@@ -298,6 +304,7 @@ impl<const L: usize, const S: usize> Kernel<L, S> {
             }
             mesh.deflection[l] = r.deflection;
             mesh.force[l] = r.force;
+            mesh.contact_force[l] = r.contact_force;
         }
         (a, mesh)
     }

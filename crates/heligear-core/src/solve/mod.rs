@@ -108,8 +108,12 @@ pub struct Simulation {
     /// Accelerations of the five channels, m/s^2, in
     /// [`Channel::ALL`](crate::Channel::ALL) order.
     pub acceleration: [Vec<f64>; 5],
-    /// Dynamic normal mesh force `F_n`, N.
+    /// Dynamic normal mesh force `F_n`, N (in the paper's model the mesh
+    /// damping acts, and pulls, while the teeth are apart).
     pub mesh_force: Vec<f64>,
+    /// Contact force: `F_n` while the teeth are in contact, exactly zero
+    /// while they are apart, N.
+    pub contact_force: Vec<f64>,
     /// Normal mesh deflection `delta_n`, m.
     pub mesh_deflection: Vec<f64>,
     /// Dynamic transmission error `x - e` along the transverse line of action, m.
@@ -134,9 +138,9 @@ pub struct Simulation {
 
 impl Simulation {
     /// Series of doubles a record keeps per sample: time, five
-    /// accelerations, mesh force, deflection, transmission error, two
-    /// angular accelerations.
-    pub const SERIES: usize = 11;
+    /// accelerations, mesh force, contact force, deflection, transmission
+    /// error, two angular accelerations.
+    pub const SERIES: usize = 12;
 
     /// Bytes of the record of one run with these solver settings, whose
     /// excitation repeats every `cycle` mesh periods: its series and its
@@ -159,6 +163,7 @@ impl Simulation {
             time: Vec::new(),
             acceleration: Default::default(),
             mesh_force: Vec::new(),
+            contact_force: Vec::new(),
             mesh_deflection: Vec::new(),
             transmission_error: Vec::new(),
             pinion_angular_acceleration: Vec::new(),

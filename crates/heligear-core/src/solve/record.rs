@@ -70,6 +70,7 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
                 time: series(l)?,
                 acceleration: [series(l)?, series(l)?, series(l)?, series(l)?, series(l)?],
                 mesh_force: series(l)?,
+                contact_force: series(l)?,
                 mesh_deflection: series(l)?,
                 transmission_error: series(l)?,
                 pinion_angular_acceleration: series(l)?,
@@ -109,6 +110,7 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
             }
             let (force, deflection) = (mesh.force[l], mesh.deflection[l]);
             sim.mesh_force.push(force);
+            sim.contact_force.push(mesh.contact_force[l]);
             sim.mesh_deflection.push(deflection);
             sim.transmission_error.push(y[X][l] - error[l]);
             let (ap, ag) = model.angular_accelerations(force);

@@ -5,7 +5,7 @@
 //! - the process itself, its tables and thread stacks: [`BASE_BYTES`];
 //! - the plan: each case's parameters, report and summary row,
 //!   [`PLAN_BYTES_PER_CASE`];
-//! - a run that keeps its record: [`Simulation::record_bytes`], 88 bytes a
+//! - a run that keeps its record: [`Simulation::record_bytes`], 96 bytes a
 //!   sample (its buffers are reserved exactly);
 //! - a thread that analyses records: the real FFT of a whole record, its
 //!   input, output and scratch buffers and plan, kept for the next record
@@ -37,7 +37,8 @@ pub const PLAN_BYTES_PER_CASE: f64 = 10.5e3;
 /// input (8), its complex output (8), the inner complex FFT's scratch and
 /// twiddles, and the amplitudes formed: 51 to 61 measured on the baseline
 /// for records of 3000 to 40,000 mesh periods (a prime count included),
-/// the peak less the record's 88 bytes a sample.
+/// the peak less the record's bytes a sample (88 then: the contact force
+/// was added later).
 pub const TRANSFORM_BYTES_PER_SAMPLE: f64 = 54.0;
 
 /// Bytes per recorded sample of a run's five whole spectra, when they are

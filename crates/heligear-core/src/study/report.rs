@@ -35,6 +35,9 @@ pub struct Derived {
     pub pitch_error_amplitude_um: f64,
     /// RK4 step, s.
     pub step_s: f64,
+    /// Whether the mesh damping acts while the teeth are apart
+    /// (`mesh.damping_in_separation`; true is the paper's model).
+    pub mesh_damping_in_separation: bool,
 }
 
 /// Everything `heligear params` shows for one case.
@@ -141,6 +144,7 @@ pub fn derived(pair: &GearPair, steps_per_mesh_period: usize) -> Derived {
         ],
         pitch_error_amplitude_um: pair.excitation.pitch_error.amplitude * 1e6,
         step_s: pair.mesh_period() / steps_per_mesh_period as f64,
+        mesh_damping_in_separation: pair.mesh_damping_scope.in_separation(),
     }
 }
 

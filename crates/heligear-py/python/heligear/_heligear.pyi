@@ -18,6 +18,7 @@ __all__ = [
     "HeligearError",
     "ConfigError",
     "IntegrationError",
+    "MemoryLimitError",
     "Config",
     "Result",
     "Sweep",
@@ -119,6 +120,9 @@ class Result:
     @property
     def mesh_force(self) -> NDArray[np.float64]:
         """Dynamic normal mesh force, N."""
+    @property
+    def contact_force(self) -> NDArray[np.float64]:
+        """Contact force, N: the mesh force in contact, exactly zero while the teeth are apart."""
     @property
     def mesh_deflection(self) -> NDArray[np.float64]:
         """Normal mesh deflection, m."""

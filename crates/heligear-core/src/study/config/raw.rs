@@ -131,6 +131,10 @@ pub(crate) struct RawMesh {
     pub(crate) damping_ratio: Option<f64>,
     #[serde(default)]
     pub(crate) damping_n_s_per_m: Option<f64>,
+    /// Whether the mesh damping acts while the teeth are apart (the paper's
+    /// model, `true`) or only in contact.
+    #[serde(default = "yes")]
+    pub(crate) damping_in_separation: bool,
     pub(crate) backlash_um: f64,
     #[serde(default)]
     pub(crate) transmission_error_file: Option<String>,
@@ -359,6 +363,9 @@ pub(crate) struct RawDimensionless {
     pub(crate) error_scale: f64,
     #[serde(default = "yes")]
     pub(crate) rigid_supports: bool,
+    /// As `mesh.damping_in_separation`.
+    #[serde(default = "yes")]
+    pub(crate) damping_in_separation: bool,
     #[serde(default)]
     pub(crate) divergence_limit: Option<f64>,
 }

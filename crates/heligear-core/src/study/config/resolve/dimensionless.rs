@@ -7,7 +7,7 @@ use super::solver::resolve_solver;
 use super::{rename_key, Resolved};
 use crate::error::ConfigError;
 use crate::excitation::{Excitation, MeshStiffness, PitchError};
-use crate::params::{Body, GearPair, Support};
+use crate::params::{Body, DampingScope, GearPair, Support};
 use crate::study::config::check::Checker;
 use crate::study::config::raw::{RawDimensionlessConfig, RawMesh};
 use std::f64::consts::PI;
@@ -46,6 +46,7 @@ pub(crate) fn resolve_dimensionless(
         stiffness_harmonics: None,
         damping_ratio: None,
         damping_n_s_per_m: Some(2.0 * zeta),
+        damping_in_separation: d.damping_in_separation,
         backlash_um: 2e6,
         transmission_error_file: None,
         transmission_error_kind: None,
@@ -112,6 +113,7 @@ pub(crate) fn resolve_dimensionless(
             tooth_errors: None,
         },
         mesh_damping: 2.0 * zeta,
+        mesh_damping_scope: DampingScope::from_in_separation(d.damping_in_separation),
         half_backlash: 1.0,
         pinion_torque: f_n,
         // z_p = 1 and omega_n = 1 rad/s: the mesh frequency Omega = omega.

@@ -11,7 +11,7 @@ use super::tooth_errors::{has_tooth_errors, resolve_tooth_errors};
 use super::Resolved;
 use crate::error::ConfigError;
 use crate::excitation::{Excitation, MeshStiffness, PitchError};
-use crate::params::{Body, GearPair, Support};
+use crate::params::{Body, DampingScope, GearPair, Support};
 use crate::study::config::check::*;
 use crate::study::config::files::Files;
 use crate::study::config::raw::{RawBody, RawConfig, RawSupport};
@@ -366,6 +366,7 @@ pub(crate) fn resolve(
             tooth_errors,
         },
         mesh_damping: 0.0,
+        mesh_damping_scope: DampingScope::from_in_separation(m.damping_in_separation),
         half_backlash,
         pinion_torque,
         pinion_speed_rpm: speed,
