@@ -9,7 +9,6 @@ use crate::analysis::{Band, Jump};
 use crate::measures::{Metrics, Regime};
 use crate::study::outcome::Branch;
 use std::borrow::Cow;
-use std::fmt::Write as _;
 
 /// Quotes a CSV field when it holds a comma, a quote or a newline.
 pub fn field(s: &str) -> Cow<'_, str> {
@@ -56,9 +55,18 @@ pub fn header_line<S: AsRef<str>>(names: &[S]) -> String {
     line
 }
 
-/// A number as every table writes it: shortest round-trip, exponent form.
+/// A number as every table writes it: the shortest digits that read back
+/// as the same double, in plain form (`0.0`, `0.61328125`,
+/// `1007.9059881993076`) with an exponent only for very small or large
+/// magnitudes (`1.5e-6`, `1e+16`), as Python's `repr` and most tools print.
 pub fn number(v: f64) -> String {
-    format!("{v:e}")
+    zmij::Buffer::new().format(v).to_string()
+}
+
+/// Appends `,` and [`number`] of `v` to `line`.
+fn push_number(line: &mut String, buffer: &mut zmij::Buffer, v: f64) {
+    line.push(',');
+    line.push_str(buffer.format(v));
 }
 
 /// One line of the summary table (with its newline): case, status,
@@ -78,8 +86,9 @@ pub fn summary_line(schema: &SummarySchema, r: &SummaryRecord) -> String {
     }
     match &r.metrics {
         Some(m) => {
+            let mut b = zmij::Buffer::new();
             for v in m.values() {
-                let _ = write!(line, ",{v:e}");
+                push_number(&mut line, &mut b, v);
             }
         }
         None => line.push_str(&",".repeat(schema.metric_names().len())),
@@ -192,8 +201,11 @@ pub fn parse_summary_line(schema: &SummarySchema, line: &str) -> Result<SummaryR
 pub fn analysis_line(name: &str, r: Option<&AnalysisRecord>, params_hash: &str) -> String {
     match r {
         Some(r) => format!(
-            "{name},{},{},{:e},{:e},{params_hash}\n",
-            r.regime.periodicity, r.regime.impact, r.separation_fraction, r.backside_fraction
+            "{name},{},{},{},{},{params_hash}\n",
+            r.regime.periodicity,
+            r.regime.impact,
+            number(r.separation_fraction),
+            number(r.backside_fraction)
         ),
         None => format!("{name},,,,,{params_hash}\n"),
     }
@@ -248,10 +260,11 @@ pub fn parse_analysis_line(line: &str) -> Result<AnalysisLine, RowError> {
 /// same doubles), empty after a failed run.
 pub fn final_state_line(name: &str, state: Option<&[f64; 10]>) -> String {
     let mut row = name.to_string();
+    let mut b = zmij::Buffer::new();
     for k in 0..10 {
-        row.push(',');
-        if let Some(s) = state {
-            let _ = write!(row, "{:e}", s[k]);
+        match state {
+            Some(s) => push_number(&mut row, &mut b, s[k]),
+            None => row.push(','),
         }
     }
     row.push('\n');
@@ -276,25 +289,30 @@ pub fn parse_final_state_line(line: &str) -> Result<(String, Option<[f64; 10]>),
 pub fn jump_line(j: &Jump) -> String {
     let s = &j.step;
     format!(
-        "{},{},{},{},{},{},{:e},{:e},{:e},{:e}\n",
+        "{},{},{},{},{},{},{},{},{},{}\n",
         j.parameter,
         j.branch.map_or("", Branch::name),
         j.others,
         j.column,
         s.x[0],
         s.x[1],
-        s.y[0],
-        s.y[1],
-        s.increment,
-        s.expected
+        number(s.y[0]),
+        number(s.y[1]),
+        number(s.increment),
+        number(s.expected)
     )
 }
 
 /// One line of `hysteresis.csv` (with its newline).
 pub fn band_line(b: &Band) -> String {
     format!(
-        "{},{},{},{},{},{:e}\n",
-        b.parameter, b.others, b.column, b.band.x[0], b.band.x[1], b.band.max_relative_difference
+        "{},{},{},{},{},{}\n",
+        b.parameter,
+        b.others,
+        b.column,
+        b.band.x[0],
+        b.band.x[1],
+        number(b.band.max_relative_difference)
     )
 }
 
@@ -339,7 +357,7 @@ mod tests {
         // A metric replaced by text or an overflow, a row without its newline.
         let good = summary_line(&schema, &ok);
         for bad in ["GARBAGE", "-1e999"] {
-            let tampered = good.replacen("3.7e-1", bad, 1);
+            let tampered = good.replacen("0.37", bad, 1);
             assert!(matches!(
                 parse_summary_line(&schema, &tampered),
                 Err(RowError::Field { .. })
@@ -382,6 +400,40 @@ mod tests {
                 parse_analysis_line(&line),
                 Err(RowError::Field { .. })
             ));
+        }
+    }
+
+    #[test]
+    fn numbers_are_plain_shortest_round_trip_with_exponents_only_at_the_extremes() {
+        for (v, text) in [
+            (0.0, "0.0"),
+            (-0.0, "-0.0"),
+            (1.0, "1.0"),
+            (0.61328125, "0.61328125"),
+            (1007.9059881993076, "1007.9059881993076"),
+            (0.0001, "0.0001"),
+            (1.5e-6, "1.5e-6"),
+            (1e15, "1000000000000000.0"),
+            (1e16, "1e+16"),
+            (-2.5e300, "-2.5e+300"),
+        ] {
+            assert_eq!(number(v), text);
+            assert_eq!(text.parse::<f64>().unwrap().to_bits(), v.to_bits());
+        }
+        // Every double reads back as itself: a spread of magnitudes and the
+        // awkward ones.
+        let mut x: u64 = 0x9E3779B97F4A7C15;
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = f64::from_bits(x);
+            if v.is_finite() {
+                assert_eq!(number(v).parse::<f64>().unwrap().to_bits(), v.to_bits());
+            }
+        }
+        for v in [f64::MIN_POSITIVE, f64::MAX, 5e-324, 0.1 + 0.2] {
+            assert_eq!(number(v).parse::<f64>().unwrap().to_bits(), v.to_bits());
         }
     }
 }
