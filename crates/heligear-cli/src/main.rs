@@ -99,8 +99,12 @@ struct WriteArgs {
     /// config, else csv). parquet adds summary.parquet and writes the
     /// per-case data as timeseries.parquet, spectrum.parquet and
     /// poincare.parquet, one dataset each with a case column.
-    #[arg(long, value_enum, value_name = "FORMAT")]
+    #[arg(long, value_name = "FORMAT", value_parser = data_format)]
     format: Option<DataFormatArg>,
+    /// Image format of the --plot figures: svg (the default) or png; implies
+    /// --plot.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    plot_format: Option<FormatArg>,
 }
 
 impl WriteArgs {
@@ -110,15 +114,36 @@ impl WriteArgs {
                 DataFormatArg::Csv => OutputFormat::Csv,
                 DataFormatArg::Parquet => OutputFormat::Parquet,
             }),
+            plot: self.run.plot || self.plot_format.is_some(),
             ..self.run.clone()
         }
     }
+
+    /// The image format of the --plot figures.
+    fn image_format(&self) -> plot::Format {
+        self.plot_format.map_or(plot::Format::Svg, Into::into)
+    }
 }
 
-#[derive(clap::ValueEnum, Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 enum DataFormatArg {
     Csv,
     Parquet,
+}
+
+/// `--format` of sweep and simulate: the data format. An image format
+/// there is a figure format given in the wrong place, and the message says
+/// where it goes.
+fn data_format(text: &str) -> Result<DataFormatArg, String> {
+    match text.to_ascii_lowercase().as_str() {
+        "csv" => Ok(DataFormatArg::Csv),
+        "parquet" => Ok(DataFormatArg::Parquet),
+        image @ ("svg" | "png") => Err(format!(
+            "{image} is an image format: --format sets the data format (csv or parquet); for {} figures give --plot-format {image}",
+            image.to_ascii_uppercase()
+        )),
+        _ => Err("expected csv or parquet".into()),
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -189,7 +214,12 @@ struct EstimateCliArgs {
     #[arg(long, value_enum, default_value = "mesh1")]
     measure: MeasureArg,
     /// The measured level, g.
-    #[arg(long, value_name = "G", conflicts_with = "measured_csv")]
+    #[arg(
+        long,
+        value_name = "G",
+        conflicts_with = "measured_csv",
+        allow_negative_numbers = true
+    )]
     measured_g: Option<f64>,
     /// A measured acceleration record: CSV with time_s and the channel's column (m/s^2, or g when the name ends in _g).
     #[arg(long, value_name = "FILE")]
@@ -234,7 +264,7 @@ struct RunArgs {
     /// Finish an interrupted sweep in this folder: run only the cases it lacks.
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     resume: Option<PathBuf>,
-    /// Draw the plots (SVG) into the output folder when the run has finished.
+    /// Draw the plots (SVG, or --plot-format png) into the output folder when the run has finished.
     #[arg(long)]
     plot: bool,
     /// The folder's format when given on the command line (`--format` of
@@ -299,8 +329,8 @@ fn main() -> ExitCode {
     keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Simulate(args) => run_and_plot(&args.run_args(), false),
-        Command::Sweep(args) => run_and_plot(&args.run_args(), true),
+        Command::Simulate(args) => run_and_plot(&args.run_args(), false, args.image_format()),
+        Command::Sweep(args) => run_and_plot(&args.run_args(), true, args.image_format()),
         Command::Params(args) => params(&args),
         Command::Plot(args) => plot_cmd(&args),
         Command::Report(args) => report::report(&args.run, args.format.into()),
@@ -351,11 +381,11 @@ fn params(args: &ParamsArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn run_and_plot(args: &RunArgs, sweep: bool) -> Result<ExitCode> {
+fn run_and_plot(args: &RunArgs, sweep: bool, images: plot::Format) -> Result<ExitCode> {
     let (code, dir) = run::run_observed(args, sweep, None)?;
     let summary = heligear_core::layout::finished_file(heligear_core::layout::SUMMARY);
     if args.plot && dir.join(summary).exists() {
-        let files = plot::plot_run_dir(&dir, plot::Format::Svg, &plot::PlotOptions::default())?;
+        let files = plot::plot_run_dir(&dir, images, &plot::PlotOptions::default())?;
         println!("{} plots in {}", files.len(), dir.join("plots").display());
     }
     Ok(code)

@@ -482,6 +482,19 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
     }
     let base = &study.cases[0];
     let measured = match (a.measured_g, a.measured_csv) {
+        (Some(g), None) if g.is_nan() => {
+            return Err(BadInput(
+                "--measured-g: not a number (NaN); give the measured level in g".into(),
+            )
+            .into())
+        }
+        (Some(g), None) if !(0.0..f64::INFINITY).contains(&g) => {
+            return Err(BadInput(format!(
+                "--measured-g: a level is an amplitude in g, at least 0 and finite; got {}",
+                heligear_core::vocab::Sig(g)
+            ))
+            .into())
+        }
         (Some(g), None) => g,
         (None, Some(path)) => measured_from_csv(
             path,

@@ -79,3 +79,95 @@ fn a_config_with_non_utf8_bytes_names_the_offset() {
         )
     );
 }
+
+#[test]
+fn a_value_of_the_wrong_type_is_shown_once() {
+    // Once "wrong type: string \"3000rpm\", expected a number, got \"3000rpm\"".
+    let o = run(&strings(&[
+        "params",
+        "configs/baseline.toml",
+        "--set",
+        "operating.speed_rpm=\"3000rpm\"",
+    ]));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(
+        err.trim_end(),
+        "error: configs/baseline.toml: operating.speed_rpm: wrong type: expected a number, got \"3000rpm\""
+    );
+}
+
+#[test]
+fn overrides_paths_and_levels_are_judged_as_bad_input_with_their_reason() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("a-file");
+    std::fs::write(&file, "mine").unwrap();
+    let cases: [(Vec<String>, &str); 5] = [
+        // A list that does not close: a TOML error at its position, not a
+        // string that runs one case.
+        (
+            strings(&["sweep", "configs/baseline.toml", "--set", "sweep.pitch_error.scale=[1,2"]),
+            "sweep.pitch_error.scale: not a TOML value: invalid array, expected `]` at column 5 of `[1,2`",
+        ),
+        // --out naming a file: bad input in one line.
+        (
+            strings(&["simulate", "configs/baseline.toml", "--out", &path_str(&file)]),
+            "the output path is a file, not a folder",
+        ),
+        // Negative and non-numbers reach heligear, which judges them.
+        (
+            strings(&["estimate", "configs/baseline.toml", "--measured-g", "-1"]),
+            "--measured-g: a level is an amplitude in g, at least 0 and finite; got -1",
+        ),
+        (
+            strings(&["estimate", "configs/baseline.toml", "--measured-g", "nan"]),
+            "--measured-g: not a number (NaN)",
+        ),
+        (
+            strings(&["estimate", "configs/baseline.toml", "--measured-g", "inf"]),
+            "at least 0 and finite; got inf",
+        ),
+    ];
+    for (args, fragment) in cases {
+        let o = run(&args);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(fragment), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+}
+
+#[test]
+fn an_image_format_given_as_the_data_format_says_where_it_goes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("png");
+    let o = run(&strings(&[
+        "simulate",
+        "configs/baseline.toml",
+        "--plot",
+        "--format",
+        "png",
+        "--out",
+        &path_str(&out),
+    ]));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("for PNG figures give --plot-format png"),
+        "{err}"
+    );
+    assert!(!err.contains("--force"), "{err}");
+    assert!(!out.exists());
+    // Where it goes, it works.
+    let o = run(&strings(&[
+        "simulate",
+        "configs/baseline.toml",
+        "--plot-format",
+        "png",
+        "--out",
+        &path_str(&out),
+    ]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(out.join("plots").join("spectra.png").is_file());
+}

@@ -92,6 +92,13 @@ pub fn run_observed(
     let hash = study_hash(&study);
     let total = RunKey::all(&study).len();
 
+    if dir.exists() && !dir.is_dir() {
+        return Err(BadInput(format!(
+            "{}: the output path is a file, not a folder; give --out a folder (it is created if missing)",
+            dir.display()
+        ))
+        .into());
+    }
     // Held until the run returns: no other run writes this folder meanwhile
     // (a folder to resume that does not exist is refused below).
     let _lock = if args.resume.is_some() && !dir.is_dir() {

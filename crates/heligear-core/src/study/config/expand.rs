@@ -213,12 +213,37 @@ pub(crate) fn same_fault(a: &ConfigError, b: &ConfigError) -> bool {
 }
 
 pub(crate) fn parse_value(text: &str) -> Value {
-    let doc = format!("v = {text}");
+    parse_override(text).unwrap_or_else(|_| Value::String(text.to_string()))
+}
+
+/// An override's value as TOML: a number, boolean, list, inline table or
+/// quoted string; other text is a bare string (`--set title=Run 3`). Text
+/// that opens a list, table or quoted string and does not close it is an
+/// error naming what is wrong and where (column 1 is the value's first
+/// character).
+pub(crate) fn parse_override(text: &str) -> Result<Value, String> {
+    const PREFIX: &str = "v = ";
+    let doc = format!("{PREFIX}{text}");
     match doc.parse::<Table>() {
-        Ok(mut t) => t
+        Ok(mut t) => Ok(t
             .remove("v")
-            .unwrap_or_else(|| Value::String(text.to_string())),
-        Err(_) => Value::String(text.to_string()),
+            .unwrap_or_else(|| Value::String(text.to_string()))),
+        Err(e) if text.trim_start().starts_with(['[', '{', '"', '\'']) => {
+            let column = e
+                .span()
+                .map_or(1, |s| s.start.saturating_sub(PREFIX.len()) + 1);
+            Err(format!(
+                "not a TOML value: {} at column {column} of `{text}`",
+                e.message()
+                    .lines()
+                    .map(str::trim)
+                    .filter(|l| !l.is_empty())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+                    .trim_end_matches('.')
+            ))
+        }
+        Err(_) => Ok(Value::String(text.to_string())),
     }
 }
 

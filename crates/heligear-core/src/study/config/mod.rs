@@ -186,7 +186,12 @@ impl Config {
 
     /// Sets the value at a dotted path (see [`Config::set_assignment`]).
     pub fn set(&mut self, path: &str, value: &str) -> Result<(), ConfigError> {
-        let v = parse_value(value);
+        let v = expand::parse_override(value).map_err(|message| ConfigError::Invalid {
+            source_name: self.source_name.clone(),
+            key: path.to_string(),
+            value: String::new(),
+            message,
+        })?;
         self.set_value(path, v)
     }
 

@@ -294,8 +294,19 @@ pub(crate) fn from_table<T: for<'de> Deserialize<'de>>(
         // path says it already.
         let inner = e.into_inner().to_string();
         let inner = inner.lines().next().unwrap_or("").trim().to_string();
-        let (key, message) = explain_serde(&path, &inner);
+        let (key, mut message) = explain_serde(&path, &inner);
         let value = value_at(table, &key).map(short).unwrap_or_default();
+        // "wrong type: string \"3000rpm\", expected a number" would be
+        // followed by ", got \"3000rpm\"": the value is shown once, after
+        // what was expected.
+        if !value.is_empty() {
+            if let Some((_, expected)) = message
+                .strip_prefix("wrong type: ")
+                .and_then(|m| m.split_once(", expected "))
+            {
+                message = format!("wrong type: expected {expected}");
+            }
+        }
         ConfigError::Invalid {
             source_name: source.to_string(),
             key,
