@@ -356,15 +356,16 @@ fn main() -> ExitCode {
 
 fn params(args: &ParamsArgs) -> Result<ExitCode> {
     let mut config = load(&args.config)?;
-    // The whole config validates, sweep included, before the base case is shown.
-    config.study().map_err(BadInput::from)?;
+    // The whole config validates, sweep included, before the base case is
+    // shown; a step count the step guard refuses is reported, not refused.
+    config.study_noting_step_guard().map_err(BadInput::from)?;
     let mut table = config.table().clone();
     table.remove("sweep");
     table.remove("continuation");
     config = config.with_table(table);
     // The base case is what params shows, so its values must validate on
     // their own (as heligear.params does in Python).
-    let study = config.study().map_err(BadInput::from)?;
+    let study = config.study_noting_step_guard().map_err(BadInput::from)?;
     let report = heligear_core::study::report::parameter_report(&study.cases[0], &study.reports[0]);
     let mut out = std::io::stdout().lock();
     use std::io::Write;

@@ -28,11 +28,36 @@ fn every_bad_config_of_the_corpus_gives_its_one_line_message_exit_2_and_writes_n
         let file = format!("tests/bad-configs/{name}.toml");
         let tmp = tempfile::tempdir().unwrap();
         let out = tmp.path().join("out");
-        for args in [
+        // A step count the step guard refuses is a run's refusal: `params`
+        // shows the parameters with the guard's verdict instead.
+        let step_guard =
+            expect.contains("too few for RK4") && !expect.contains("more than the most allowed");
+        if step_guard {
+            let o = run(&strings(&["params", &file]));
+            let shown = text(&o.stdout);
+            assert_eq!(
+                o.status.code(),
+                Some(0),
+                "params {name}: {}",
+                text(&o.stderr)
+            );
+            assert!(shown.contains("a run refuses this step count: "), "{shown}");
+            for e in expected
+                .iter()
+                .filter(|e| !e.starts_with("solver.") && !e.starts_with("got "))
+            {
+                assert!(
+                    shown.contains(e),
+                    "params {name}: expected {e:?} in: {shown}"
+                );
+            }
+        }
+        let commands = [
             strings(&["params", &file]),
             strings(&["sweep", &file, "--out", &path_str(&out)]),
-        ] {
-            let o = run(&args);
+        ];
+        for args in commands.iter().skip(usize::from(step_guard)) {
+            let o = run(args);
             let err = text(&o.stderr);
             assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
             assert!(o.stdout.is_empty(), "{args:?}: {}", text(&o.stdout));

@@ -11,7 +11,11 @@ pub(crate) fn base_report(py: Python<'_>, config: &PyConfig) -> PyResult<Paramet
     let whole = config.inner.clone();
     let single = config.single_case();
     let study = py
-        .detach(move || whole.study().and_then(|_| single.study()))
+        .detach(move || {
+            whole
+                .study_noting_step_guard()
+                .and_then(|_| single.study_noting_step_guard())
+        })
         .map_err(|e| config_error(py, &e))?;
     Ok(parameter_report(&study.cases[0], &study.reports[0]))
 }

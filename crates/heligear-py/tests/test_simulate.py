@@ -186,3 +186,16 @@ def test_without_damping_in_separation_the_forces_vanish_while_the_teeth_are_apa
     b = off.parameters["resolved"]["half_backlash"]
     assert (off.mesh_force[np.abs(off.mesh_deflection) <= b] == 0.0).all()
     assert (on.mesh_force[np.abs(on.mesh_deflection) <= b] < 0.0).any()
+
+
+def test_params_reports_the_step_guards_verdict_instead_of_refusing() -> None:
+    # 8 steps per mesh period are too few for the highest natural frequency:
+    # a run refuses them, params shows the parameters with the verdict.
+    config = heligear.load_config(BASELINE)
+    config.set("solver.steps_per_mesh_period", 8)
+    p = heligear.params(config)
+    assert p["step_note"].startswith("a run refuses this step count: too few for RK4"), p["step_note"]
+    assert "use 93 or more" in p["step_note"]
+    assert p["solver"]["steps_per_mesh_period"] == 8
+    with pytest.raises(heligear.ConfigError, match="too few for RK4"):
+        heligear.simulate(config)

@@ -211,6 +211,47 @@ impl Config {
         self.study_with_threads(None)
     }
 
+    /// The study as `params` shows it: a step count that the step guard
+    /// refuses (too few RK4 steps per period of the highest natural
+    /// frequency) does not refuse the config; each case keeps the given
+    /// count, and its step note gives the guard's verdict ("a run refuses
+    /// this step count: ..."). Every other check refuses as in
+    /// [`study`](Self::study).
+    pub fn study_noting_step_guard(&self) -> Result<Study, ConfigError> {
+        const KEY: &str = "solver.steps_per_mesh_period";
+        let refused = match self.study() {
+            Err(e @ ConfigError::Invalid { .. })
+                if e.key() == Some(KEY) && e.to_string().contains("highest natural frequency") =>
+            {
+                e
+            }
+            other => return other,
+        };
+        let ConfigError::Invalid { message: verdict, .. } = &refused else {
+            return Err(refused);
+        };
+        let given = self
+            .table
+            .get("solver")
+            .and_then(|s| s.get("steps_per_mesh_period"))
+            .and_then(|v| v.as_integer());
+        let mut relaxed = self.clone();
+        relaxed.set_value(KEY, toml::Value::String("auto".into()))?;
+        // Where no step count would do (the frequency is out of reach), the
+        // refusal stands as it was given.
+        let mut study = match relaxed.study() {
+            Err(e) if e.key() == Some(KEY) => return Err(refused),
+            other => other?,
+        };
+        for (case, report) in study.cases.iter_mut().zip(&mut study.reports) {
+            if let Some(n) = given.and_then(|n| usize::try_from(n).ok()) {
+                case.solver.steps_per_mesh_period = n;
+            }
+            report.step_note = format!("a run refuses this step count: {verdict}");
+        }
+        Ok(study)
+    }
+
     /// [`study`](Self::study) validating large sweeps on at most `threads`
     /// threads (all cores when `None`); the result does not depend on it.
     pub fn study_with_threads(&self, threads: Option<usize>) -> Result<Study, ConfigError> {
