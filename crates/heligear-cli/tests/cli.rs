@@ -316,7 +316,14 @@ fn each_class_of_bad_input_names_file_key_and_value_exits_2_and_writes_nothing()
         let cfg = tmp.path().join("bad.toml");
         fs::write(&cfg, &case.text).unwrap();
         let out = tmp.path().join("out");
-        for sub in ["sweep", "params"] {
+        // A step count the step guard refuses stops a run; params shows it
+        // (bad_input.rs checks how).
+        let subs: &[&str] = if case.name == "steps too few" {
+            &["sweep"]
+        } else {
+            &["sweep", "params"]
+        };
+        for &sub in subs {
             let mut args = vec![sub, cfg.to_str().unwrap()];
             let o = out.to_str().unwrap().to_string();
             if sub == "sweep" {

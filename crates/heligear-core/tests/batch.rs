@@ -62,6 +62,7 @@ fn reference(
         pair_contact_fractions: Vec::new(),
         poincare: Vec::new(),
         final_state: [0.0; 10],
+        supports: heligear_core::solve::SupportLaw::default(),
     };
     let error_acc: Vec<f64> = (0..spp)
         .map(|p| model.table().error_acceleration(p))

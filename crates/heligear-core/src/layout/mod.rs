@@ -116,11 +116,22 @@ pub fn timeseries_header() -> Vec<String> {
             "transmission_error_m",
             "pinion_angular_acceleration_rad_s2",
             "gear_angular_acceleration_rad_s2",
+            "dynamic_transmission_error_um",
         ]
         .map(String::from),
     );
+    h.extend(BEARING_FORCE_COLUMNS.map(String::from));
     h
 }
+
+/// The support force columns of `timeseries.csv`, in support order (pinion
+/// y, gear y, pinion z, gear z): `k q + c q'`, N.
+pub const BEARING_FORCE_COLUMNS: [&str; 4] = [
+    "pinion_y_bearing_force_n",
+    "gear_y_bearing_force_n",
+    "pinion_z_bearing_force_n",
+    "gear_z_bearing_force_n",
+];
 
 /// Columns of `spectrum.csv`: frequency, mesh order, the shaft orders of
 /// the bin (`pinion_order = mesh_order z_p`, `gear_order = mesh_order z_g`:

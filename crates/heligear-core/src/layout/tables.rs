@@ -61,8 +61,9 @@ impl Table {
 
 /// The unit of a column from the suffix of its name.
 pub fn unit_of(name: &str) -> &'static str {
-    const SUFFIXES: [(&str, &str); 9] = [
+    const SUFFIXES: [(&str, &str); 10] = [
         ("_rad_s2", "rad/s^2"),
+        ("_um", "um"),
         ("_m_s2", "m/s^2"),
         ("_m_s", "m/s"),
         ("_hz", "Hz"),
@@ -114,6 +115,16 @@ pub fn timeseries(sim: &Simulation, output: &OutputSettings) -> Table {
         &sim.gear_angular_acceleration,
     ] {
         values.push(window(v));
+    }
+    let range = n - keep.min(n)..n;
+    values.push(Values::Real(
+        sim.dynamic_transmission_error(range.clone())
+            .into_iter()
+            .map(|x| x * 1e6)
+            .collect(),
+    ));
+    for i in 0..4 {
+        values.push(Values::Real(sim.bearing_force(i, range.clone())));
     }
     table(timeseries_header(), values)
 }
@@ -173,7 +184,7 @@ mod tests {
             units,
             [
                 "s", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "N", "N", "m", "m", "rad/s^2",
-                "rad/s^2"
+                "rad/s^2", "um", "N", "N", "N", "N"
             ]
         );
         let units: Vec<&str> = spectrum_header().iter().map(|n| unit_of(n)).collect();

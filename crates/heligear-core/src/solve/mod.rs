@@ -134,6 +134,48 @@ pub struct Simulation {
     pub poincare: Vec<[f64; 10]>,
     /// State at the end of the run (for continuation).
     pub final_state: [f64; 10],
+    /// What turns the record into support forces
+    /// ([`Simulation::bearing_force`]).
+    pub supports: SupportLaw,
+}
+
+/// The four supports' force law as a record needs it: `cos(beta_b)`,
+/// `sin(beta_b)` and the mass on each support coordinate `[y_p, y_g, z_p,
+/// z_g]` (zero where the support is rigid).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SupportLaw {
+    /// `cos(beta_b)`.
+    pub cos_b: f64,
+    /// `sin(beta_b)`.
+    pub sin_b: f64,
+    /// Mass on each support coordinate, kg (0 for a rigid support).
+    pub mass: [f64; 4],
+}
+
+impl SupportLaw {
+    /// The law of a model's coefficients.
+    pub(crate) fn of(c: &crate::model::force::Coefficients) -> Self {
+        SupportLaw {
+            cos_b: c.cos_b,
+            sin_b: c.sin_b,
+            mass: c
+                .inverse_mass
+                .map(|inv| if inv == 0.0 { 0.0 } else { 1.0 / inv }),
+        }
+    }
+
+    /// The force support `i` (`0..4`: pinion y, gear y, pinion z, gear z)
+    /// exerts on its body, reversed: `k q + c q'`, N, from the mesh force
+    /// `f_n` and the body's acceleration `a` along it. The body's equation
+    /// `m q'' = F_i - (k q + c q')`, with `F_i` the mesh force's component
+    /// (`F_n cos(beta_b)` on y, `F_n sin(beta_b)` on z, opposite on the two
+    /// bodies), gives it as `F_i - m q''`; a rigid support carries `F_i`.
+    pub fn force(&self, i: usize, f_n: f64, a: f64) -> f64 {
+        let fy = f_n * self.cos_b;
+        let fz = f_n * self.sin_b;
+        let applied = [fy, -fy, -fz, fz][i];
+        applied - self.mass[i] * a
+    }
 }
 
 impl Simulation {
@@ -173,12 +215,37 @@ impl Simulation {
             pair_contact_fractions: Vec::new(),
             poincare: Vec::new(),
             final_state: [0.0; 10],
+            supports: SupportLaw::default(),
         }
     }
 
     /// Acceleration record of a channel, m/s^2.
     pub fn channel(&self, channel: crate::Channel) -> &[f64] {
         &self.acceleration[channel.index()]
+    }
+
+    /// The dynamic force of support `i` (`0..4`: pinion y, gear y, pinion z,
+    /// gear z) at each sample of `range`, N: `k q + c q'`, what the support
+    /// passes to the housing ([`SupportLaw::force`]).
+    pub fn bearing_force(&self, i: usize, range: std::ops::Range<usize>) -> Vec<f64> {
+        range
+            .map(|k| {
+                self.supports
+                    .force(i, self.mesh_force[k], self.acceleration[i][k])
+            })
+            .collect()
+    }
+
+    /// The dynamic transmission error at each sample of `range`, m: the
+    /// transmission error less its mean over the whole record (the static
+    /// transmission error under load, with the half backlash).
+    pub fn dynamic_transmission_error(&self, range: std::ops::Range<usize>) -> Vec<f64> {
+        let n = self.transmission_error.len().max(1) as f64;
+        let mean = self.transmission_error.iter().sum::<f64>() / n;
+        self.transmission_error[range]
+            .iter()
+            .map(|x| x - mean)
+            .collect()
     }
 }
 

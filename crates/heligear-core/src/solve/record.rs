@@ -80,6 +80,7 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
                 pair_contact_fractions: Vec::new(),
                 poincare,
                 final_state: [0.0; 10],
+                supports: super::SupportLaw::of(models[l].coefficients()),
             };
         }
         Ok(FullRecorder { sims, used })

@@ -227,7 +227,10 @@ impl Config {
             }
             other => return other,
         };
-        let ConfigError::Invalid { message: verdict, .. } = &refused else {
+        let ConfigError::Invalid {
+            message: verdict, ..
+        } = &refused
+        else {
             return Err(refused);
         };
         let given = self
