@@ -19,7 +19,7 @@ use pyo3::types::PyDict;
 pub(crate) type Array1 = Py<PyArray1<f64>>;
 
 /// Names of the non-acceleration series of a result, in storage order.
-pub(crate) const SERIES: [&str; 7] = [
+pub(crate) const SERIES: [&str; 12] = [
     "time",
     "mesh_force",
     "mesh_deflection",
@@ -27,6 +27,22 @@ pub(crate) const SERIES: [&str; 7] = [
     "pinion_angular_acceleration",
     "gear_angular_acceleration",
     "contact_force",
+    "dynamic_transmission_error",
+    "pinion_y_bearing_force",
+    "gear_y_bearing_force",
+    "pinion_z_bearing_force",
+    "gear_z_bearing_force",
+];
+
+/// The series added after the first states were pickled: a state without
+/// them gets NaN in their place.
+const LATER_SERIES: [&str; 6] = [
+    "contact_force",
+    "dynamic_transmission_error",
+    "pinion_y_bearing_force",
+    "gear_y_bearing_force",
+    "pinion_z_bearing_force",
+    "gear_z_bearing_force",
 ];
 
 pub(crate) fn channel_index(channel: &str) -> PyResult<usize> {
@@ -107,6 +123,12 @@ impl PyResult_ {
         let parameters = pythonize::pythonize(py, &report)
             .map_err(|e| HeligearError::new_err(e.to_string()))?
             .unbind();
+        let n = sim.time.len();
+        let dte = sim.dynamic_transmission_error(0..n);
+        let bearings: Vec<Vec<f64>> = (0..4).map(|i| sim.bearing_force(i, 0..n)).collect();
+        let [b0, b1, b2, b3]: [Vec<f64>; 4] = bearings
+            .try_into()
+            .map_err(|_| HeligearError::new_err("four supports"))?;
         let [a0, a1, a2, a3, a4] = sim.acceleration;
         Ok(PyResult_ {
             case: case.name.clone(),
@@ -134,6 +156,11 @@ impl PyResult_ {
                 arr(sim.pinion_angular_acceleration)?,
                 arr(sim.gear_angular_acceleration)?,
                 arr(sim.contact_force)?,
+                arr(dte)?,
+                arr(b0)?,
+                arr(b1)?,
+                arr(b2)?,
+                arr(b3)?,
             ],
             acceleration: vec![arr(a0)?, arr(a1)?, arr(a2)?, arr(a3)?, arr(a4)?],
             poincare,
@@ -232,6 +259,27 @@ impl PyResult_ {
     #[getter]
     fn contact_force(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
         self.series_at(py, 6)
+    }
+
+    /// Dynamic transmission error, m: the transmission error less its mean
+    /// over the record (the static transmission error under load).
+    #[getter]
+    fn dynamic_transmission_error(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
+        self.series_at(py, 7)
+    }
+
+    /// Dynamic bearing (support) forces `k q + c q'` by support, N:
+    /// `pinion_y`, `gear_y`, `pinion_z`, `gear_z`.
+    #[getter]
+    fn bearing_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, name) in ["pinion_y", "gear_y", "pinion_z", "gear_z"]
+            .iter()
+            .enumerate()
+        {
+            d.set_item(name, self.series_at(py, 8 + k))?;
+        }
+        Ok(d)
     }
 
     /// Normal mesh deflection `delta_n`, m.
@@ -483,7 +531,7 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
     let series = SERIES
         .iter()
         .map(|k| match (*k, d.get_item(k)?) {
-            ("contact_force", None) => {
+            (name, None) if LATER_SERIES.contains(&name) => {
                 let n = state_array(d, "time")?.bind(py).len();
                 Ok(numpy::PyArray1::from_vec(py, vec![f64::NAN; n]).unbind())
             }

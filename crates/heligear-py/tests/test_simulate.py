@@ -26,6 +26,8 @@ def test_arrays_have_the_record_shape_and_float64(result: heligear.Result) -> No
         result.time,
         result.mesh_force,
         result.contact_force,
+        result.dynamic_transmission_error,
+        *result.bearing_forces.values(),
         result.mesh_deflection,
         result.transmission_error,
         result.pinion_angular_acceleration,
@@ -122,6 +124,7 @@ def test_result_pickles_with_all_its_arrays(result: heligear.Result) -> None:
         "time",
         "mesh_force",
         "contact_force",
+        "dynamic_transmission_error",
         "mesh_deflection",
         "transmission_error",
         "poincare",
@@ -199,3 +202,26 @@ def test_params_reports_the_step_guards_verdict_instead_of_refusing() -> None:
     assert p["solver"]["steps_per_mesh_period"] == 8
     with pytest.raises(heligear.ConfigError, match="too few for RK4"):
         heligear.simulate(config)
+
+
+def test_bearing_forces_and_the_dte_match_the_cli_columns(result: heligear.Result) -> None:
+    # The same derivations as timeseries.csv: the DTE has zero mean and adds
+    # back to the transmission error; the mean bearing forces carry the mean
+    # mesh force's components (the bodies do not accelerate on average).
+    dte = result.dynamic_transmission_error
+    te = result.transmission_error
+    assert abs(dte.mean()) < 1e-12 * abs(te.mean())
+    # numpy's mean sums pairwise, heligear's in order: they agree to 1e-12.
+    assert np.allclose(dte + te.mean(), te, rtol=0, atol=1e-12 * abs(te.mean()))
+    f = result.bearing_forces
+    assert list(f) == ["pinion_y", "gear_y", "pinion_z", "gear_z"]
+    beta = result.parameters["resolved"]["base_helix_angle"]
+    fn = result.mesh_force.mean()
+    scale = np.abs(result.mesh_force).max()
+    for name, component in [
+        ("pinion_y", np.cos(beta)),
+        ("gear_y", -np.cos(beta)),
+        ("pinion_z", -np.sin(beta)),
+        ("gear_z", np.sin(beta)),
+    ]:
+        assert abs(f[name].mean() - component * fn) < 1e-3 * scale, name

@@ -121,6 +121,12 @@ class Result:
     def mesh_force(self) -> NDArray[np.float64]:
         """Dynamic normal mesh force, N."""
     @property
+    def dynamic_transmission_error(self) -> NDArray[np.float64]:
+        """Dynamic transmission error, m: the transmission error less its record mean."""
+    @property
+    def bearing_forces(self) -> dict[str, NDArray[np.float64]]:
+        """Dynamic bearing forces k q + c q' by support (pinion_y, gear_y, pinion_z, gear_z), N."""
+    @property
     def contact_force(self) -> NDArray[np.float64]:
         """Contact force, N: the mesh force in contact, exactly zero while the teeth are apart."""
     @property
