@@ -24,14 +24,15 @@
 use super::Study;
 use crate::solve::Simulation;
 
-/// The process, its tables and thread stacks, before any record (10.8 to 11.2 MB
-/// measured for one summary-path case of the baseline).
-pub const BASE_BYTES: f64 = 10e6;
+/// The process, its tables and thread stacks, before any record (10.8 to
+/// 11.2 MB measured for one summary-path case of the baseline, up to 12 MB
+/// with the first thread pool).
+pub const BASE_BYTES: f64 = 11e6;
 
 /// Bytes of the plan per case: its resolved parameters, its report and its
-/// summary row (114 MB measured for a 10,000-case summary-only sweep, less
-/// the base).
-pub const PLAN_BYTES_PER_CASE: f64 = 10.5e3;
+/// summary row (106 to 114 MB measured for a 10,000-case summary-only
+/// sweep, less the base).
+pub const PLAN_BYTES_PER_CASE: f64 = 9.8e3;
 
 /// Bytes per recorded sample of a thread's spectrum transform: realfft's
 /// input (8), its complex output (8), the inner complex FFT's scratch and
