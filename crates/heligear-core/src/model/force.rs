@@ -142,6 +142,21 @@ pub fn mesh_forces_in<const S: usize>(
     deflection: f64,
     rate: f64,
 ) -> (f64, bool) {
+    mesh_forces_with::<S, true>(c, stiffness, opening, deflection, rate)
+}
+
+/// [`mesh_forces_in`] for a damping that acts in separation as in contact
+/// (`SCOPED = false`: `c.separation_damping == c.mesh_damping`, the
+/// default), with no choice between them to make; `SCOPED = true` makes it.
+/// Both give the same bits where `SCOPED = false` applies.
+#[inline(always)]
+pub fn mesh_forces_with<const S: usize, const SCOPED: bool>(
+    c: &Coefficients,
+    stiffness: &[f64; S],
+    opening: &[f64; S],
+    deflection: f64,
+    rate: f64,
+) -> (f64, bool) {
     let b = c.half_backlash;
     let mut f = if S == 1 {
         stiffness[0] * backlash(deflection, b)
@@ -154,7 +169,7 @@ pub fn mesh_forces_in<const S: usize>(
     // With no elastic force the teeth are apart: the damping that acts
     // then is `c_m` or zero. With the default both are `c_m`, the same bits.
     let contact = f != 0.0;
-    let damping = if contact {
+    let damping = if !SCOPED || contact {
         c.mesh_damping
     } else {
         c.separation_damping
@@ -247,8 +262,22 @@ pub fn accelerations_in<const S: usize>(
     opening: &[f64; S],
     y: &[f64; 10],
 ) -> Rhs {
+    accelerations_with::<S, true>(c, ex, stiffness, opening, y)
+}
+
+/// [`accelerations_in`] with the damping choice made at compile time
+/// ([`mesh_forces_with`]): the batched kernel runs `SCOPED = false` for
+/// batches whose every lane damps in separation as in contact.
+#[inline(always)]
+pub fn accelerations_with<const S: usize, const SCOPED: bool>(
+    c: &Coefficients,
+    ex: &MeshInputs,
+    stiffness: &[f64; S],
+    opening: &[f64; S],
+    y: &[f64; 10],
+) -> Rhs {
     let (deflection, rate) = mesh_deflection(c, ex, y);
-    let (force, contact) = mesh_forces_in(c, stiffness, opening, deflection, rate);
+    let (force, contact) = mesh_forces_with::<S, SCOPED>(c, stiffness, opening, deflection, rate);
     let contact_force = if contact { force } else { 0.0 };
     let fy = force * c.cos_b;
     let fz = force * c.sin_b;

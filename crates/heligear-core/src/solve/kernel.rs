@@ -197,6 +197,10 @@ pub struct Kernel<const L: usize, const S: usize = 1> {
     pub(crate) error_acceleration: Vec<Lane<L>>,
     steps_per_mesh_period: usize,
     cycle: usize,
+    /// Whether some lane's mesh damping differs in separation
+    /// (`mesh.damping_in_separation = false`): the force law then chooses
+    /// the damping per stage; otherwise it has no choice to make.
+    scoped: bool,
 }
 
 impl<const L: usize, const S: usize> Kernel<L, S> {
@@ -247,6 +251,10 @@ impl<const L: usize, const S: usize> Kernel<L, S> {
             error_acceleration,
             steps_per_mesh_period: spp,
             cycle,
+            scoped: models.iter().any(|m| {
+                let c = m.coefficients();
+                c.separation_damping != c.mesh_damping
+            }),
         }
     }
 
@@ -266,13 +274,13 @@ impl<const L: usize, const S: usize> Kernel<L, S> {
     /// velocities of `y`) at half-step grid point `j` of the first mesh
     /// period, for benchmarks.
     pub fn accelerations(&self, j: usize, y: &LaneState<L>) -> [[f64; L]; 5] {
-        self.rhs(&self.grid[j], &self.openings[0], y).0
+        self.rhs::<true>(&self.grid[j], &self.openings[0], y).0
     }
 
     /// Accelerations at grid point `g` with the pair openings `o`, and the
     /// mesh state: the force law of [`force::accelerations_in`], lane by lane.
     #[inline(always)]
-    fn rhs(
+    fn rhs<const SCOPED: bool>(
         &self,
         g: &GridPoint<L, S>,
         o: &[Lane<L>; S],
@@ -287,11 +295,18 @@ impl<const L: usize, const S: usize> Kernel<L, S> {
         for l in 0..L {
             let state: [f64; 10] = std::array::from_fn(|i| y[i][l]);
             let r = if S == 1 {
-                force::accelerations(&self.coef.lane(l), &g.lane(l), &state)
+                let ex = g.lane(l);
+                force::accelerations_with::<1, SCOPED>(
+                    &self.coef.lane(l),
+                    &ex,
+                    &[ex.stiffness],
+                    &[0.0],
+                    &state,
+                )
             } else {
                 let stiffness: [f64; S] = std::array::from_fn(|m| g.stiffness[m][l]);
                 let opening: [f64; S] = std::array::from_fn(|m| o[m][l]);
-                force::accelerations_in(
+                force::accelerations_with::<S, SCOPED>(
                     &self.coef.lane(l),
                     &g.lane(l),
                     &stiffness,
@@ -327,6 +342,22 @@ impl<const L: usize, const S: usize> Kernel<L, S> {
         n: usize,
         y: &mut LaneState<L>,
     ) -> ([Lane<L>; 5], StageMesh<L>) {
+        if self.scoped {
+            self.step_as::<true>(p, n, y)
+        } else {
+            self.step_as::<false>(p, n, y)
+        }
+    }
+
+    /// [`step_with_mesh`](Self::step_with_mesh) with the force law's
+    /// damping choice fixed at compile time.
+    #[inline(always)]
+    fn step_as<const SCOPED: bool>(
+        &self,
+        p: usize,
+        n: usize,
+        y: &mut LaneState<L>,
+    ) -> ([Lane<L>; 5], StageMesh<L>) {
         let (g0, g1) = (&self.grid[2 * p], &self.grid[2 * p + 1]);
         // One term reads no openings (its only entry, zero, stands in).
         let o = if S == 1 {
@@ -341,13 +372,13 @@ impl<const L: usize, const S: usize> Kernel<L, S> {
         };
         // k_s = [velocities of stage s, accelerations of stage s]; the
         // velocities of stage 1 are those of y itself.
-        let (a1, mesh) = self.rhs(g0, o, y);
+        let (a1, mesh) = self.rhs::<SCOPED>(g0, o, y);
         let y2 = stage_state(y, y, &a1, &self.half);
-        let (a2, _) = self.rhs(g1, o, &y2);
+        let (a2, _) = self.rhs::<SCOPED>(g1, o, &y2);
         let y3 = stage_state(y, &y2, &a2, &self.half);
-        let (a3, _) = self.rhs(g1, o, &y3);
+        let (a3, _) = self.rhs::<SCOPED>(g1, o, &y3);
         let y4 = stage_state(y, &y3, &a3, &self.step);
-        let (a4, _) = self.rhs(g2, o2, &y4);
+        let (a4, _) = self.rhs::<SCOPED>(g2, o2, &y4);
         for i in 0..5 {
             for l in 0..L {
                 // Position entries: k_s = velocity of stage s.
