@@ -16,6 +16,7 @@ use clap::{Args, Parser, Subcommand};
 use heligear_core::measures::Measure;
 use heligear_core::study::OutputFormat;
 use heligear_core::{Channel, Config, ConfigError};
+use run::ProgressMode;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -267,6 +268,10 @@ struct RunArgs {
     /// Draw the plots (SVG, or --plot-format png) into the output folder when the run has finished.
     #[arg(long)]
     plot: bool,
+    /// Progress on stderr: a bar on a terminal and plain lines every tenth of
+    /// the cases or 10 s in a log (auto), or always one of them, or none.
+    #[arg(long, value_enum, value_name = "HOW", default_value = "auto")]
+    progress: ProgressMode,
     /// The folder's format when given on the command line (`--format` of
     /// sweep and simulate); else the config's `output.format`.
     #[arg(skip)]
@@ -438,6 +443,7 @@ fn estimate_cmd(args: &EstimateCliArgs) -> Result<ExitCode> {
         force: false,
         resume: None,
         plot: false,
+        progress: ProgressMode::Auto,
         data_format: None,
     };
     report::estimate(&report::EstimateArgs {

@@ -467,3 +467,48 @@ fn params_table_of_the_geometric_baseline_shows_geometry_standards_and_resonance
         assert!(text.contains(want), "missing {want} in\n{text}");
     }
 }
+
+/// Progress lines, as a log file receives them.
+fn progress_lines(progress: &str) -> Vec<(usize, usize)> {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let mut args = vec![
+        "sweep",
+        "configs/baseline-lumped.toml",
+        "--summary-only",
+        "--progress",
+        progress,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "sweep.pitch_error.scale=[0,1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19]",
+    ];
+    args.extend(QUICK);
+    let r = heligear(&args);
+    assert!(r.status.success(), "{}", stderr(&r));
+    stderr(&r)
+        .lines()
+        .filter_map(|l| l.strip_prefix("progress: "))
+        .map(|l| {
+            let words: Vec<&str> = l.split(' ').collect();
+            assert_eq!((words[1], words[3]), ("of", "cases"), "{l}");
+            assert!(l.contains(" left"), "{l}");
+            (words[0].parse().unwrap(), words[2].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn progress_in_a_log_is_a_line_per_tenth_that_counts_up_and_off_is_silent() {
+    let lines = progress_lines("log");
+    let tenths: Vec<usize> = (1..=10).map(|t| 2 * t).collect();
+    assert_eq!(
+        lines.iter().map(|l| l.0).collect::<Vec<_>>(),
+        tenths,
+        "{lines:?}"
+    );
+    assert!(lines.iter().all(|l| l.1 == 20));
+    assert!(progress_lines("off").is_empty());
+    // A bar is drawn only on a terminal: into a pipe it draws nothing.
+    assert!(progress_lines("bar").is_empty());
+}

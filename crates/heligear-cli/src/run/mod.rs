@@ -30,7 +30,9 @@
 mod folder;
 mod interrupt;
 pub(crate) mod lock;
+pub(crate) use progress::ProgressMode;
 mod print;
+mod progress;
 mod run_json;
 mod size;
 
@@ -174,7 +176,7 @@ pub fn run_observed(
     let stop = Arc::new(AtomicBool::new(false));
     let signal = interrupt::watch(stop.clone());
     let io_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    let progress = print::Progress::new(total - finished.len());
+    let progress = progress::Progress::new(total - finished.len(), args.progress);
     let options = RunOptions {
         threads: args.jobs,
         stop: Some(&stop),

@@ -1,14 +1,12 @@
-//! What a run prints: progress on a terminal, and the summary table at the end.
+//! What a run prints at its end: the summary table.
 
 use anyhow::Result;
 use heligear_core::layout::{SummaryRecord, SummarySchema};
 use heligear_core::study::outcome::RunKey;
 use heligear_core::Study;
 use std::collections::BTreeMap;
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
 
 /// Rows of the summary table printed at the end of a run, at most.
 const SHOWN_ROWS: usize = 40;
@@ -84,47 +82,4 @@ pub(crate) fn print_summary(
         dir.display()
     )?;
     Ok(())
-}
-
-/// A progress line on stderr when it is a terminal; silent otherwise.
-pub(crate) struct Progress {
-    total: usize,
-    done: AtomicUsize,
-    start: Instant,
-    enabled: bool,
-}
-
-impl Progress {
-    pub(crate) fn new(total: usize) -> Self {
-        Progress {
-            total,
-            done: AtomicUsize::new(0),
-            start: Instant::now(),
-            enabled: std::io::stderr().is_terminal() && total > 1,
-        }
-    }
-
-    pub(crate) fn tick(&self) {
-        let done = self.done.fetch_add(1, Ordering::SeqCst) + 1;
-        if !self.enabled {
-            return;
-        }
-        let t = self.start.elapsed().as_secs_f64();
-        let rate = done as f64 / t.max(1e-9);
-        let left = (self.total - done) as f64 / rate;
-        let width = 30;
-        let filled = width * done / self.total.max(1);
-        eprint!(
-            "\r[{}{}] {done}/{} cases, {rate:.1} cases/s, {left:.0} s left   ",
-            "#".repeat(filled),
-            " ".repeat(width - filled),
-            self.total
-        );
-    }
-
-    pub(crate) fn finish(&self) {
-        if self.enabled && self.done.load(Ordering::SeqCst) > 0 {
-            eprintln!();
-        }
-    }
 }
