@@ -152,7 +152,7 @@ impl PyConfig {
     /// config is used.
     fn set(&mut self, py: Python<'_>, path: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
         let result = if let Ok(text) = value.cast::<PyString>() {
-            self.inner.set(path, text.to_str()?)
+            self.inner.set(path, &text.to_cow()?)
         } else {
             let v = to_toml(value, path, self.inner.source_name(), 0)
                 .map_err(|e| config_error(py, &e))?;

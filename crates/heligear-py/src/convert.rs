@@ -46,8 +46,8 @@ pub(crate) fn to_toml(
     }
     if let Ok(s) = obj.cast::<PyString>() {
         return s
-            .to_str()
-            .map(|s| Value::String(s.to_string()))
+            .to_cow()
+            .map(|s| Value::String(s.into_owned()))
             .map_err(|_| {
                 invalid(
                     source,
@@ -179,7 +179,7 @@ pub(crate) fn mapping_to_table(
         let Ok(name) = k
             .cast::<PyString>()
             .map_err(|_| ())
-            .and_then(|s| s.to_str().map(str::to_string).map_err(|_| ()))
+            .and_then(|s| s.to_cow().map(|c| c.into_owned()).map_err(|_| ()))
         else {
             return Err(invalid(
                 source,
