@@ -371,6 +371,9 @@ fn params(args: &ParamsArgs) -> Result<ExitCode> {
     // The base case is what params shows, so its values must validate on
     // their own (as heligear.params does in Python).
     let study = config.study_noting_step_guard().map_err(BadInput::from)?;
+    for w in study.warnings() {
+        eprintln!("warning: {}: {w}", study.source_name);
+    }
     let report = heligear_core::study::report::parameter_report(&study.cases[0], &study.reports[0]);
     let mut out = std::io::stdout().lock();
     use std::io::Write;

@@ -269,6 +269,29 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
             ),
         ],
     );
+    // pitch_error.harmonics_um: the error's higher mesh orders 2, 3, ...
+    let harmonics = &p.excitation.pitch_error.higher_harmonics;
+    if !harmonics.is_empty() {
+        let labels: Vec<String> = (0..harmonics.len())
+            .map(|k| format!("mesh order {}: amplitude / phase", k + 2))
+            .collect();
+        let rows: Vec<(&str, String, &str)> = labels
+            .iter()
+            .zip(harmonics)
+            .map(|(label, (a, phi))| {
+                (
+                    label.as_str(),
+                    format!("{:.4} / {:.2}", a * 1e6, phi.to_degrees()),
+                    "um, deg",
+                )
+            })
+            .collect();
+        section(
+            &mut s,
+            "Pitch-error harmonics (pitch_error.harmonics_um)",
+            &rows,
+        );
+    }
     if let Some(t) = &r.tooth_errors {
         let member = |name: &str, m: &heligear_core::study::report::MemberDeviations| {
             (

@@ -512,3 +512,54 @@ fn progress_in_a_log_is_a_line_per_tenth_that_counts_up_and_off_is_silent() {
     // A bar is drawn only on a terminal: into a pipe it draws nothing.
     assert!(progress_lines("bar").is_empty());
 }
+
+#[test]
+fn inputs_where_the_model_means_little_warn_on_stderr_and_in_run_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let mut args = vec![
+        "simulate",
+        "configs/baseline.toml",
+        "--summary-only",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "operating.speed_rpm=150000",
+        "--set",
+        "geometry.helix_angle_deg=0.26",
+    ];
+    args.extend(QUICK);
+    let r = heligear(&args);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let warnings: Vec<String> = stderr(&r)
+        .lines()
+        .filter_map(|l| l.strip_prefix("warning: configs/baseline.toml: "))
+        .map(String::from)
+        .collect();
+    assert_eq!(warnings.len(), 2, "{}", stderr(&r));
+    assert!(warnings[0].starts_with(
+        "operating.speed_rpm: 150000 rpm moves the teeth along the line of action at"
+    ));
+    assert!(warnings[1].ends_with("did you give radians? 0.26 rad is 14.9 deg"));
+    let run: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let keys: Vec<&str> = run["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["key"].as_str().unwrap())
+        .collect();
+    assert_eq!(keys, ["operating.speed_rpm", "geometry.helix_angle_deg"]);
+    // The baseline itself warns of nothing.
+    let base = dir.path().join("base");
+    let mut args = vec![
+        "simulate",
+        "configs/baseline.toml",
+        "--summary-only",
+        "--out",
+        base.to_str().unwrap(),
+    ];
+    args.extend(QUICK);
+    let r = heligear(&args);
+    assert!(!stderr(&r).contains("warning"), "{}", stderr(&r));
+}

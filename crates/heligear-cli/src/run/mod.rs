@@ -83,6 +83,7 @@ pub fn run_observed(
     let study = config
         .study_with_threads(args.jobs)
         .map_err(BadInput::from)?;
+    print::warnings(&study);
     let dir = folder::output_dir(args, &study);
     // The summary path keeps no samples; case files and an observer need
     // the full records.

@@ -2,7 +2,9 @@
 
 use anyhow::Result;
 use heligear_core::layout::{SummaryRecord, SummarySchema};
+use heligear_core::measures::{Measure, ShaftMeasure};
 use heligear_core::study::outcome::RunKey;
+use heligear_core::Channel;
 use heligear_core::Study;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -17,21 +19,27 @@ pub(crate) fn print_summary(
     dir: &Path,
     wall: f64,
 ) -> Result<()> {
+    // The torsional RMS and mesh-order-1 amplitude, the pinion's transverse
+    // and axial RMS where the form has them, the separation share.
+    let schema = SummarySchema::of(study);
+    let form = schema.form;
     let mut picks = vec![
-        "torsional_rms_g",
-        "torsional_mesh1_g",
-        "pinion_y_rms_g",
-        "pinion_z_rms_g",
-        "separation_fraction",
+        Measure::Rms.column_in(form, Channel::Torsional),
+        Measure::Mesh1.column_in(form, Channel::Torsional),
     ];
+    for c in [Channel::PinionY, Channel::PinionZ] {
+        if form.channels().contains(&c) {
+            picks.push(Measure::Rms.column_in(form, c));
+        }
+    }
+    picks.push("separation_fraction".into());
     // With per-tooth errors: the torsional shaft orders 1 and the pairs'
     // least contact share.
-    if SummarySchema::of(study).shaft_orders {
-        picks.extend([
-            "torsional_pinion1_g",
-            "torsional_gear1_g",
-            "min_pair_contact_fraction",
-        ]);
+    if schema.shaft_orders {
+        for m in [ShaftMeasure::Pinion1, ShaftMeasure::Gear1] {
+            picks.push(m.column_in(form, Channel::Torsional));
+        }
+        picks.push("min_pair_contact_fraction".into());
     }
     let mut out = std::io::stdout().lock();
     let mut head = format!("{:<14}", "case");
@@ -82,4 +90,21 @@ pub(crate) fn print_summary(
         dir.display()
     )?;
     Ok(())
+}
+
+/// Warnings shown on stderr, at most; run.json keeps them all.
+const SHOWN_WARNINGS: usize = 10;
+
+/// The study's warnings on stderr, each once (run.json keeps them too).
+pub(crate) fn warnings(study: &Study) {
+    let all = study.warnings();
+    for w in all.iter().take(SHOWN_WARNINGS) {
+        eprintln!("warning: {}: {w}", study.source_name);
+    }
+    if all.len() > SHOWN_WARNINGS {
+        eprintln!(
+            "warning: ... and {} more warnings in run.json",
+            all.len() - SHOWN_WARNINGS
+        );
+    }
 }

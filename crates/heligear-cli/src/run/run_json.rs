@@ -51,6 +51,7 @@ impl RunJson {
             "threads": heligear_core::pool::thread_count(args.jobs),
             "wall_time_s": null,
             "parameters": parameter_report(base, &study.reports[0]),
+            "warnings": study.warnings(),
             "cases": study.cases.iter().zip(&study.reports).map(|(c, r)| serde_json::json!({"name": c.name, "values": c.values, "step_note": r.step_note})).collect::<Vec<_>>(),
         });
         RunJson {

@@ -207,6 +207,37 @@ pub struct CaseReport {
     pub geometry: Option<GeometryReport>,
     /// Where each model quantity came from (`given` or the derivation).
     pub provenance: Vec<(String, String)>,
+    /// Valid inputs where the model means little (a speed no gear runs at,
+    /// a helix angle that looks like radians), each naming its key.
+    pub warnings: Vec<Warning>,
+}
+
+/// A valid input the results of which should not be trusted as they stand.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct Warning {
+    /// The dotted key it is about.
+    pub key: String,
+    /// What is unusual and why it matters.
+    pub message: String,
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.key, self.message)
+    }
+}
+
+impl Study {
+    /// The distinct warnings of the study's cases, in order (a warning
+    /// that several cases share is listed once).
+    pub fn warnings(&self) -> Vec<&Warning> {
+        let mut seen = std::collections::BTreeSet::new();
+        self.reports
+            .iter()
+            .flat_map(|r| &r.warnings)
+            .filter(|w| seen.insert(*w))
+            .collect()
+    }
 }
 
 /// A validated study: the cases of the sweep (one case without a sweep).

@@ -63,6 +63,10 @@ pub struct ParameterReport {
     /// the JSON otherwise).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tooth_errors: Option<ToothErrorReport>,
+    /// Valid inputs where the model means little, each naming its key
+    /// (left out of the JSON when there are none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<crate::study::Warning>,
 }
 
 /// The pitch deviations of one member's teeth, um.
@@ -157,6 +161,7 @@ pub fn parameter_report(case: &Case, report: &CaseReport) -> ParameterReport {
         modes: modal::modes(&case.pair),
         solver: case.solver,
         step_note: report.step_note.clone(),
+        warnings: report.warnings.clone(),
         geometry: report.geometry.clone(),
         provenance: report.provenance.clone(),
         tooth_errors: tooth_error_report(&case.pair, &report.provenance),

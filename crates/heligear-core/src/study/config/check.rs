@@ -34,6 +34,12 @@ pub const MAX_MODULE_MM: f64 = 1e3;
 /// Largest length of the geometric form other than the module, mm (face
 /// width, centre distance, bore, web and rim thickness).
 pub const MAX_LENGTH_MM: f64 = 1e5;
+/// Smallest normal module, mm: the finest instrument and watch gears.
+pub const MIN_MODULE_MM: f64 = 0.05;
+/// Smallest face width, mm.
+pub const MIN_LENGTH_MM: f64 = 0.5;
+/// Smallest base radius, mm (a 5-tooth pinion of the smallest module).
+pub const MIN_BASE_RADIUS_MM: f64 = 0.1;
 /// Largest blank density, kg/m^3.
 pub const MAX_DENSITY_KG_M3: f64 = 1e5;
 /// Largest Young's modulus, GPa.
@@ -91,6 +97,36 @@ impl Checker<'_> {
                 &format!("expected a positive value up to {max:e} {unit}"),
             ))
         }
+    }
+
+    /// A length in mm from `min` (the smallest such length of a gear that
+    /// is made) up to `max`. Below `min`, where the same number read as
+    /// metres is a plausible length, the message asks whether metres were
+    /// given.
+    pub(crate) fn length_mm(
+        &self,
+        key: &str,
+        v: f64,
+        min: f64,
+        max: f64,
+        what: &str,
+    ) -> Result<f64, ConfigError> {
+        let v = self.positive_up_to(key, v, max, "mm")?;
+        if v >= min {
+            return Ok(v);
+        }
+        let mut message = format!(
+            "below the smallest {what} of a gear that is made ({} mm)",
+            plain(min)
+        );
+        if (min..=max).contains(&(v * 1e3)) {
+            message.push_str(&format!(
+                "; did you give metres? {} m is {} mm",
+                plain(v),
+                plain(v * 1e3)
+            ));
+        }
+        Err(self.err(key, num(v), &message))
     }
 
     pub(crate) fn non_negative(&self, key: &str, v: f64) -> Result<f64, ConfigError> {
@@ -220,4 +256,15 @@ pub fn value_text(v: &Value) -> String {
         Value::Datetime(d) => d.to_string(),
         other => other.to_string(),
     }
+}
+
+/// A number for advice in a message: up to six decimals, without trailing
+/// zeros (`0.04`, `40`, `35`), or in exponent form when very small or large.
+pub(crate) fn plain(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-4..1e9).contains(&a) {
+        return format!("{v:e}");
+    }
+    let t = format!("{v:.6}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
 }

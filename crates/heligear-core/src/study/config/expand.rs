@@ -142,6 +142,7 @@ pub(crate) fn study(
                 step_note: r.step_note,
                 geometry: r.geometry,
                 provenance: r.provenance,
+                warnings: r.warnings,
             },
         ))
     };

@@ -15,6 +15,7 @@
 mod check;
 mod expand;
 mod files;
+mod keys;
 pub(crate) mod raw;
 pub mod resolve;
 
@@ -29,7 +30,7 @@ pub use check::{
     MAX_BASE_RADIUS_MM, MAX_DAMPING_N_S_PER_M, MAX_DENSITY_KG_M3, MAX_DISPLACEMENT_UM,
     MAX_LENGTH_MM, MAX_MASS_KG, MAX_MODULE_MM, MAX_PHASE_DEG, MAX_PITCH_ERROR_SCALE,
     MAX_POLAR_INERTIA_KG_M2, MAX_SPEED_RPM, MAX_STIFFNESS_N_PER_M, MAX_TORQUE_NM,
-    MAX_YOUNGS_MODULUS_GPA,
+    MAX_YOUNGS_MODULUS_GPA, MIN_BASE_RADIUS_MM, MIN_LENGTH_MM, MIN_MODULE_MM,
 };
 pub use resolve::geometric::{GeometryReport, Member, PitchTolerance, STEEL_YOUNGS_MODULUS_GPA};
 pub use resolve::harmonics::contact_line_coefficients;
@@ -195,8 +196,12 @@ impl Config {
         self.set_value(path, v)
     }
 
-    /// Sets a TOML value at a dotted path, creating tables on the way.
+    /// Sets a TOML value at a dotted path, creating tables on the way. A
+    /// path that names no key of the config format is refused here, with
+    /// the keys that exist; the value itself is judged when the config is
+    /// used ([`study`](Self::study)).
     pub fn set_value(&mut self, path: &str, value: Value) -> Result<(), ConfigError> {
+        keys::check_key(&self.table, &self.source_name, path, &value)?;
         set_path(&mut self.table, path, value).map_err(|message| ConfigError::Invalid {
             source_name: self.source_name.clone(),
             key: path.to_string(),

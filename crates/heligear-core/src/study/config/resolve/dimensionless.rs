@@ -136,5 +136,6 @@ pub(crate) fn resolve_dimensionless(
         step_note,
         geometry: None,
         provenance,
+        warnings: Vec::new(),
     })
 }

@@ -5,7 +5,8 @@
 use crate::error::ConfigError;
 use crate::geometry::{self, Blank, PairGeometry, StiffnessInputs, ToleranceGear, WebbedBlank};
 use crate::study::config::check::{
-    Checker, MAX_DENSITY_KG_M3, MAX_LENGTH_MM, MAX_MODULE_MM, MAX_TORQUE_NM, MAX_YOUNGS_MODULUS_GPA,
+    Checker, MAX_DENSITY_KG_M3, MAX_LENGTH_MM, MAX_MODULE_MM, MAX_TORQUE_NM,
+    MAX_YOUNGS_MODULUS_GPA, MIN_LENGTH_MM, MIN_MODULE_MM,
 };
 use crate::study::config::raw::{RawConfig, RawGeometry};
 use serde::Serialize;
@@ -93,11 +94,12 @@ pub(crate) fn resolve_geometry(
     c: &Checker,
 ) -> Result<GeometryReport, ConfigError> {
     let geo_err = |key: &str, e: geometry::GeometryError| c.err(key, "", &e.to_string());
-    let mn = c.positive_up_to(
+    let mn = c.length_mm(
         "geometry.normal_module_mm",
         g.normal_module_mm,
+        MIN_MODULE_MM,
         MAX_MODULE_MM,
-        "mm",
+        "module",
     )? * 1e-3;
     let alpha_n = c.range(
         "geometry.normal_pressure_angle_deg",
@@ -120,11 +122,12 @@ pub(crate) fn resolve_geometry(
         45.0,
         "deg",
     )?;
-    let b = c.positive_up_to(
+    let b = c.length_mm(
         "geometry.face_width_mm",
         g.face_width_mm,
+        MIN_LENGTH_MM,
         MAX_LENGTH_MM,
-        "mm",
+        "face width",
     )? * 1e-3;
     let teeth = |name: &str, t: i64| -> Result<u32, ConfigError> {
         Ok(c.count(&format!("{name}.teeth"), t, 5, 100_000)? as u32)

@@ -9,12 +9,14 @@
 //! - [`solver`]: steps per mesh period and the step guard, whole
 //!   excitation periods;
 //! - [`tabulated`]: a transmission error and a stiffness from files;
-//! - `tooth_errors`: per-tooth pitch deviations, given or drawn.
+//! - `tooth_errors`: per-tooth pitch deviations, given or drawn;
+//! - [`plausible`]: warnings for valid inputs where the model means little.
 
 pub mod dimensionless;
 pub mod geometric;
 pub mod harmonics;
 pub mod physical;
+pub mod plausible;
 pub mod solver;
 pub mod tabulated;
 pub(crate) mod tooth_errors;
@@ -87,4 +89,5 @@ pub(crate) struct Resolved {
     pub(crate) step_note: String,
     pub(crate) geometry: Option<GeometryReport>,
     pub(crate) provenance: Vec<(String, String)>,
+    pub(crate) warnings: Vec<crate::study::Warning>,
 }

@@ -131,11 +131,12 @@ pub(crate) fn resolve(
             MAX_POLAR_INERTIA_KG_M2,
             "kg m^2",
         )?;
-        let base_radius = c.positive_up_to(
+        let base_radius = c.length_mm(
             &format!("{name}.base_radius_mm"),
             base_radius,
+            MIN_BASE_RADIUS_MM,
             MAX_BASE_RADIUS_MM,
-            "mm",
+            "base radius",
         )? * 1e-3;
         let key = |k: &str| format!("bearings.{name}.{k}");
         let kt = c.positive_up_to(
@@ -393,11 +394,13 @@ pub(crate) fn resolve(
         }
     };
     let (solver, step_note) = resolve_solver(&raw.solver, &pair, &c)?;
+    let warnings = super::plausible::warnings(raw, &pair);
     Ok(Resolved {
         pair,
         solver,
         step_note,
         geometry: front,
         provenance,
+        warnings,
     })
 }
