@@ -7,14 +7,12 @@ use crate::run;
 use crate::{load, BadInput, RunArgs};
 use anyhow::{Context, Result};
 use heligear_core::analysis;
+use heligear_core::analysis::calibration::{calibrate, CalibrationError, ClassFit};
 use heligear_core::analysis::claims::{
-    self, paper_claims, ScalePoint, PAPER_EXPERIMENT_G, PAPER_MODEL_G,
+    self, Findings, ScalePoint, PAPER_EXPERIMENT_G, PAPER_MODEL_G,
 };
-use heligear_core::geometry::round_tolerance_um;
 use heligear_core::measures::Measure;
-use heligear_core::study::config::Member;
 use heligear_core::study::outcome::{Outcome, RunKey};
-use heligear_core::study::sweep::for_each_case;
 use heligear_core::vocab::Sig;
 use heligear_core::{Case, Channel, Simulation, Study, STANDARD_GRAVITY};
 use std::collections::BTreeMap;
@@ -38,38 +36,6 @@ struct Kept {
 
 fn scale_of(case: &Case) -> Option<f64> {
     case.value("pitch_error.scale").and_then(|v| v.number)
-}
-
-fn point(case: &Case, sim: &Simulation) -> ScalePoint {
-    let mut rms = [0.0; 5];
-    let mut mesh1 = [0.0; 5];
-    let mut dom = [false; 5];
-    for (c, ch) in Channel::ALL.into_iter().enumerate() {
-        let a = sim.amplitudes(ch);
-        rms[c] = a.rms / STANDARD_GRAVITY;
-        mesh1[c] = a.mesh_orders[0] / STANDARD_GRAVITY;
-        let spec = sim.spectrum(ch);
-        let k1 = sim.recorded_mesh_periods;
-        let max_other = spec
-            .amplitude
-            .iter()
-            .enumerate()
-            .skip(1)
-            .filter(|(k, _)| *k != k1)
-            .map(|(_, v)| *v)
-            .fold(0.0, f64::max);
-        dom[c] = spec.amplitude.get(k1).is_some_and(|v| *v >= max_other);
-    }
-    let regime = sim.regime();
-    ScalePoint {
-        scale: scale_of(case).unwrap_or(f64::NAN),
-        amplitude_um: case.pair.excitation.pitch_error.amplitude * 1e6,
-        rms_g: rms,
-        mesh1_g: mesh1,
-        mesh1_dominant: dom,
-        periodicity: regime.periodicity,
-        impact: regime.impact,
-    }
 }
 
 fn keep(case: &Case, sim: &Simulation, periods: usize, max_order: usize) -> Kept {
@@ -121,7 +87,10 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
             return;
         };
         let case = &study.cases[outcome.key.case];
-        points.lock().unwrap().insert(outcome.key, point(case, sim));
+        points
+            .lock()
+            .unwrap()
+            .insert(outcome.key, ScalePoint::of(case, sim));
         let s = scale_of(case);
         if matches!(s, Some(v) if v == 0.0 || v == 1.0 || v == 11.0) {
             kept.lock()
@@ -135,32 +104,23 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
     if code != ExitCode::SUCCESS {
         eprintln!("note: some cases did not finish; the report covers the finished ones");
     }
-    let mut pts: Vec<ScalePoint> = points
-        .into_inner()
-        .unwrap()
-        .into_values()
-        .filter(|p| p.scale.is_finite())
-        .collect();
-    pts.sort_by(|a, b| a.scale.total_cmp(&b.scale));
+    let findings = Findings::of(points.into_inner().unwrap().into_values().collect());
+    let (pts, claims) = (&findings.points, &findings.claims);
     let kept: Vec<Kept> = kept.into_inner().unwrap().into_values().collect();
-    let claims = paper_claims(&pts);
-    let plots = draw(&dir, &pts, &kept, format)?;
-    let text = markdown(&study, &pts, &claims, &plots, &dir);
+    let plots = draw(&dir, pts, &kept, format)?;
+    let text = markdown(&study, pts, claims, &plots, &dir);
     fs::write(dir.join("report.md"), text)
         .with_context(|| format!("writing {}", dir.join("report.md").display()))?;
-    let json = serde_json::json!({ "points": pts, "claims": claims,
-        "steps_mesh1": claims::torsional_steps(&pts.iter().filter(|p| p.scale >= 1.0).cloned().collect::<Vec<_>>(), false),
-        "steps_rms": claims::torsional_steps(&pts.iter().filter(|p| p.scale >= 1.0).cloned().collect::<Vec<_>>(), true) });
     fs::write(
         dir.join("report.json"),
-        serde_json::to_string_pretty(&json)?,
+        serde_json::to_string_pretty(&findings)?,
     )
     .context("writing report.json")?;
     let mut owned: Vec<std::path::PathBuf> = plots.iter().map(|(_, rel)| dir.join(rel)).collect();
     owned.extend([dir.join("report.md"), dir.join("report.json")]);
     crate::files::record_owned(&dir, &owned)?;
     println!("report: {}", dir.join("report.md").display());
-    for c in &claims {
+    for c in claims {
         println!("  {:<24} {}", c.id, c.verdict);
     }
     Ok(code)
@@ -509,32 +469,15 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
             )
         }
     };
-    let pts: Mutex<Vec<(f64, f64)>> = Mutex::new(Vec::new());
-    let failed: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    for_each_case(&study.cases, a.run.jobs, None, |case, r| match r {
-        Ok(sim) => pts.lock().unwrap().push((
-            case.pair.excitation.pitch_error.amplitude * 1e6,
-            sim.metrics().channel(a.channel).value(a.measure),
-        )),
-        Err(e) => failed.lock().unwrap().push(format!("{}: {e}", case.name)),
-    })?;
-    let failed = failed.into_inner().unwrap();
-    if !failed.is_empty() {
-        anyhow::bail!(
-            "cases of the calibration sweep failed: {}",
-            failed.join("; ")
-        );
-    }
-    let pts = pts.into_inner().unwrap();
-    let est = analysis::estimate_error(&pts, measured).map_err(|e| {
-        BadInput(format!(
-            "{}: cannot estimate from {} {} = {} g: {e}",
-            study.source_name,
-            a.channel.name(),
-            a.measure.name(),
-            Sig(measured)
-        ))
-    })?;
+    let cal = calibrate(&study, a.channel, a.measure, measured, a.run.jobs, None).map_err(
+        |e| -> anyhow::Error {
+            match e {
+                CalibrationError::Failed(_) | CalibrationError::Threads(_) => e.into(),
+                e => BadInput(e.to_string()).into(),
+            }
+        },
+    )?;
+    let est = &cal.estimate;
     println!(
         "measured {} {}: {} g",
         a.channel.name(),
@@ -552,34 +495,12 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
         est.residual,
         est.points.len()
     );
-    if let Some(t) = study.reports[0]
-        .geometry
-        .as_ref()
-        .and_then(|g| g.pitch_tolerance.as_ref())
-    {
-        // f_pT scales by sqrt(2) per class (ISO 1328-1:2013); the unrounded value of
-        // the config's class gives every other class, then the standard's rounding.
-        let class_for = |e: f64| {
-            (1..=11).find(|&c| {
-                let k = 2f64.sqrt().powi(c - t.class as i32);
-                let (fp, fg) = (
-                    round_tolerance_um(t.pinion_um[0] * k),
-                    round_tolerance_um(t.gear_um[0] * k),
-                );
-                let f = match t.member {
-                    Member::Gear => fg,
-                    Member::Combined => fp.hypot(fg),
-                    Member::Pinion => fp,
-                };
-                f >= e
-            })
-        };
-        match class_for(est.amplitude_um) {
-            Some(c) => println!("  ISO 1328-1:2013 single pitch tolerance: within class {c} ({} member), the finest class whose f_pT admits it", t.member),
-            None => println!("  ISO 1328-1:2013: beyond class 11"),
-        }
+    match &cal.iso_1328 {
+        Some(ClassFit { class: Some(c), member }) => println!("  ISO 1328-1:2013 single pitch tolerance: within class {c} ({member} member), the finest class whose f_pT admits it"),
+        Some(ClassFit { class: None, .. }) => println!("  ISO 1328-1:2013: beyond class 11"),
+        None => {}
     }
-    let json = serde_json::json!({"measured_g": measured, "channel": a.channel.name(), "measure": a.measure.name(), "estimate": est});
+    let json = serde_json::to_value(&cal)?;
     if let Some(dir) = &a.run.out {
         fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         durable_write(

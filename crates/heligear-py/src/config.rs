@@ -3,7 +3,9 @@
 use crate::convert::{from_toml, mapping_to_table, table_to_dict, to_toml};
 use crate::errors::{config_error, py_str_repr, short_repr, type_name};
 use heligear_core::{Config as CoreConfig, ConfigError as CoreConfigError};
-use pyo3::exceptions::PyKeyError;
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyIsADirectoryError, PyKeyError, PyOSError, PyPermissionError,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyMapping, PyString};
 use std::path::{Path, PathBuf};
@@ -148,8 +150,9 @@ impl PyConfig {
     /// `--set PATH=VALUE`: as a TOML value when it is one (`"3000"`,
     /// `"[1, 2]"`, `"true"`), else as plain text (`"auto"`). Other values
     /// are converted as in `from_dict`. Raises ConfigError with the CLI's
-    /// message for a malformed path; the value itself is validated when the
-    /// config is used.
+    /// message at once for a malformed path or one that names no key of
+    /// the config format (`operating.sped_rpm`: "unknown key (expected
+    /// ...)"); the value itself is validated when the config is used.
     fn set(&mut self, py: Python<'_>, path: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
         let result = if let Ok(text) = value.cast::<PyString>() {
             self.inner.set(path, &text.to_cow()?)
@@ -233,11 +236,50 @@ impl PyConfig {
         self.inner == other.inner
     }
 
+    /// The source, the form, the operating point and the sweep, at a glance:
+    /// `Config(source_name='configs/baseline.toml', title=..., form='geometric',
+    /// speed_rpm=1500, pinion_torque_nm=200, sweep={'pitch_error.scale': [0, 1,
+    /// 3, 5, 7, 9, 11]})`.
     fn __repr__(&self) -> String {
-        format!(
-            "Config(source_name={})",
+        let t = self.inner.table();
+        let mut parts = vec![format!(
+            "source_name={}",
             py_str_repr(self.inner.source_name())
-        )
+        )];
+        if let Some(Value::String(title)) = t.get("title") {
+            parts.push(format!("title={}", py_str_repr(title)));
+        }
+        let form = if t.contains_key("dimensionless") {
+            "dimensionless"
+        } else if t.contains_key("geometry") {
+            "geometric"
+        } else {
+            "lumped"
+        };
+        parts.push(format!("form='{form}'"));
+        let at = |table: &str, key: &str| t.get(table).and_then(|v| v.get(key));
+        for (table, key) in [
+            ("operating", "speed_rpm"),
+            ("operating", "pinion_torque_nm"),
+            ("dimensionless", "omega"),
+        ] {
+            if let Some(v) = at(table, key) {
+                parts.push(format!("{key}={}", repr_value(v)));
+            }
+        }
+        if let Some(Value::Table(sweep)) = t.get("sweep") {
+            let mut axes = Vec::new();
+            flatten_sweep(sweep, "", &mut axes);
+            let axes: Vec<String> = axes
+                .iter()
+                .map(|(p, v)| format!("{}: {v}", py_str_repr(p)))
+                .collect();
+            parts.push(format!("sweep={{{}}}", axes.join(", ")));
+        }
+        if t.contains_key("continuation") {
+            parts.push("continuation=True".into());
+        }
+        format!("Config({})", parts.join(", "))
     }
 
     #[allow(clippy::type_complexity)]
@@ -256,6 +298,43 @@ impl PyConfig {
                 self.base_dir(),
             ),
         ))
+    }
+}
+
+/// A TOML value in a repr: lists of more than 8 values are cut in the middle.
+fn repr_value(v: &Value) -> String {
+    match v {
+        Value::Array(a) if a.len() > 8 => format!(
+            "[{}, {}, {}, ..., {}] ({} values)",
+            repr_value(&a[0]),
+            repr_value(&a[1]),
+            repr_value(&a[2]),
+            repr_value(&a[a.len() - 1]),
+            a.len()
+        ),
+        Value::Array(a) => format!(
+            "[{}]",
+            a.iter().map(repr_value).collect::<Vec<_>>().join(", ")
+        ),
+        Value::String(s) => py_str_repr(s),
+        Value::Boolean(b) => if *b { "True" } else { "False" }.into(),
+        other => other.to_string(),
+    }
+}
+
+/// The swept paths of a [sweep] table with their values as a repr shows
+/// them (nested tables joined into dotted paths).
+fn flatten_sweep(t: &toml::Table, prefix: &str, out: &mut Vec<(String, String)>) {
+    for (k, v) in t {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Table(inner) => flatten_sweep(inner, &path, out),
+            v => out.push((path, repr_value(v))),
+        }
     }
 }
 
@@ -283,10 +362,37 @@ pub(crate) fn _config_from_state(
 /// Reads a config file (TOML). Messages name the path as given, like the
 /// CLI's; data files it names with relative paths are found beside it.
 ///
-/// Raises ConfigError when the file cannot be read, is not UTF-8 or not TOML.
+/// Raises FileNotFoundError (PermissionError, IsADirectoryError: the
+/// OSError that `open()` raises) when the file cannot be opened, and
+/// ConfigError when it is not UTF-8 or not TOML.
 #[pyfunction]
 pub(crate) fn load_config(py: Python<'_>, path: std::path::PathBuf) -> PyResult<PyConfig> {
+    // A file that cannot be opened is an OSError of its kind, as open() raises.
+    if let Err(e) = std::fs::File::open(&path) {
+        return Err(os_error(&e, &path));
+    }
+    if path.is_dir() {
+        return Err(PyIsADirectoryError::new_err((
+            21,
+            "Is a directory",
+            path.display().to_string(),
+        )));
+    }
     CoreConfig::from_path(&path)
         .map(|inner| PyConfig { inner })
         .map_err(|e| config_error(py, &e))
+}
+
+/// The OSError subclass `open()` raises for `e`, with errno, text and file name.
+fn os_error(e: &std::io::Error, path: &Path) -> PyErr {
+    use std::io::ErrorKind;
+    let errno = e.raw_os_error().unwrap_or(0);
+    let text = e.to_string();
+    let text = text.split(" (os error").next().unwrap_or(&text).to_string();
+    let args = (errno, text, path.display().to_string());
+    match e.kind() {
+        ErrorKind::NotFound => PyFileNotFoundError::new_err(args),
+        ErrorKind::PermissionDenied => PyPermissionError::new_err(args),
+        _ => PyOSError::new_err(args),
+    }
 }

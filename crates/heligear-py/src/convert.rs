@@ -229,3 +229,12 @@ pub(crate) fn table_to_dict<'py>(py: Python<'py>, t: &Table) -> PyResult<Bound<'
 pub(crate) fn summary_text(text: &str) -> String {
     text.trim_matches('"').to_string()
 }
+
+/// A swept value, written as TOML `text`, as a Python value: an int, a
+/// float, a bool, or a str (text that is not a TOML value is a str).
+pub(crate) fn swept_value<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    match toml::from_str::<Table>(&format!("v = {text}")) {
+        Ok(t) if t.contains_key("v") => from_toml(py, &t["v"]),
+        _ => Ok(PyString::new(py, &summary_text(text)).into_any()),
+    }
+}

@@ -30,6 +30,24 @@ create_exception!(
      time of the failed check in s, `case` the case name."
 );
 
+create_exception!(
+    heligear,
+    HeligearWarning,
+    pyo3::exceptions::PyUserWarning,
+    "A valid input where the model means little (a speed no gear runs at, a helix angle \
+     that looks like radians): the CLI's `warning:` line, naming the key. The run goes on."
+);
+
+/// Issues the study's warnings (each distinct one once) as HeligearWarning.
+pub(crate) fn warn_study(py: Python<'_>, study: &heligear_core::Study) -> PyResult<()> {
+    for w in study.warnings() {
+        let text =
+            std::ffi::CString::new(format!("{}: {w}", study.source_name)).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<HeligearWarning>(), &text, 1)?;
+    }
+    Ok(())
+}
+
 /// `MemoryLimitError(HeligearError, MemoryError)`, made at import (a class
 /// of two bases, which `create_exception!` cannot make).
 static MEMORY_LIMIT_ERROR: pyo3::sync::PyOnceLock<Py<pyo3::types::PyType>> =

@@ -15,7 +15,8 @@
 //!   `Config.set`), with every refusal a `ConfigError` that names the key;
 //! - `errors`: core errors as `HeligearError` subclasses with the CLI's message;
 //! - `config`, `result`, `sweep`: the classes; `run`: a study run with the GIL
-//!   released; `params`: parameters and modes;
+//!   released; `params`: parameters and modes; `analysis`: the inverse
+//!   estimate and the paper's claims;
 //! - `pickle`: the state of configs (TOML text and source name), results and
 //!   sweeps.
 //!
@@ -23,13 +24,14 @@
 //! attaches every 50 ms to let Ctrl-C stop a sweep between cases.
 
 use config::{_config_from_state, load_config, PyConfig};
-use errors::{ConfigError, HeligearError, IntegrationError};
+use errors::{ConfigError, HeligearError, HeligearWarning, IntegrationError};
 use heligear_core::{Channel, Metrics};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use result::{_result_from_state, simulate, PyResult_};
 use sweep::{_sweep_from_state, PySweep};
 
+mod analysis;
 mod config;
 mod convert;
 mod errors;
@@ -60,6 +62,7 @@ fn _heligear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("IntegrationError", py.get_type::<IntegrationError>())?;
     m.add("MemoryLimitError", errors::memory_limit_error_type(py)?)?;
+    m.add("HeligearWarning", py.get_type::<HeligearWarning>())?;
     // Defaults of the attributes set on raised instances.
     py.get_type::<ConfigError>().setattr("key", py.None())?;
     py.get_type::<IntegrationError>()
@@ -73,6 +76,8 @@ fn _heligear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(params::params, m)?)?;
     m.add_function(wrap_pyfunction!(params::modes, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::report, m)?)?;
     m.add_function(wrap_pyfunction!(_config_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(_result_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(_sweep_from_state, m)?)?;

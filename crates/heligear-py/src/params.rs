@@ -1,7 +1,7 @@
 //! The parameters and natural modes of a config's base case.
 
 use crate::config::PyConfig;
-use crate::errors::{config_error, HeligearError};
+use crate::errors::{config_error, warn_study, HeligearError};
 use heligear_core::study::report::{parameter_report, ParameterReport};
 use pyo3::prelude::*;
 
@@ -17,6 +17,7 @@ pub(crate) fn base_report(py: Python<'_>, config: &PyConfig) -> PyResult<Paramet
                 .and_then(|_| single.study_noting_step_guard())
         })
         .map_err(|e| config_error(py, &e))?;
+    warn_study(py, &study)?;
     Ok(parameter_report(&study.cases[0], &study.reports[0]))
 }
 

@@ -1,7 +1,7 @@
 //! `heligear.Result`: one simulated case as read-only numpy arrays.
 
 use crate::config::PyConfig;
-use crate::convert::summary_text;
+use crate::convert::swept_value;
 use crate::errors::{integration_error, py_str_repr, HeligearError};
 use crate::pickle::{
     check_format, frozen, state_array, state_arrays, state_item, state_item_or, STATE_FORMAT,
@@ -9,7 +9,7 @@ use crate::pickle::{
 use crate::run::{run_study, Finished};
 use heligear_core::layout::SummarySchema;
 use heligear_core::measures::ShaftMeasure;
-use heligear_core::{Case, Channel, Metrics};
+use heligear_core::{Case, Channel, Metrics, STANDARD_GRAVITY};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -44,6 +44,18 @@ const LATER_SERIES: [&str; 6] = [
     "pinion_z_bearing_force",
     "gear_z_bearing_force",
 ];
+
+/// The divisor of an acceleration unit: None for m/s^2, g for `"g"`.
+fn acceleration_unit(unit: &str) -> PyResult<Option<f64>> {
+    match unit {
+        "m/s2" | "m/s^2" => Ok(None),
+        "g" => Ok(Some(STANDARD_GRAVITY)),
+        other => Err(PyValueError::new_err(format!(
+            "unit: expected \"m/s2\" or \"g\", got {}",
+            py_str_repr(other)
+        ))),
+    }
+}
 
 pub(crate) fn channel_index(channel: &str) -> PyResult<usize> {
     Channel::ALL
@@ -94,6 +106,7 @@ impl PyResult_ {
     pub(crate) fn build(
         py: Python<'_>,
         case: &Case,
+        name: String,
         header: &[String],
         row: String,
         metrics: Vec<f64>,
@@ -131,7 +144,7 @@ impl PyResult_ {
             .map_err(|_| HeligearError::new_err("four supports"))?;
         let [a0, a1, a2, a3, a4] = sim.acceleration;
         Ok(PyResult_ {
-            case: case.name.clone(),
+            case: name,
             values: case
                 .values
                 .iter()
@@ -179,32 +192,43 @@ impl PyResult_ {
     }
 
     pub(crate) fn summary_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        // A continuation run's branch is the third field of its row.
+        let branch = (self.header.get(2).map(String::as_str) == Some("branch"))
+            .then(|| self.row.split(',').nth(2))
+            .flatten();
         summary_dict(
             py,
             &self.header,
             &self.case,
             "ok",
+            branch,
             &self.values,
             Some(&self.metrics),
         )
     }
 }
 
+/// A summary row as a dict: `case`, `status` (and `branch`), the swept
+/// values as Python values, the metrics as floats (NaN for a failed case).
 pub(crate) fn summary_dict<'py>(
     py: Python<'py>,
     header: &[String],
     case: &str,
     status: &str,
+    branch: Option<&str>,
     values: &[(String, String)],
     metrics: Option<&[f64]>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item(&header[0], case)?;
     d.set_item(&header[1], status)?;
-    for (path, v) in values {
-        d.set_item(path, summary_text(v))?;
+    if let Some(b) = branch {
+        d.set_item("branch", b)?;
     }
-    let names = &header[2 + values.len()..];
+    for (path, v) in values {
+        d.set_item(path, swept_value(py, v)?)?;
+    }
+    let names = &header[2 + usize::from(branch.is_some()) + values.len()..];
     for (k, name) in names.iter().enumerate() {
         d.set_item(name, metrics.map_or(f64::NAN, |m| m[k]))?;
     }
@@ -219,12 +243,13 @@ impl PyResult_ {
         self.case.clone()
     }
 
-    /// The swept values of this case (empty for `simulate`), as summary.csv writes them.
+    /// The swept values of this case (empty for `simulate`): numbers as
+    /// int or float, as the config gives them; other values as str.
     #[getter]
     fn values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         for (p, v) in &self.values {
-            d.set_item(p, summary_text(v))?;
+            d.set_item(p, swept_value(py, v)?)?;
         }
         Ok(d)
     }
@@ -398,25 +423,39 @@ impl PyResult_ {
     }
 
     /// Single-sided amplitude spectrum of a channel from 0 Hz to Nyquist:
-    /// `(frequency_hz, amplitude_m_s2)`. Mesh order k lies exactly on bin
-    /// `k * recorded_mesh_periods`.
-    fn spectrum(&self, py: Python<'_>, channel: &str) -> PyResult<(Array1, Array1)> {
+    /// `(frequency_hz, amplitude)`, the amplitude in m/s^2 (`unit="m/s2"`,
+    /// the default) or in g (`unit="g"`, as the summary's `_g` columns).
+    /// Mesh order k lies exactly on bin `k * recorded_mesh_periods`.
+    #[pyo3(signature = (channel, unit = "m/s2"))]
+    fn spectrum(&self, py: Python<'_>, channel: &str, unit: &str) -> PyResult<(Array1, Array1)> {
         let i = channel_index(channel)?;
-        Ok((
-            self.spectrum_frequency.clone_ref(py),
-            self.spectrum_amplitude[i].clone_ref(py),
-        ))
+        let amplitude = match acceleration_unit(unit)? {
+            None => self.spectrum_amplitude[i].clone_ref(py),
+            Some(g) => {
+                let a = self.spectrum_amplitude[i].bind(py).to_vec()?;
+                frozen(PyArray1::from_vec(py, a.iter().map(|v| v / g).collect()))?.unbind()
+            }
+        };
+        Ok((self.spectrum_frequency.clone_ref(py), amplitude))
     }
 
-    /// Amplitude measures of a channel over the record, m/s^2: `mean`, `rms`
+    /// Amplitude measures of a channel over the record, in m/s^2
+    /// (`unit="m/s2"`, the default) or g (`unit="g"`): `mean`, `rms`
     /// (of the fluctuating part), `peak` (`max |a - mean|`) and `mesh1`..`mesh3`
     /// (spectral amplitudes at mesh orders 1-3); with per-tooth pitch
     /// deviations also the shaft orders and sidebands `pinion1`, `pinion2`,
     /// `gear1`, `gear2`, `mesh1_minus_pinion1`, `mesh1_plus_pinion1`,
     /// `mesh1_minus_gear1`, `mesh1_plus_gear1`.
-    fn amplitudes<'py>(&self, py: Python<'py>, channel: &str) -> PyResult<Bound<'py, PyDict>> {
+    #[pyo3(signature = (channel, unit = "m/s2"))]
+    fn amplitudes<'py>(
+        &self,
+        py: Python<'py>,
+        channel: &str,
+        unit: &str,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let i = channel_index(channel)?;
-        let a = self.amplitudes[i];
+        let per = acceleration_unit(unit)?.unwrap_or(1.0);
+        let a = self.amplitudes[i].map(|v| v / per);
         let d = PyDict::new(py);
         for (name, v) in ["mean", "rms", "peak", "mesh1", "mesh2", "mesh3"]
             .iter()
@@ -426,7 +465,7 @@ impl PyResult_ {
         }
         if let Some(shaft) = &self.shaft_amplitudes {
             for (m, v) in ShaftMeasure::ALL.iter().zip(shaft[i]) {
-                d.set_item(m.name(), v)?;
+                d.set_item(m.name(), v / per)?;
             }
         }
         Ok(d)
@@ -622,13 +661,14 @@ pub(crate) fn simulate(py: Python<'_>, config: PyRef<'_, PyConfig>) -> PyResult<
     let run = run_study(py, single, Some(1), true)?;
     let header = SummarySchema::of(&run.study).header();
     let case = &run.study.cases[0];
-    let Some(outcome) = run.outcomes.into_iter().next() else {
+    let Some((_, outcome)) = run.outcomes.into_iter().next() else {
         return Err(HeligearError::new_err("the config has no case"));
     };
     match outcome.result {
         Ok(Some(f)) => PyResult_::build(
             py,
             case,
+            case.name.clone(),
             &header,
             outcome.row,
             outcome.metrics.unwrap_or_default(),

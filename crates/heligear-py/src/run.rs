@@ -2,9 +2,10 @@
 //! [`run`](heligear_core::study::sweep::run), the very call the CLI makes,
 //! with Ctrl-C checked while it goes on.
 
-use crate::errors::{config_error, memory_limit_error, HeligearError};
+use crate::errors::{config_error, memory_limit_error, warn_study, HeligearError};
 use heligear_core::layout::{csv, SummaryRecord, SummarySchema};
 use heligear_core::measures::spectrum::Spectrum;
+use heligear_core::measures::Metrics;
 use heligear_core::memory::human_bytes;
 use heligear_core::study::footprint::Keep;
 use heligear_core::study::outcome::{Outcome, RunKey};
@@ -69,6 +70,8 @@ impl Finished {
 pub(crate) struct CaseOutcome {
     pub(crate) row: String,
     pub(crate) metrics: Option<Vec<f64>>,
+    /// The metrics as the sweep analysis reads them.
+    pub(crate) summary: Option<Metrics>,
     pub(crate) result: Result<Option<Box<Finished>>, SimulationError>,
 }
 
@@ -77,15 +80,54 @@ enum RunFailure {
     /// The study needs more memory than is available: (message, needed,
     /// available).
     Memory(String, f64, f64),
-    Unsupported(String),
     Threads(String),
-    Interrupted(PyErr),
 }
 
-/// A validated study and the outcome of each of its cases, in case order.
+/// A validated study and the outcome of each of its runs, in summary
+/// order (a continuation's up branch, then its down branch).
 pub(crate) struct Run {
     pub(crate) study: Study,
-    pub(crate) outcomes: Vec<CaseOutcome>,
+    pub(crate) outcomes: Vec<(RunKey, CaseOutcome)>,
+}
+
+/// Runs `work` with the GIL released on a worker thread, while this thread
+/// attaches every 50 ms to check for Ctrl-C (any exception from a signal
+/// handler). On a signal, `work`'s stop flag is raised, and once `work`
+/// returns the exception is raised in its place.
+pub(crate) fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&AtomicBool) -> T + Send,
+) -> PyResult<T> {
+    let (value, interrupt) = py.detach(|| {
+        let stop = AtomicBool::new(false);
+        let mut interrupt: Option<PyErr> = None;
+        let value = std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel::<()>();
+            let worker = s.spawn(|| {
+                let v = work(&stop);
+                drop(tx);
+                v
+            });
+            // The worker drops `tx` when it is done (or panics).
+            while let Err(RecvTimeoutError::Timeout) = rx.recv_timeout(SIGNAL_POLL) {
+                if interrupt.is_none() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        stop.store(true, Ordering::SeqCst);
+                        interrupt = Some(e);
+                    }
+                }
+            }
+            match worker.join() {
+                Ok(v) => v,
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        });
+        (value, interrupt)
+    });
+    match interrupt {
+        Some(e) => Err(e),
+        None => Ok(value),
+    }
 }
 
 /// Validates `config` and runs every case with the GIL released, through
@@ -99,18 +141,10 @@ pub(crate) fn run_study(
     jobs: Option<usize>,
     keep: bool,
 ) -> PyResult<Run> {
-    let result = py.detach(move || -> Result<Run, RunFailure> {
+    let result = py.detach(move || -> Result<Study, RunFailure> {
         let study = config
             .study_with_threads(jobs)
             .map_err(RunFailure::Config)?;
-        if study.continuation.is_some() {
-            return Err(RunFailure::Unsupported(format!(
-                "{}: continuation sweeps are not available from Python yet; run them with the \
-                 CLI, or remove the [continuation] table (config.remove(\"continuation\")) to run \
-                 the cases independently",
-                study.source_name
-            )));
-        }
         // The memory check comes before any allocation of a record.
         let keep_as = if keep { Keep::All } else { Keep::Summary };
         let need = study.memory_estimate(jobs, keep_as);
@@ -130,74 +164,59 @@ pub(crate) fn run_study(
                 ));
             }
         }
-        let schema = SummarySchema::of(&study);
-        let slots: Mutex<BTreeMap<RunKey, CaseOutcome>> = Mutex::new(BTreeMap::new());
-        let stop = AtomicBool::new(false);
-        let mut interrupt: Option<PyErr> = None;
-        let pool = std::thread::scope(|s| {
-            let (tx, rx) = mpsc::channel::<()>();
-            let worker = s.spawn(|| {
-                let options = RunOptions {
-                    threads: jobs,
-                    stop: Some(&stop),
-                    keep_records: keep,
-                };
-                let record = |outcome: Outcome| {
-                    let row = csv::summary_line(&schema, &SummaryRecord::of(&study, &outcome));
-                    let case = CaseOutcome {
-                        row,
-                        metrics: outcome.metrics().map(|m| m.values()),
-                        result: outcome.result.map(|m| {
-                            m.record
-                                .map(|sim| Box::new(Finished::new(&study, outcome.key.case, sim)))
-                        }),
-                    };
-                    slots
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .insert(outcome.key, case);
-                };
-                let r = sweep::run(&study, &Default::default(), &options, record);
-                drop(tx);
-                r
-            });
-            // The worker drops `tx` when it is done (or panics).
-            while let Err(RecvTimeoutError::Timeout) = rx.recv_timeout(SIGNAL_POLL) {
-                if interrupt.is_none() {
-                    if let Err(e) = Python::attach(|py| py.check_signals()) {
-                        stop.store(true, Ordering::SeqCst);
-                        interrupt = Some(e);
-                    }
-                }
-            }
-            match worker.join() {
-                Ok(r) => r,
-                Err(panic) => std::panic::resume_unwind(panic),
-            }
-        });
-        if let Some(e) = interrupt {
-            return Err(RunFailure::Interrupted(e));
-        }
-        pool.map_err(|e| RunFailure::Threads(e.to_string()))?;
-        let outcomes: Vec<CaseOutcome> = slots
-            .into_inner()
-            .unwrap_or_else(|p| p.into_inner())
-            .into_values()
-            .collect();
-        if outcomes.len() != study.cases.len() {
-            return Err(RunFailure::Threads("a case was not run".into()));
-        }
-        Ok(Run { study, outcomes })
+        Ok(study)
     });
-    result.map_err(|f| match f {
+    let study = result.map_err(|f| failure(py, f))?;
+    warn_study(py, &study)?;
+    let schema = SummarySchema::of(&study);
+    let slots: Mutex<BTreeMap<RunKey, CaseOutcome>> = Mutex::new(BTreeMap::new());
+    let pool = interruptible(py, |stop| {
+        let options = RunOptions {
+            threads: jobs,
+            stop: Some(stop),
+            keep_records: keep,
+        };
+        let record = |outcome: Outcome| {
+            let row = csv::summary_line(&schema, &SummaryRecord::of(&study, &outcome));
+            let case = CaseOutcome {
+                row,
+                metrics: outcome.metrics().map(|m| m.values()),
+                summary: outcome.metrics().copied(),
+                result: outcome.result.map(|m| {
+                    m.record
+                        .map(|sim| Box::new(Finished::new(&study, outcome.key.case, sim)))
+                }),
+            };
+            slots
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .insert(outcome.key, case);
+        };
+        sweep::run(&study, &Default::default(), &options, record)
+    })?;
+    pool.map_err(|e| failure(py, RunFailure::Threads(e.to_string())))?;
+    let outcomes: Vec<(RunKey, CaseOutcome)> = slots
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner())
+        .into_iter()
+        .collect();
+    if outcomes.len() != RunKey::all(&study).len() {
+        return Err(failure(
+            py,
+            RunFailure::Threads("a case was not run".into()),
+        ));
+    }
+    Ok(Run { study, outcomes })
+}
+
+fn failure(py: Python<'_>, f: RunFailure) -> PyErr {
+    match f {
         RunFailure::Config(e) => config_error(py, &e),
         RunFailure::Memory(m, needed, available) => {
             memory_limit_error(py, m, needed, Some(available))
         }
-        RunFailure::Unsupported(m) => HeligearError::new_err(m),
         RunFailure::Threads(m) => HeligearError::new_err(format!("running the cases: {m}")),
-        RunFailure::Interrupted(e) => e,
-    })
+    }
 }
 
 /// The `jobs` argument: a number of threads, None or 0 for one per core.

@@ -1,20 +1,33 @@
 //! `heligear.Sweep`: the cases of a sweep and their summary.
 
 use crate::config::PyConfig;
-use crate::convert::{mapping_to_table, summary_text};
-use crate::errors::{config_error, invalid, py_str_repr, short_repr};
+use crate::convert::{mapping_to_table, summary_text, swept_value};
+use crate::errors::{config_error, invalid, py_str_repr, short_repr, HeligearError};
 use crate::pickle::{check_format, state_item, STATE_FORMAT};
 use crate::result::{summary_dict, PyResult_};
 use crate::run::{jobs_arg, run_study};
+use heligear_core::analysis::sweep_analysis;
 use heligear_core::layout::SummarySchema;
+use heligear_core::measures::Metrics;
+use heligear_core::study::outcome::RunKey;
 use heligear_core::study::SweptValue;
 use numpy::PyArray1;
-use pyo3::exceptions::{PyImportError, PyKeyError, PyValueError};
+use pyo3::exceptions::{PyImportError, PyIndexError, PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyMapping};
+use pyo3::types::{PyDict, PyIterator, PyList, PyMapping, PySlice, PyString};
+use std::collections::BTreeMap;
 use toml::Value;
 
-/// The cases of a sweep and their summary: the CLI's summary.csv as columns.
+/// The runs of a sweep and their summary: the CLI's summary.csv, row by
+/// row and column by column.
+///
+/// A Sweep is a sequence of rows: `len(sweep)`, `sweep[0]` and `for row in
+/// sweep` give each row as a dict (`case`, `status`, swept values as
+/// numbers, metrics as floats). `sweep["torsional_rms_g"]` gives a column
+/// (a float64 array for numeric columns, a list of str otherwise), and
+/// `columns` lists the names, as in pandas. A continuation sweep has a row
+/// per case and branch (`case-003-up`), with a `branch` column after
+/// `status`.
 ///
 /// Failed cases do not raise: their `status` holds the message and their
 /// metrics are NaN. Sweeps pickle with their results.
@@ -22,7 +35,10 @@ use toml::Value;
 pub(crate) struct PySweep {
     pub(crate) sweep_paths: Vec<String>,
     pub(crate) header: Vec<String>,
+    /// Run names (the case's, with the branch of a continuation run).
     pub(crate) cases: Vec<String>,
+    /// Per run its continuation branch (`up`, `down`); None without one.
+    pub(crate) branches: Vec<Option<String>>,
     pub(crate) values: Vec<Vec<(String, String)>>,
     /// The swept values as numbers (None where a value is not one), from
     /// the core's cases; not pickled (recomputed from `values`).
@@ -31,13 +47,66 @@ pub(crate) struct PySweep {
     pub(crate) metrics: Vec<Option<Vec<f64>>>,
     pub(crate) rows: Vec<String>,
     pub(crate) results: Option<Vec<Option<Py<PyResult_>>>>,
+    /// The jumps along the sweep and the hysteresis bands of a
+    /// continuation, as jumps.csv and hysteresis.csv list them.
+    pub(crate) jumps: Py<PyAny>,
+    pub(crate) hysteresis: Py<PyAny>,
 }
 
 impl PySweep {
     /// The metric columns of the header (with the shaft block when the
     /// cases have per-tooth errors).
     fn metric_names(&self) -> &[String] {
-        &self.header[2 + self.sweep_paths.len()..]
+        &self.header[self.first_value() + self.sweep_paths.len()..]
+    }
+
+    /// Where the swept values start in the header: after `case`, `status`
+    /// and, for a continuation, `branch`.
+    fn first_value(&self) -> usize {
+        2 + usize::from(self.has_branches())
+    }
+
+    fn has_branches(&self) -> bool {
+        self.header.get(2).map(String::as_str) == Some("branch")
+    }
+
+    fn row_dict<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        summary_dict(
+            py,
+            &self.header,
+            &self.cases[i],
+            &self.status[i],
+            self.branches[i].as_deref(),
+            &self.values[i],
+            self.metrics[i].as_deref(),
+        )
+    }
+
+    fn row_dicts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        (0..self.cases.len())
+            .map(|i| self.row_dict(py, i))
+            .collect()
+    }
+
+    /// Column `name` as Python: a float64 array when numeric, else a list of str.
+    fn any_column<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        if let Some(c) = self.column(name) {
+            return Ok(Some(PyArray1::from_vec(py, c).into_any()));
+        }
+        let texts: Vec<String> = match name {
+            "case" => self.cases.clone(),
+            "status" => self.status.clone(),
+            "branch" if self.has_branches() => self
+                .branches
+                .iter()
+                .map(|b| b.clone().unwrap_or_default())
+                .collect(),
+            _ => match self.sweep_paths.iter().position(|p| p == name) {
+                Some(k) => self.values.iter().map(|v| summary_text(&v[k].1)).collect(),
+                None => return Ok(None),
+            },
+        };
+        Ok(Some(texts.into_pyobject(py)?.into_any()))
     }
 
     /// Column `name` as f64 when it is numeric (metrics, numeric swept values).
@@ -55,7 +124,7 @@ impl PySweep {
     }
 
     fn numeric_columns(&self) -> Vec<(String, Vec<f64>)> {
-        self.header[2..]
+        self.header[self.first_value()..]
             .iter()
             .filter_map(|name| self.column(name).map(|c| (name.clone(), c)))
             .collect()
@@ -88,7 +157,8 @@ impl PySweep {
         self.status.clone()
     }
 
-    /// Per case the swept values, as summary.csv writes them.
+    /// Per run the swept values: numbers as int or float, as the config
+    /// gives them; other values as str.
     #[getter]
     fn values<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         self.values
@@ -96,11 +166,25 @@ impl PySweep {
             .map(|vals| {
                 let d = PyDict::new(py);
                 for (p, v) in vals {
-                    d.set_item(p, summary_text(v))?;
+                    d.set_item(p, swept_value(py, v)?)?;
                 }
                 Ok(d)
             })
             .collect()
+    }
+
+    /// Per run its continuation branch (`up` or `down`); None for a sweep
+    /// without `[continuation]`.
+    #[getter]
+    fn branches(&self) -> Vec<Option<String>> {
+        self.branches.clone()
+    }
+
+    /// The column names, in summary.csv's order (as `header`), as pandas'
+    /// `DataFrame.columns` lists them.
+    #[getter]
+    fn columns(&self) -> Vec<String> {
+        self.header.clone()
     }
 
     /// The numeric columns as numpy float64 arrays (fresh copies): the swept
@@ -108,8 +192,7 @@ impl PySweep {
     /// in g; NaN for failed cases), with the shaft-order block
     /// (`C_pinion1_g` .. `min_pair_contact_fraction`) when the cases have
     /// per-tooth pitch deviations.
-    #[getter]
-    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn to_numpy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         for (name, c) in self.numeric_columns() {
             d.set_item(name, PyArray1::from_vec(py, c))?;
@@ -117,21 +200,33 @@ impl PySweep {
         Ok(d)
     }
 
-    /// The summary rows as dicts (see `Result.summary`).
+    /// Every column by name, in order: numeric ones as float64 arrays, the
+    /// others (`case`, `status`, `branch`, swept text) as lists of str;
+    /// `pandas.DataFrame(sweep.to_dict())` is `sweep.to_pandas()`.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.columns_dict(py)
+    }
+
+    /// The summary rows as dicts (see `Result.summary`); `list(sweep)`.
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        (0..self.cases.len())
-            .map(|i| {
-                summary_dict(
-                    py,
-                    &self.header,
-                    &self.cases[i],
-                    &self.status[i],
-                    &self.values[i],
-                    self.metrics[i].as_deref(),
-                )
-            })
-            .collect()
+        self.row_dicts(py)
+    }
+
+    /// The steps along the sweep that count as jumps, as jumps.csv lists
+    /// them: dicts of `parameter`, `branch`, `others` (the curve's other
+    /// swept values), `column` and `step` (`from`, `to`, the values
+    /// before and after, and how steep).
+    #[getter]
+    fn jumps(&self, py: Python<'_>) -> Py<PyAny> {
+        self.jumps.clone_ref(py)
+    }
+
+    /// For a continuation sweep, the bands of the parameter where the up and
+    /// down branches differ, as hysteresis.csv lists them (empty otherwise).
+    #[getter]
+    fn hysteresis(&self, py: Python<'_>) -> Py<PyAny> {
+        self.hysteresis.clone_ref(py)
     }
 
     /// The CLI's summary.csv lines (without newlines), in case order.
@@ -194,12 +289,55 @@ impl PySweep {
         pyarrow.getattr("table")?.call1((self.columns_dict(py)?,))
     }
 
-    /// Numeric column `name` as a numpy float64 array (see `columns`).
-    fn __getitem__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        match self.column(name) {
-            Some(c) => Ok(PyArray1::from_vec(py, c)),
-            None => Err(PyKeyError::new_err(name.to_string())),
+    /// `sweep[i]`: row i as a dict (negative i counts from the end);
+    /// `sweep[a:b]`: a list of rows; `sweep["name"]`: a column, a float64
+    /// array when numeric, else a list of str.
+    fn __getitem__<'py>(
+        &self,
+        py: Python<'py>,
+        key: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if let Ok(name) = key.cast::<PyString>() {
+            let name = name.to_cow()?;
+            return self
+                .any_column(py, &name)?
+                .ok_or_else(|| PyKeyError::new_err(name.into_owned()));
         }
+        if let Ok(slice) = key.cast::<PySlice>() {
+            let n = self.cases.len();
+            let idx = slice.indices(n as isize)?;
+            let mut rows = Vec::with_capacity(idx.slicelength);
+            let mut i = idx.start;
+            for _ in 0..idx.slicelength {
+                rows.push(self.row_dict(py, i as usize)?);
+                i += idx.step;
+            }
+            return Ok(PyList::new(py, rows)?.into_any());
+        }
+        let Ok(i) = key.extract::<isize>() else {
+            return Err(PyTypeError::new_err(format!(
+                "a Sweep is indexed by a row number, a slice or a column name, not {}",
+                key.get_type().name()?
+            )));
+        };
+        let n = self.cases.len() as isize;
+        let k = if i < 0 { i + n } else { i };
+        if !(0..n).contains(&k) {
+            return Err(PyIndexError::new_err(format!(
+                "row {i} of a sweep of {n} rows"
+            )));
+        }
+        Ok(self.row_dict(py, k as usize)?.into_any())
+    }
+
+    /// The rows, as dicts.
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyIterator>> {
+        PyList::new(py, self.row_dicts(py)?)?.try_iter()
+    }
+
+    /// Whether `name` is a column, as for a pandas DataFrame.
+    fn __contains__(&self, name: &str) -> bool {
+        self.header.iter().any(|h| h == name)
     }
 
     fn __len__(&self) -> usize {
@@ -236,6 +374,9 @@ impl PySweep {
         d.set_item("status", self.status.clone())?;
         d.set_item("metrics", self.metrics.clone())?;
         d.set_item("rows", self.rows.clone())?;
+        d.set_item("branches", self.branches.clone())?;
+        d.set_item("jumps", self.jumps.clone_ref(py))?;
+        d.set_item("hysteresis", self.hysteresis.clone_ref(py))?;
         let results = self.results.as_ref().map(|r| {
             r.iter()
                 .map(|r| r.as_ref().map(|r| r.clone_ref(py)))
@@ -251,16 +392,29 @@ impl PySweep {
 pub(crate) fn _sweep_from_state(state: &Bound<'_, PyDict>) -> PyResult<PySweep> {
     let d = state;
     check_format(d)?;
+    let py = d.py();
+    let cases: Vec<String> = state_item(d, "cases")?;
+    // Sweeps pickled before continuation runs and the sweep analysis have
+    // neither.
+    let optional = |key: &str| -> PyResult<Option<Bound<'_, PyAny>>> { d.get_item(key) };
+    let branches = match optional("branches")? {
+        Some(b) => b.extract()?,
+        None => vec![None; cases.len()],
+    };
+    let empty = || PyList::empty(py).into_any().unbind();
     let s = PySweep {
         sweep_paths: state_item(d, "sweep_paths")?,
         header: state_item(d, "header")?,
-        cases: state_item(d, "cases")?,
+        cases,
+        branches,
         values: state_item(d, "values")?,
         numbers: Vec::new(),
         status: state_item(d, "status")?,
         metrics: state_item(d, "metrics")?,
         rows: state_item(d, "rows")?,
         results: state_item(d, "results")?,
+        jumps: optional("jumps")?.map_or_else(empty, Bound::unbind),
+        hysteresis: optional("hysteresis")?.map_or_else(empty, Bound::unbind),
     };
     let mut s = s;
     s.numbers = s
@@ -276,16 +430,23 @@ pub(crate) fn _sweep_from_state(state: &Bound<'_, PyDict>) -> PyResult<PySweep> 
     // The header is a summary's (with or without the shaft block) for the
     // swept paths.
     let schema = SummarySchema::from_header(&s.header);
-    let m = s.header.len().saturating_sub(2 + s.sweep_paths.len());
-    let ok = schema.is_some_and(|sc| !sc.branches && sc.sweep_paths == s.sweep_paths)
-        && [
-            s.values.len(),
-            s.status.len(),
-            s.metrics.len(),
-            s.rows.len(),
-        ]
-        .iter()
-        .all(|&l| l == n)
+    let m = s
+        .header
+        .len()
+        .saturating_sub(s.first_value() + s.sweep_paths.len());
+    let ok = schema.is_some_and(|sc| {
+        sc.sweep_paths == s.sweep_paths
+            && sc.branches == s.has_branches()
+            && s.branches.iter().all(|b| b.is_some() == sc.branches)
+    }) && [
+        s.values.len(),
+        s.status.len(),
+        s.metrics.len(),
+        s.rows.len(),
+        s.branches.len(),
+    ]
+    .iter()
+    .all(|&l| l == n)
         && s.values.iter().all(|v| v.len() == s.sweep_paths.len())
         && s.metrics.iter().flatten().all(|v| v.len() == m)
         && s.results.as_ref().is_none_or(|r| r.len() == n);
@@ -340,11 +501,24 @@ pub(crate) fn sweep(
     }
     let run = run_study(py, core, jobs, keep_results)?;
     let header = SummarySchema::of(&run.study).header();
-    let n = run.study.cases.len();
+    let n = run.outcomes.len();
+    let metrics: BTreeMap<RunKey, Metrics> = run
+        .outcomes
+        .iter()
+        .filter_map(|(k, o)| o.summary.map(|m| (*k, m)))
+        .collect();
+    let (jumps, bands) = sweep_analysis(&run.study, &metrics);
+    let analysis = |v: Result<Bound<'_, PyAny>, pythonize::PythonizeError>| -> PyResult<Py<PyAny>> {
+        Ok(v.map_err(|e| HeligearError::new_err(e.to_string()))?
+            .unbind())
+    };
     let mut s = PySweep {
         sweep_paths: run.study.sweep_paths.clone(),
         header: header.clone(),
         cases: Vec::with_capacity(n),
+        branches: Vec::with_capacity(n),
+        jumps: analysis(pythonize::pythonize(py, &jumps))?,
+        hysteresis: analysis(pythonize::pythonize(py, &bands))?,
         values: Vec::with_capacity(n),
         numbers: Vec::with_capacity(n),
         status: Vec::with_capacity(n),
@@ -352,8 +526,11 @@ pub(crate) fn sweep(
         rows: Vec::with_capacity(n),
         results: keep_results.then(|| Vec::with_capacity(n)),
     };
-    for (case, outcome) in run.study.cases.iter().zip(run.outcomes) {
-        s.cases.push(case.name.clone());
+    for (key, outcome) in run.outcomes {
+        let case = &run.study.cases[key.case];
+        let name = key.name(case).into_owned();
+        s.cases.push(name.clone());
+        s.branches.push(key.branch.map(|b| b.name().to_string()));
         s.numbers
             .push(case.values.iter().map(|v| v.number).collect());
         s.values.push(
@@ -370,7 +547,7 @@ pub(crate) fn sweep(
                         let m = outcome.metrics.clone().unwrap_or_default();
                         Some(Py::new(
                             py,
-                            PyResult_::build(py, case, &header, outcome.row.clone(), m, *f)?,
+                            PyResult_::build(py, case, name, &header, outcome.row.clone(), m, *f)?,
                         )?)
                     }
                     None => None,
@@ -397,7 +574,16 @@ impl PySweep {
         let d = PyDict::new(py);
         d.set_item("case", self.cases.clone())?;
         d.set_item("status", self.status.clone())?;
-        for name in &self.header[2..] {
+        if self.has_branches() {
+            d.set_item(
+                "branch",
+                self.branches
+                    .iter()
+                    .map(|b| b.clone().unwrap_or_default())
+                    .collect::<Vec<_>>(),
+            )?;
+        }
+        for name in &self.header[self.first_value()..] {
             match self.column(name) {
                 Some(c) => d.set_item(name, PyArray1::from_vec(py, c))?,
                 None => {

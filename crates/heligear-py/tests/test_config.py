@@ -29,7 +29,12 @@ def test_load_config_names_the_path() -> None:
     config = heligear.load_config(BASELINE)
     assert config.source_name == str(BASELINE)
     assert heligear.load_config(str(BASELINE)) == config
-    assert repr(config) == f"Config(source_name='{BASELINE}')"
+    assert repr(config) == (
+        f"Config(source_name='{BASELINE}', "
+        "title='Baseline helical pair, geometric form: pitch-error scale study', "
+        "form='geometric', speed_rpm=1500, pinion_torque_nm=200, "
+        "sweep={'pitch_error.scale': [0, 1, 3, 5, 7, 9, 11]})"
+    )
     assert config.validate() == 7  # the paper's seven pitch-error scales
 
 
@@ -71,13 +76,15 @@ def test_set_reads_text_as_the_cli_does() -> None:
     assert config.get("solver.steps_per_mesh_period") == "auto"
     config.set("title", '"true"')
     assert config.get("title") == "true"
-    config.set("mesh.new_table.value", [1, 2.5, True])
-    assert config.get("mesh.new_table") == {"value": [1, 2.5, True]}
-    config.remove("mesh.new_table")
+    config.set("geometry.normal_module_mm", "4")
+    assert config.get("geometry.normal_module_mm") == 4
+    config.set("sweep.operating.speed_rpm", [1000, 2500.5])
+    assert config.get("sweep")["operating.speed_rpm"] == [1000, 2500.5]
+    config.remove("sweep")
     with pytest.raises(KeyError):
-        config.get("mesh.new_table")
+        config.get("sweep")
     with pytest.raises(KeyError):
-        config.remove("mesh.new_table")
+        config.remove("sweep")
     with pytest.raises(KeyError):
         config.get("no.such.key")
 

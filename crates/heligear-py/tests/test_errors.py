@@ -7,6 +7,8 @@ name as source name); the messages must be equal.
 
 from __future__ import annotations
 
+import errno
+import os
 import pickle
 from pathlib import Path
 from typing import Any, Callable
@@ -42,7 +44,6 @@ OVERRIDES: list[tuple[str, Any, str]] = [
     ("pinion.teeth", "many", "many"),
     ("pinion.teeth", 2.5, "2.5"),
     ("pinion.teeth", [25], "[25]"),
-    ("mesh.dampng_ratio", 0.07, "0.07"),
     ("solver.steps_per_mesh_period", "often", "often"),
     ("solver.steps_per_mesh_period", 5, "5"),
     ("solver.recorded_mesh_periods", 0, "0"),
@@ -50,7 +51,6 @@ OVERRIDES: list[tuple[str, Any, str]] = [
     ("sweep.pitch_error.scale", [], "[]"),
     ("sweep.pitch_error.scale", 3, "3"),
     ("sweep.operating.speed_rpm", [1500, float("nan")], "[1500, nan]"),
-    ("nonsense", 1, "1"),
 ]
 
 
@@ -99,8 +99,7 @@ def test_config_error_names_its_key(cli: Cli) -> None:
     assert isinstance(e, heligear.ConfigError)
     assert e.key == "mesh.damping_ratio"
     assert "-0.2" in str(e)
-    e = py_error(heligear.ConfigError, lambda: heligear.load_config("no/such/file.toml"))
-    assert isinstance(e, heligear.ConfigError)
+    e = py_error(heligear.ConfigError, lambda: heligear.Config.from_toml("[pinion\n", "x.toml"))
     assert e.key is None
 
 
@@ -138,10 +137,38 @@ def test_unreadable_files_raise_the_cli_message(cli: Cli, tmp_path: Path, name: 
         assert str(e) == expected
 
 
-def test_missing_file_raises_the_cli_message(cli: Cli, tmp_path: Path) -> None:
+def test_a_file_that_cannot_be_opened_raises_the_oserror_open_raises(cli: Cli, tmp_path: Path) -> None:
     path = tmp_path / "absent.toml"
-    expected = cli.error("params", str(path))
-    assert str(py_error(heligear.ConfigError, lambda: heligear.load_config(path))) == expected
+    assert "No such file or directory" in cli.error("params", str(path))
+    with pytest.raises(FileNotFoundError) as caught:
+        heligear.load_config(path)
+    e = caught.value
+    assert isinstance(e, OSError) and e.errno == errno.ENOENT and e.filename == str(path)
+    assert str(e) == f"[Errno 2] No such file or directory: '{path}'"
+    with pytest.raises(IsADirectoryError):
+        heligear.load_config(tmp_path)
+    if os.geteuid() != 0:  # root opens any file
+        locked = write(tmp_path, "locked.toml", b"")
+        locked.chmod(0)
+        with pytest.raises(PermissionError):
+            heligear.load_config(locked)
+
+
+@pytest.mark.parametrize(
+    "path",
+    ["operating.sped_rpm", "operatin.speed_rpm", "sweep.operating.sped_rpm", "mesh.dampng_ratio", "nonsense"],
+)
+def test_a_path_naming_no_key_is_refused_when_set(cli: Cli, path: str) -> None:
+    expected = cli.error("params", str(BASELINE), "--set", f"{path}=3")
+    assert "unknown key (expected" in expected
+    config = heligear.load_config(BASELINE)
+    before = config.copy()
+    e = py_error(heligear.ConfigError, lambda: config.set(path, 3))
+    assert str(e) == expected
+    assert expected.startswith(f"{BASELINE}: {e.key}: unknown key")
+    assert path.startswith(str(e.key).replace("sweep.", "", 1)) or path.startswith(str(e.key))
+    assert config == before  # nothing was set
+    config.set("operating.speed_rpm", 3)  # a known key with a value judged later
 
 
 @pytest.mark.parametrize(
@@ -200,3 +227,20 @@ def test_errors_pickle_with_their_attributes() -> None:
     again = pickle.loads(pickle.dumps(e))
     assert type(again) is heligear.IntegrationError
     assert (str(again), again.time, again.case) == (str(e), 0.0, "case-000")
+
+
+def test_inputs_where_the_model_means_little_warn_and_run(cli: Cli) -> None:
+    config = heligear.load_config(BASELINE)
+    config.set("operating.speed_rpm", 150000)
+    config.set("geometry.helix_angle_deg", 0.26)
+    p = cli.run("params", str(BASELINE), "--set", "operating.speed_rpm=150000", "--set", "geometry.helix_angle_deg=0.26")
+    assert p.returncode == 0, p.stderr
+    expected = [line[len("warning: ") :] for line in p.stderr.splitlines() if line.startswith("warning: ")]
+    assert len(expected) == 2, p.stderr
+    with pytest.warns(heligear.HeligearWarning) as caught:
+        report = heligear.params(config)
+    assert [str(w.message) for w in caught] == expected
+    assert "did you give radians? 0.26 rad is 14.9 deg" in expected[1]
+    assert "operating.speed_rpm: 150000 rpm" in expected[0]
+    assert [w["key"] for w in report["warnings"]] == ["operating.speed_rpm", "geometry.helix_angle_deg"]
+    assert issubclass(heligear.HeligearWarning, UserWarning)

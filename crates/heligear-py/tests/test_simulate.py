@@ -95,6 +95,23 @@ def test_spectrum_puts_mesh_orders_on_exact_bins(result: heligear.Result) -> Non
         result.spectrum("rotation")
 
 
+def test_spectra_and_amplitudes_name_their_unit(result: heligear.Result) -> None:
+    f, m_s2 = result.spectrum("torsional")
+    f_g, g = result.spectrum("torsional", unit="g")
+    assert np.array_equal(f, f_g)
+    assert np.array_equal(g, m_s2 / 9.80665)
+    assert result.spectrum("torsional", unit="m/s^2")[1] is m_s2 or np.array_equal(
+        result.spectrum("torsional", unit="m/s^2")[1], m_s2
+    )
+    k = result.recorded_mesh_periods
+    amp_g = result.amplitudes("torsional", unit="g")
+    assert amp_g["mesh1"] == result.amplitudes("torsional")["mesh1"] / 9.80665
+    assert amp_g["rms"] == result.summary["torsional_rms_g"]
+    assert g[k] == pytest.approx(amp_g["mesh1"], rel=1e-12)
+    with pytest.raises(ValueError, match='unit: expected "m/s2" or "g", got \'mm/s\''):
+        result.spectrum("torsional", unit="mm/s")  # type: ignore[arg-type]
+
+
 def _lists(x: Any) -> Any:
     return json.loads(json.dumps(x))
 

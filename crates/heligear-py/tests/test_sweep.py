@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import heligear
-from conftest import BASELINE, PAPER_SCALES, Cli, csv_rows
+from conftest import BASELINE, PAPER_SCALES, ROOT, Cli, csv_rows
 
 
 @pytest.fixture(scope="module")
@@ -24,8 +24,8 @@ def test_sweep_equals_the_cli_summary_csv(cli: Cli, paper: heligear.Sweep) -> No
     assert paper.header == rows[0]
     assert [r.split(",") for r in paper.rows] == rows[1:]
     for summary, row in zip(paper.summary, rows[1:]):
-        assert [str(v) if isinstance(v, str) else repr(float(v)) for v in summary.values()] == [
-            v if k < 3 else repr(float(v)) for k, v in enumerate(row)
+        assert [v if isinstance(v, str) else repr(float(v)) for v in summary.values()] == [
+            v if k < 2 else repr(float(v)) for k, v in enumerate(row)
         ]
 
 
@@ -44,8 +44,10 @@ def test_columns_are_numpy_arrays(paper: heligear.Sweep) -> None:
     assert paper.sweep_paths == ["pitch_error.scale"]
     assert paper.cases == [f"case-{k:03}" for k in range(7)]
     assert paper.status == ["ok"] * 7
-    assert paper.values[2] == {"pitch_error.scale": "3"}
-    cols = paper.columns
+    assert paper.values[2] == {"pitch_error.scale": 3}
+    assert type(paper.values[2]["pitch_error.scale"]) is int
+    assert paper.columns == paper.header
+    cols = paper.to_numpy()
     assert list(cols) == paper.header[2:]
     for c in cols.values():
         assert c.dtype == np.float64 and c.shape == (7,)
@@ -65,7 +67,7 @@ def test_per_case_results_match_the_rows(paper: heligear.Sweep) -> None:
         assert r.summary_row == row
     r3 = results[3]
     assert r3 is not None
-    assert r3.values == {"pitch_error.scale": "5"}
+    assert r3.values == {"pitch_error.scale": 5}
     assert list(r3.summary)[:3] == ["case", "status", "pitch_error.scale"]
     # The same case simulated alone gives the same arrays.
     config = heligear.load_config(BASELINE)
@@ -95,10 +97,10 @@ def test_two_swept_paths_expand_first_slowest(cli: Cli) -> None:
     grid = {"operating.speed_rpm": [1200, 1800], "pitch_error.scale": [0, 3]}
     s = heligear.sweep(config, grid, jobs=2)
     assert s.values == [
-        {"operating.speed_rpm": "1200", "pitch_error.scale": "0"},
-        {"operating.speed_rpm": "1200", "pitch_error.scale": "3"},
-        {"operating.speed_rpm": "1800", "pitch_error.scale": "0"},
-        {"operating.speed_rpm": "1800", "pitch_error.scale": "3"},
+        {"operating.speed_rpm": 1200, "pitch_error.scale": 0},
+        {"operating.speed_rpm": 1200, "pitch_error.scale": 3},
+        {"operating.speed_rpm": 1800, "pitch_error.scale": 0},
+        {"operating.speed_rpm": 1800, "pitch_error.scale": 3},
     ]
     expected = cli.summary(
         "sweep",
@@ -153,14 +155,53 @@ def test_jobs_are_bounded() -> None:
     assert huge.to_csv() == base
 
 
-def test_continuation_sweeps_are_refused_not_run_differently() -> None:
-    # The CLI runs [continuation] sweeps as chains of cases, each starting from
-    # its neighbour's final state; the bindings do not (yet), so they refuse
-    # rather than return other numbers. simulate drops the table, as the CLI does.
-    config = heligear.load_config(BASELINE)
-    config.set("continuation.parameter", "pitch_error.scale")
-    with pytest.raises(heligear.HeligearError, match="continuation sweeps are not available"):
-        heligear.sweep(config, {"pitch_error.scale": [0, 1]})
+def test_continuation_sweeps_equal_the_cli_with_branches_jumps_and_bands(cli: Cli) -> None:
+    config = heligear.load_config(ROOT / "configs" / "sdof-backlash.toml")
+    s = heligear.sweep(config, jobs=2)
+    out = cli.fresh_dir()
+    p = cli.run("sweep", str(config.source_name), "--summary-only", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert s.to_csv() == (out / "summary.csv").read_text()
+    assert s.header[:3] == ["case", "status", "branch"]
+    n = len(s) // 2
+    assert s.branches == ["up"] * n + ["down"] * n
+    assert s.cases[0].endswith("-up") and s.cases[-1].endswith("-down")
+    assert s[0]["branch"] == "up" and s[-1]["branch"] == "down"
+    assert s["branch"] == s.branches
+    jumps = csv_rows((out / "jumps.csv").read_text())[1:]
+    bands = csv_rows((out / "hysteresis.csv").read_text())[1:]
+    assert len(s.jumps) == len(jumps) >= 2
+    for jump, row in zip(s.jumps, jumps):
+        assert [jump["parameter"], jump["branch"], jump["others"], jump["column"]] == row[:4]
+        assert [repr(x) for x in jump["step"]["x"]] == [repr(float(v)) for v in row[4:6]]
+    assert {j["branch"] for j in s.jumps} == {"up", "down"}
+    assert len(s.hysteresis) == len(bands) >= 1
+    for band, row in zip(s.hysteresis, bands):
+        assert [repr(x) for x in band["band"]["x"]] == [repr(float(v)) for v in row[3:5]]
+    # simulate drops [continuation] and [sweep], as the CLI does.
     assert heligear.simulate(config).summary["status"] == "ok"
-    config.remove("continuation")
-    assert heligear.sweep(config, {"pitch_error.scale": [0, 1]}).status == ["ok", "ok"]
+    again = pickle.loads(pickle.dumps(s))
+    assert again.to_csv() == s.to_csv() and again.branches == s.branches
+    assert again.jumps == s.jumps and again.hysteresis == s.hysteresis
+
+
+def test_a_sweep_is_a_sequence_of_rows_and_a_table_of_columns(paper: heligear.Sweep) -> None:
+    rows = list(paper)
+    assert len(rows) == len(paper) == 7
+    assert rows == paper.summary
+    assert paper[0] == rows[0] and paper[-1] == rows[6]
+    assert paper[1:3] == rows[1:3] and paper[::3] == rows[::3]
+    assert rows[3]["case"] == "case-003" and rows[3]["pitch_error.scale"] == 5
+    assert rows[3]["torsional_rms_g"] == paper["torsional_rms_g"][3]
+    with pytest.raises(IndexError):
+        paper[7]
+    with pytest.raises(IndexError):
+        paper[-8]
+    with pytest.raises(TypeError, match="row number, a slice or a column name"):
+        paper[1.5]  # type: ignore[call-overload]
+    assert paper["case"] == paper.cases and paper["status"] == ["ok"] * 7
+    assert "torsional_rms_g" in paper and "case" in paper and "nope" not in paper
+    d = paper.to_dict()
+    assert list(d) == paper.columns
+    assert d["case"] == paper.cases
+    assert np.array_equal(d["torsional_rms_g"], paper["torsional_rms_g"])

@@ -218,7 +218,7 @@ def test_a_config_loaded_from_its_path_finds_its_csv_files(measured: heligear.Sw
     assert config.base_dir == MEASURED.parent
     assert measured.status == ["ok", "ok"]
     assert measured.header == ["case", "status", "pitch_error.scale", *heligear.METRICS, *heligear.SHAFT_METRICS]
-    columns = measured.columns
+    columns = measured.to_numpy()
     assert list(columns) == measured.header[2:]
     for name in heligear.SHAFT_METRICS:
         assert columns[name].dtype == np.float64 and columns[name].shape == (2,)
@@ -235,7 +235,7 @@ def test_a_config_loaded_from_its_path_finds_its_csv_files(measured: heligear.Sw
         assert fractions.min() == contact[k]
         assert r.summary_row == measured.rows[k]
     summary = measured.summary[1]
-    assert summary["pitch_error.scale"] == "1"
+    assert summary["pitch_error.scale"] == 1
     assert summary["torsional_gear1_g"] == measured["torsional_gear1_g"][1]
 
 

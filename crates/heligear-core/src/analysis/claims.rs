@@ -4,6 +4,7 @@
 use super::{estimate_error, steps, Step};
 use crate::measures::{Impact, Periodicity};
 use crate::vocab::Channel;
+use crate::{Case, Simulation, STANDARD_GRAVITY};
 use serde::Serialize;
 
 /// The paper's validation table, g: `[pinion_y, gear_y, pinion_z, gear_z, torsional]`.
@@ -37,6 +38,77 @@ pub struct ScalePoint {
     pub periodicity: Periodicity,
     /// Contact regime.
     pub impact: Impact,
+}
+
+impl ScalePoint {
+    /// The point of one finished case of the study.
+    pub fn of(case: &Case, sim: &Simulation) -> Self {
+        let mut rms = [0.0; 5];
+        let mut mesh1 = [0.0; 5];
+        let mut dom = [false; 5];
+        for (c, ch) in Channel::ALL.into_iter().enumerate() {
+            let a = sim.amplitudes(ch);
+            rms[c] = a.rms / STANDARD_GRAVITY;
+            mesh1[c] = a.mesh_orders[0] / STANDARD_GRAVITY;
+            let spec = sim.spectrum(ch);
+            let k1 = sim.recorded_mesh_periods;
+            let max_other = spec
+                .amplitude
+                .iter()
+                .enumerate()
+                .skip(1)
+                .filter(|(k, _)| *k != k1)
+                .map(|(_, v)| *v)
+                .fold(0.0, f64::max);
+            dom[c] = spec.amplitude.get(k1).is_some_and(|v| *v >= max_other);
+        }
+        let regime = sim.regime();
+        ScalePoint {
+            scale: case
+                .value("pitch_error.scale")
+                .and_then(|v| v.number)
+                .unwrap_or(f64::NAN),
+            amplitude_um: case.pair.excitation.pitch_error.amplitude * 1e6,
+            rms_g: rms,
+            mesh1_g: mesh1,
+            mesh1_dominant: dom,
+            periodicity: regime.periodicity,
+            impact: regime.impact,
+        }
+    }
+}
+
+/// What a pitch-error study's report computes (`report.json`): the points
+/// in scale order, the claims with their verdicts, and the torsional steps
+/// between successive scales from scale 1 on (mesh order 1 and RMS).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Findings {
+    /// The finished cases, by scale.
+    pub points: Vec<ScalePoint>,
+    /// The paper's claims with their verdicts.
+    pub claims: Vec<Claim>,
+    /// Steps of the torsional mesh-order-1 amplitude.
+    pub steps_mesh1: Vec<Step>,
+    /// Steps of the torsional RMS.
+    pub steps_rms: Vec<Step>,
+}
+
+impl Findings {
+    /// The findings of the points (any order; those without a finite scale
+    /// are left out).
+    pub fn of(points: Vec<ScalePoint>) -> Self {
+        let mut points: Vec<ScalePoint> =
+            points.into_iter().filter(|p| p.scale.is_finite()).collect();
+        points.sort_by(|a, b| a.scale.total_cmp(&b.scale));
+        let claims = paper_claims(&points);
+        let from_one: Vec<ScalePoint> = points.iter().filter(|p| p.scale >= 1.0).cloned().collect();
+        Findings {
+            steps_mesh1: torsional_steps(&from_one, false),
+            steps_rms: torsional_steps(&from_one, true),
+            claims,
+            points,
+        }
+    }
 }
 
 /// Verdict on a claim.

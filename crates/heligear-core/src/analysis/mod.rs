@@ -5,6 +5,7 @@
 //! period and impact classification is a measure of one record
 //! ([`crate::measures::regime`]).
 
+pub mod calibration;
 pub mod claims;
 
 use crate::measures::Metrics;

@@ -16,6 +16,9 @@ digit.
     result.summary["torsional_rms_g"]         # the CLI's summary.csv row
     study = heligear.sweep(config, {"pitch_error.scale": [0, 1, 3, 5]})
     study["torsional_mesh1_g"]                # one value per case, in g
+    study[0], list(study)                     # rows as dicts; study.columns: names
+    heligear.estimate(calibration, measured_g=0.05)   # the CLI's estimate
+    heligear.report(config)                   # the paper's claims, report.json
 
 Per-tooth pitch deviations (``[pitch_error]`` ``pinion_single_pitch_um`` and
 the like, lists or 1-D numpy arrays, or CSV files beside the config) add the
@@ -37,14 +40,17 @@ from heligear._heligear import (
     Config,
     ConfigError,
     HeligearError,
+    HeligearWarning,
     IntegrationError,
     MemoryLimitError,
     Result,
     Sweep,
     __version__,
+    estimate,
     load_config,
     modes,
     params,
+    report,
     simulate,
     sweep,
 )
@@ -57,15 +63,18 @@ __all__ = [
     "Config",
     "ConfigError",
     "HeligearError",
+    "HeligearWarning",
     "IntegrationError",
     "MemoryLimitError",
     "Result",
     "Sweep",
     "__version__",
+    "estimate",
     "load_config",
     "modes",
     "params",
     "read_run",
+    "report",
     "simulate",
     "sweep",
 ]

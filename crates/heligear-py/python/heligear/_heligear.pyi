@@ -4,8 +4,8 @@
 
 import os
 import pathlib
-from collections.abc import Mapping
-from typing import Any, Final, final
+from collections.abc import Iterator, Mapping
+from typing import Any, Final, Literal, final, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +19,7 @@ __all__ = [
     "ConfigError",
     "IntegrationError",
     "MemoryLimitError",
+    "HeligearWarning",
     "Config",
     "Result",
     "Sweep",
@@ -27,6 +28,8 @@ __all__ = [
     "sweep",
     "params",
     "modes",
+    "estimate",
+    "report",
 ]
 
 __version__: Final[str]
@@ -53,6 +56,9 @@ class IntegrationError(HeligearError):
 
     time: float
     case: str
+
+class HeligearWarning(UserWarning):
+    """A valid input where the model means little; the run goes on."""
 
 class MemoryLimitError(HeligearError, MemoryError):
     """A run that needs more memory than the machine gives, raised before it allocates."""
@@ -110,7 +116,7 @@ class Result:
     @property
     def case(self) -> str: ...
     @property
-    def values(self) -> dict[str, str]: ...
+    def values(self) -> dict[str, int | float | bool | str]: ...
     @property
     def time(self) -> NDArray[np.float64]:
         """Sample times, s."""
@@ -172,14 +178,18 @@ class Result:
     def summary_row(self) -> str: ...
     @property
     def parameters(self) -> dict[str, Any]: ...
-    def spectrum(self, channel: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def spectrum(
+        self, channel: str, unit: Literal["m/s2", "m/s^2", "g"] = "m/s2"
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(frequency_hz, amplitude in m/s^2), 0 Hz to Nyquist."""
-    def amplitudes(self, channel: str) -> dict[str, float]: ...
+    def amplitudes(
+        self, channel: str, unit: Literal["m/s2", "m/s^2", "g"] = "m/s2"
+    ) -> dict[str, float]: ...
     def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
 
 @final
 class Sweep:
-    """The cases of a sweep: the CLI's summary.csv as columns."""
+    """The runs of a sweep: the CLI's summary.csv, row by row and column by column."""
 
     @property
     def sweep_paths(self) -> list[str]: ...
@@ -190,23 +200,38 @@ class Sweep:
     @property
     def status(self) -> list[str]: ...
     @property
-    def values(self) -> list[dict[str, str]]: ...
+    def branches(self) -> list[str | None]: ...
     @property
-    def columns(self) -> dict[str, NDArray[np.float64]]: ...
+    def values(self) -> list[dict[str, int | float | bool | str]]: ...
     @property
-    def summary(self) -> list[dict[str, str | float]]: ...
+    def columns(self) -> list[str]: ...
+    @property
+    def summary(self) -> list[dict[str, Any]]: ...
     @property
     def rows(self) -> list[str]: ...
     @property
     def results(self) -> list[Result | None]: ...
+    @property
+    def jumps(self) -> list[dict[str, Any]]: ...
+    @property
+    def hysteresis(self) -> list[dict[str, Any]]: ...
     def to_csv(self) -> str: ...
+    def to_numpy(self) -> dict[str, NDArray[np.float64]]: ...
+    def to_dict(self) -> dict[str, Any]: ...
     def to_pandas(self) -> Any:
         """A pandas.DataFrame (pandas is not a dependency of heligear)."""
     def to_polars(self) -> Any:
         """A polars.DataFrame (pip install heligear[polars])."""
     def to_arrow(self) -> Any:
         """A pyarrow.Table (pip install heligear[arrow])."""
-    def __getitem__(self, name: str, /) -> NDArray[np.float64]: ...
+    @overload
+    def __getitem__(self, key: int, /) -> dict[str, Any]: ...
+    @overload
+    def __getitem__(self, key: slice, /) -> list[dict[str, Any]]: ...
+    @overload
+    def __getitem__(self, key: str, /) -> Any: ...
+    def __iter__(self) -> Iterator[dict[str, Any]]: ...
+    def __contains__(self, name: str, /) -> bool: ...
     def __len__(self) -> int: ...
     def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
 
@@ -221,3 +246,12 @@ def sweep(
 ) -> Sweep: ...
 def params(config: Config) -> dict[str, Any]: ...
 def modes(config: Config) -> list[dict[str, Any]]: ...
+def estimate(
+    config: Config,
+    measured_g: float,
+    *,
+    channel: str = "torsional",
+    measure: str = "mesh1",
+    jobs: int | None = None,
+) -> dict[str, Any]: ...
+def report(config: Config, *, jobs: int | None = None) -> dict[str, Any]: ...
