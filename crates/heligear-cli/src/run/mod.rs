@@ -242,7 +242,9 @@ pub fn run_observed(
         .write(true, records.len(), Some(wall))
         .with_context(unfinished)?;
     print::print_summary(&study, &records, &dir, wall)?;
-    if !study.sweep_paths.is_empty() {
+    // Jumps are steps along a swept parameter; the samples of a Monte Carlo
+    // study lie along none.
+    if !study.sweep_paths.is_empty() && study.monte_carlo.is_none() {
         let metrics: BTreeMap<RunKey, Metrics> = records
             .iter()
             .filter_map(|(k, r)| r.metrics.map(|m| (*k, m)))

@@ -44,6 +44,7 @@ impl RunJson {
             "sweep_paths": study.sweep_paths,
             "cases_total": total,
             "continuation": study.continuation,
+            "monte_carlo": study.monte_carlo,
             "cases_finished": 0,
             "finished": false,
             "summary_only": args.summary_only,

@@ -106,23 +106,25 @@ impl Members {
     }
 }
 
-/// The stream of random numbers of one member's draw.
-struct Stream(ChaCha8Rng);
+/// A reproducible stream of random numbers: ChaCha8 from `seed`, stream
+/// `stream` (one member's draw here; one Monte Carlo sample's draws in a
+/// study), so that a stream never depends on how many others are drawn.
+pub(crate) struct Stream(ChaCha8Rng);
 
 impl Stream {
-    fn new(seed: u64, member: usize) -> Self {
+    pub(crate) fn new(seed: u64, stream: usize) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(member as u64);
+        rng.set_stream(stream as u64);
         Stream(rng)
     }
 
     /// Uniform on `[0, 1)`, from the top 53 bits.
-    fn uniform(&mut self) -> f64 {
+    pub(crate) fn uniform(&mut self) -> f64 {
         (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
     /// Standard normal, by Box-Muller (the cosine branch).
-    fn normal(&mut self) -> f64 {
+    pub(crate) fn normal(&mut self) -> f64 {
         let u1 = 1.0 - self.uniform(); // (0, 1]
         let u2 = self.uniform();
         (-2.0 * libm::log(u1)).sqrt() * libm::cos(2.0 * PI * u2)

@@ -255,6 +255,9 @@ pub struct Study {
     pub output: OutputSettings,
     /// Continuation, when the config asks for it.
     pub continuation: Option<Continuation>,
+    /// The Monte Carlo plan whose samples are the cases, when the config
+    /// has `[monte_carlo]` (the drawn inputs are the cases' values).
+    pub monte_carlo: Option<config::monte_carlo::MonteCarlo>,
 }
 
 impl Study {

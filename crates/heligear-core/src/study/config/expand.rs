@@ -3,6 +3,7 @@
 
 use super::check::{short, value_text};
 use super::files::Files;
+use super::monte_carlo::resolve_monte_carlo;
 use super::raw::{deserialize, from_table};
 use super::resolve::{resolve_any, resolve_output};
 use crate::error::ConfigError;
@@ -30,6 +31,7 @@ pub(crate) fn study(
     let mut base = table.clone();
     let sweep = base.remove("sweep");
     let continuation = base.remove("continuation");
+    let monte_carlo = base.remove("monte_carlo");
     let invalid = |key: &str, value: String, message: String| ConfigError::Invalid {
         source_name: source_name.to_string(),
         key: key.to_string(),
@@ -84,6 +86,36 @@ pub(crate) fn study(
         None => None,
         Some(v) => Some(resolve_continuation(&v, &axes, source_name)?),
     };
+    // A Monte Carlo study's samples are its cases, each input drawn for it.
+    let monte_carlo = match monte_carlo {
+        None => None,
+        Some(v) => {
+            if !axes.is_empty() || continuation.is_some() {
+                return Err(invalid(
+                    "monte_carlo",
+                    String::new(),
+                    "a Monte Carlo study draws its cases; give it without [sweep] and [continuation] (run one study per swept value)".into(),
+                ));
+            }
+            let mc = resolve_monte_carlo(&v, source_name, MAX_SWEEP_CASES)?;
+            for (path, _) in &mc.vary {
+                let key = format!("monte_carlo.vary.\"{path}\"");
+                if let Some(why) = unsweepable(path) {
+                    return Err(invalid(&key, String::new(), why.replace("swept", "drawn")));
+                }
+                super::keys::check_key(&base, source_name, path, &Value::Float(0.0)).map_err(
+                    |e| match e {
+                        ConfigError::Invalid { message, .. } => {
+                            invalid(&key, String::new(), message)
+                        }
+                        other => other,
+                    },
+                )?;
+            }
+            count = mc.samples;
+            Some(mc)
+        }
+    };
     // A fault of the base values is named once, about the file, when the
     // first case that fails has the same fault as the base without its
     // sweep (below). The base is not refused on its own: a swept value
@@ -105,16 +137,29 @@ pub(crate) fn study(
             set_path(&mut table, path, v.clone())
                 .map_err(|m| invalid(&format!("sweep.\"{path}\""), value_text(&v), m))?;
         }
-        let case_source = if axes.is_empty() {
+        if let Some(mc) = &monte_carlo {
+            for (path, v) in mc.sample(index) {
+                values.push(SweptValue::new(&path, &v));
+                set_path(&mut table, &path, v.clone()).map_err(|m| {
+                    invalid(&format!("monte_carlo.vary.\"{path}\""), value_text(&v), m)
+                })?;
+            }
+        }
+        let case_source = if values.is_empty() {
             source_name.to_string()
         } else {
             let desc: Vec<String> = values
                 .iter()
                 .map(|v| format!("{} = {}", v.path, v.text))
                 .collect();
-            format!("{source_name} (sweep case {index}: {})", desc.join(", "))
+            let what = if monte_carlo.is_some() {
+                "sample"
+            } else {
+                "sweep case"
+            };
+            format!("{source_name} ({what} {index}: {})", desc.join(", "))
         };
-        let case_raw = if axes.is_empty() {
+        let case_raw = if values.is_empty() {
             raw.clone()
         } else {
             deserialize(&table, &case_source)?
@@ -122,7 +167,7 @@ pub(crate) fn study(
         let r = resolve_any(&case_raw, &case_source, &files).map_err(|e| {
             // A fault of the base values is reported as the file's, not
             // as the first sweep case's: the sweep is not what is wrong.
-            if axes.is_empty() {
+            if values.is_empty() {
                 return e;
             }
             match resolve_any(&raw, source_name, &files) {
@@ -183,11 +228,15 @@ pub(crate) fn study(
     }
     Ok(Study {
         source_name: source_name.to_string(),
-        sweep_paths: axes.into_iter().map(|(p, _)| p).collect(),
+        sweep_paths: match &monte_carlo {
+            Some(mc) => mc.vary.iter().map(|(p, _)| p.clone()).collect(),
+            None => axes.into_iter().map(|(p, _)| p).collect(),
+        },
         cases,
         reports,
         output,
         continuation,
+        monte_carlo,
     })
 }
 
@@ -260,6 +309,26 @@ pub(crate) fn set_path(table: &mut Table, path: &str, value: Value) -> Result<()
         };
         remove_nested(sweep, rest);
         sweep.insert(rest.to_string(), value);
+        return Ok(());
+    }
+    // So in [monte_carlo.vary]: `monte_carlo.vary.mesh.backlash_um` draws
+    // `mesh.backlash_um` (quotes around the path are optional).
+    if let Some(rest) = path.strip_prefix("monte_carlo.vary.") {
+        let rest = rest.trim_matches('"');
+        let mc = table
+            .entry("monte_carlo")
+            .or_insert_with(|| Value::Table(Table::new()));
+        let Value::Table(mc) = mc else {
+            return Err("`monte_carlo` is a value, not a table".into());
+        };
+        let vary = mc
+            .entry("vary")
+            .or_insert_with(|| Value::Table(Table::new()));
+        let Value::Table(vary) = vary else {
+            return Err("`monte_carlo.vary` is a value, not a table".into());
+        };
+        remove_nested(vary, rest);
+        vary.insert(rest.to_string(), value);
         return Ok(());
     }
     let parts: Vec<&str> = path.split('.').collect();

@@ -36,8 +36,10 @@ pub(crate) fn check_key(
         }
         return Ok(());
     }
+    // The inputs of `[monte_carlo]` are checked when the study is made.
     let parts: Vec<&str> = path.split('.').collect();
-    if parts[0] == "continuation" || parts.iter().any(|p| p.is_empty()) {
+    if parts[0] == "continuation" || parts[0] == "monte_carlo" || parts.iter().any(|p| p.is_empty())
+    {
         return Ok(());
     }
     // The path alone, as a config of one key: serde meets an unknown key

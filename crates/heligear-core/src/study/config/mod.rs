@@ -10,12 +10,14 @@
 //! - `check`: single values checked under their keys, and the upper bounds;
 //! - `expand`: dotted paths, `[sweep]` and `[continuation]`, and the
 //!   expansion into the cases of a [`Study`];
+//! - [`monte_carlo`]: `[monte_carlo]`, the drawn cases of a tolerance study;
 //! - [`resolve`]: validation of one case into SI parameters.
 
 mod check;
 mod expand;
 mod files;
 mod keys;
+pub mod monte_carlo;
 pub(crate) mod raw;
 pub mod resolve;
 
