@@ -4,21 +4,27 @@
 #
 # 1. a virtual environment in <cargo target dir>/py-venv (target/py-venv
 #    unless CARGO_TARGET_DIR is set), created once and reused, with numpy,
-#    pytest, mypy, maturin, pandas and matplotlib installed into it, and
-#    pyarrow, duckdb and polars for the tests that read run folders;
+#    pytest, mypy, pandas and matplotlib installed into it, and pyarrow,
+#    duckdb and polars for the tests that read run folders;
 # 2. clippy and rustdoc (warnings denied) on the binding crate, and the CLI
 #    (`cargo build -p heligear-cli`), which the tests compare against through
 #    HELIGEAR_BIN;
-# 3. the wheel: `pip wheel ./crates/heligear-py`, the same PEP 517 build that
-#    `pip install ./crates/heligear-py` runs (maturin, release profile), kept
-#    in <target>/wheels, then installed from there into the venv;
+# 3. the wheel and the sdist: scripts/build-wheels.sh (maturin and zig
+#    installed into the venv; the release abi3 wheel, manylinux_2_17, checked
+#    by maturin's auditwheel, and the sdist, into <target>/wheels), the wheel
+#    then installed into the venv, so that the tests run against the file
+#    users install;
 # 4. pytest on crates/heligear-py/tests (no tests collected is a failure);
 # 5. mypy.stubtest on the extension module, `mypy --strict` on
 #    examples/paper_sweep.py;
-# 6. examples/paper_sweep.py run headless (MPLBACKEND=Agg).
+# 6. examples/paper_sweep.py run headless (MPLBACKEND=Agg);
+# 7. scripts/test-wheel.sh: the wheel installed and smoke-tested in fresh
+#    environments without cargo or rustc (this interpreter, and the oldest and
+#    newest other CPython 3.9+ on the machine), and a wheel built by pip from
+#    the sdist, installed and smoke-tested the same way.
 #
 # Needs Rust, Python 3.9+ with venv, and the PyPI registry for the venv's
-# packages and the build's maturin. PYTHON picks the interpreter (python3).
+# packages, maturin and ziglang. PYTHON picks the interpreter (python3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -26,6 +32,7 @@ ROOT=$PWD
 step() { printf '\n==> %s\n' "$*"; }
 
 PYTHON=${PYTHON:-python3}
+export PYTHON   # for build-wheels.sh and test-wheel.sh
 TARGET_DIR=$(cargo metadata --format-version 1 --no-deps |
   "$PYTHON" -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
 VENV="$TARGET_DIR/py-venv"
@@ -38,7 +45,7 @@ if ! "$VENV/bin/python" -c 'import sys' 2>/dev/null; then
 fi
 VPY="$VENV/bin/python"
 "$VPY" -m pip install --quiet --disable-pip-version-check --upgrade pip
-"$VPY" -m pip install --quiet --disable-pip-version-check numpy pytest mypy maturin pandas matplotlib
+"$VPY" -m pip install --quiet --disable-pip-version-check numpy pytest mypy pandas matplotlib
 # Readers of the Parquet run folders, for their tests only (not wheel requirements).
 "$VPY" -m pip install --quiet --disable-pip-version-check pyarrow duckdb polars
 
@@ -53,13 +60,12 @@ export HELIGEAR_BIN="$TARGET_DIR/debug/heligear"
 export HELIGEAR_REQUIRE_CLI=1
 "$HELIGEAR_BIN" --version
 
-step "wheel: pip wheel ./crates/heligear-py (maturin, release) into $WHEELS"
-mkdir -p "$WHEELS"
-rm -f "$WHEELS"/heligear-*.whl
-"$VPY" -m pip wheel --quiet --disable-pip-version-check --no-deps --wheel-dir "$WHEELS" ./crates/heligear-py
+step "wheel and sdist: bash scripts/build-wheels.sh"
+bash scripts/build-wheels.sh
 WHEEL=$(ls "$WHEELS"/heligear-*.whl)
-ls -l "$WHEEL"
+step "wheel installed into $VENV"
 "$VPY" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps "$WHEEL"
+echo "installed $(basename "$WHEEL")"
 
 export MYPY_CACHE_DIR="$TARGET_DIR/mypy-cache"
 export MPLBACKEND=Agg
@@ -85,5 +91,8 @@ step "mypy --strict examples/paper_sweep.py"
 
 step "examples/paper_sweep.py (headless)"
 (cd "$TARGET_DIR" && "$VPY" "$ROOT/examples/paper_sweep.py" --plot "$TARGET_DIR/paper_sweep.png")
+
+step "wheel and sdist installed without Rust: bash scripts/test-wheel.sh"
+bash scripts/test-wheel.sh
 
 step "Python checks passed"
