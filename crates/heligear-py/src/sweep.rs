@@ -6,7 +6,7 @@ use crate::errors::{config_error, invalid, py_str_repr, short_repr, HeligearErro
 use crate::pickle::{check_format, state_item, STATE_FORMAT};
 use crate::result::{summary_dict, PyResult_};
 use crate::run::{jobs_arg, run_study};
-use heligear_core::analysis::sweep_analysis;
+use heligear_core::analysis::{statistics, sweep_analysis};
 use heligear_core::layout::SummarySchema;
 use heligear_core::measures::Metrics;
 use heligear_core::study::outcome::RunKey;
@@ -220,6 +220,40 @@ impl PySweep {
     #[getter]
     fn jumps(&self, py: Python<'_>) -> Py<PyAny> {
         self.jumps.clone_ref(py)
+    }
+
+    /// Per metric over the runs that finished: `n`, `mean` (`value`, and
+    /// `low`, `high`: its 95 % confidence interval), `std`, and `quantiles`
+    /// (5, 50, 95 and 99 %, each with its distribution-free 95 % interval):
+    /// what a Monte Carlo study (`[monte_carlo]`) reports of its samples.
+    /// Metrics with fewer than two finite values are left out.
+    fn statistics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for name in self.metric_names() {
+            let Some(column) = self.column(name) else {
+                continue;
+            };
+            if let Some(st) = statistics::metric_statistics(&column) {
+                d.set_item(name, to_python(py, &st)?)?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// The probability that `metric` exceeds `limit` over the runs that
+    /// finished, with Wilson's 95 % interval: a dict of `metric`, `limit`,
+    /// `n`, `exceeding` and `probability` (`value`, `low`, `high`).
+    fn exceedance<'py>(
+        &self,
+        py: Python<'py>,
+        metric: &str,
+        limit: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if !self.metric_names().iter().any(|n| n == metric) {
+            return Err(PyKeyError::new_err(metric.to_string()));
+        }
+        let column = self.column(metric).unwrap_or_default();
+        to_python(py, &statistics::exceedance(metric, &column, limit))
     }
 
     /// For a continuation sweep, the bands of the parameter where the up and
@@ -614,4 +648,8 @@ fn import<'py>(
             "{method} needs {module} (pip install {install}): {e}"
         ))
     })
+}
+
+fn to_python<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+    pythonize::pythonize(py, v).map_err(|e| HeligearError::new_err(e.to_string()))
 }

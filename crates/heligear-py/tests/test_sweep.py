@@ -205,3 +205,31 @@ def test_a_sweep_is_a_sequence_of_rows_and_a_table_of_columns(paper: heligear.Sw
     assert list(d) == paper.columns
     assert d["case"] == paper.cases
     assert np.array_equal(d["torsional_rms_g"], paper["torsional_rms_g"])
+
+
+def test_a_monte_carlo_study_runs_its_samples_and_reports_their_statistics(cli: Cli) -> None:
+    config = heligear.load_config(ROOT / "configs" / "monte-carlo.toml")
+    quick = {"solver.transient_mesh_periods": 20, "solver.recorded_mesh_periods": 16, "monte_carlo.samples": 40}
+    args = []
+    for k, v in quick.items():
+        config.set(k, v)
+        args += ["--set", f"{k}={v}"]
+    s = heligear.sweep(config, jobs=2)
+    assert s.to_csv() == cli.summary("sweep", ROOT / "configs" / "monte-carlo.toml", *args)
+    assert s.sweep_paths == ["mesh.backlash_um", "mesh.damping_ratio", "operating.pinion_torque_nm", "pitch_error.scale"]
+    assert all(60 <= v["mesh.backlash_um"] <= 140 for v in s.values)
+    stats = s.statistics()
+    rms = stats["torsional_rms_g"]
+    column = s["torsional_rms_g"]
+    assert rms["n"] == 40
+    assert rms["mean"]["value"] == pytest.approx(float(np.mean(column)), rel=1e-12)
+    assert rms["std"] == pytest.approx(float(np.std(column, ddof=1)), rel=1e-12)
+    q = dict((p, est) for p, est in rms["quantiles"])
+    assert q[0.5]["value"] == pytest.approx(float(np.quantile(column, 0.5)), rel=1e-12)
+    assert q[0.5]["low"] <= q[0.5]["value"] <= q[0.5]["high"]
+    median = float(np.median(column))
+    e = s.exceedance("torsional_rms_g", median)
+    assert e["n"] == 40 and e["exceeding"] == 20
+    assert e["probability"]["low"] < 0.5 < e["probability"]["high"]
+    with pytest.raises(KeyError):
+        s.exceedance("nope", 1.0)

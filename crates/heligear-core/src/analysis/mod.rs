@@ -6,6 +6,7 @@
 //! ([`crate::measures::regime`]).
 
 pub mod calibration;
+pub mod statistics;
 pub mod claims;
 
 use crate::measures::Metrics;
