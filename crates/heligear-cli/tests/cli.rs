@@ -72,12 +72,18 @@ fn every_config_runs_into_a_folder_with_the_expected_columns_and_rows() {
         let swept = run["sweep_paths"].as_array().unwrap().len();
         // case, status, (branch,) swept paths, 5 channels x 5 measures, 2
         // fractions; with per-tooth errors 5 channels x 8 shaft measures
-        // and the pairs' contact share.
+        // and the pairs' contact share. The dimensionless form has one
+        // channel, delta''.
+        let dimensionless = fs::read_to_string(&path)
+            .unwrap()
+            .lines()
+            .any(|l| l.trim() == "[dimensionless]");
         let branch = usize::from(!run["continuation"].is_null());
         let shaft = header.last().map(String::as_str) == Some("min_pair_contact_fraction");
+        let channels = if dimensionless { 1 } else { 5 };
         assert_eq!(
             header.len(),
-            2 + branch + swept + 25 + 2 + if shaft { 41 } else { 0 },
+            2 + branch + swept + 5 * channels + 2 + if shaft { 41 } else { 0 },
             "{}",
             path.display()
         );
@@ -87,21 +93,32 @@ fn every_config_runs_into_a_folder_with_the_expected_columns_and_rows() {
             "{}",
             path.display()
         );
-        for ch in ["pinion_y", "gear_y", "pinion_z", "gear_z", "torsional"] {
+        let stems: &[&str] = if dimensionless {
+            &["delta_pp"]
+        } else {
+            &["pinion_y", "gear_y", "pinion_z", "gear_z", "torsional"]
+        };
+        let unit = if dimensionless { "" } else { "_g" };
+        for ch in stems {
             for m in ["rms", "peak", "mesh1", "mesh2", "mesh3"] {
-                assert!(header.contains(&format!("{ch}_{m}_g")));
+                assert!(header.contains(&format!("{ch}_{m}{unit}")));
             }
         }
+        let (time, frequency) = if dimensionless {
+            ("tau", "frequency_ratio")
+        } else {
+            ("time_s", "frequency_hz")
+        };
         assert_eq!(rows.len() as u64, run["cases_total"].as_u64().unwrap());
         for row in &rows {
             assert_eq!(row.len(), header.len());
             assert_eq!(row[1], "ok", "{}: {row:?}", path.display());
             let case = out.join("cases").join(&row[0]);
             let (ts, ts_rows) = read_csv(&case.join("timeseries.csv"));
-            assert_eq!(ts[0], "time_s");
+            assert_eq!(ts[0], time);
             assert!(!ts_rows.is_empty());
             let (sp, _) = read_csv(&case.join("spectrum.csv"));
-            assert_eq!(sp[..2], ["frequency_hz", "mesh_order"]);
+            assert_eq!(sp[..2], [frequency, "mesh_order"]);
         }
     }
     assert!(
@@ -562,4 +579,177 @@ fn inputs_where_the_model_means_little_warn_on_stderr_and_in_run_json() {
     args.extend(QUICK);
     let r = heligear(&args);
     assert!(!stderr(&r).contains("warning"), "{}", stderr(&r));
+}
+
+/// The short records of the header tests, with every table written.
+const SHORT_FILES: [&str; 8] = [
+    "--set",
+    "solver.transient_mesh_periods=20",
+    "--set",
+    "solver.recorded_mesh_periods=8",
+    "--set",
+    "output.timeseries_mesh_periods=1",
+    "--set",
+    "output.spectrum_max_order=4",
+];
+
+/// Runs `config` with short records and `set` into a fresh folder of `tmp`.
+fn short_run(tmp: &Path, config: &str, set: &str) -> PathBuf {
+    let out = tmp.join("out");
+    let mut args = vec![
+        "sweep",
+        config,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        set,
+    ];
+    args.extend(SHORT_FILES);
+    let o = heligear(&args);
+    assert!(o.status.success(), "{config}: {}", stderr(&o));
+    out
+}
+
+#[test]
+fn a_dimensionless_run_names_its_columns_without_units_and_has_its_one_channel() {
+    // configs/sdof-backlash.toml: time in tau, displacements in b', the
+    // torsional coordinate alone; its summary measures delta'' as it is.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = short_run(
+        tmp.path(),
+        "configs/sdof-backlash.toml",
+        "sweep.dimensionless.omega=[0.8, 1.2]",
+    );
+    let (header, rows) = read_csv(&out.join("summary.csv"));
+    assert_eq!(
+        header,
+        [
+            "case",
+            "status",
+            "branch",
+            "dimensionless.omega",
+            "delta_pp_rms",
+            "delta_pp_peak",
+            "delta_pp_mesh1",
+            "delta_pp_mesh2",
+            "delta_pp_mesh3",
+            "separation_fraction",
+            "backside_fraction"
+        ]
+    );
+    let case = out.join("cases").join(&rows[0][0]);
+    let (ts, _) = read_csv(&case.join("timeseries.csv"));
+    assert_eq!(
+        ts,
+        [
+            "tau",
+            "delta_pp",
+            "mesh_force",
+            "contact_force",
+            "delta",
+            "delta_dynamic"
+        ]
+    );
+    let (sp, bins) = read_csv(&case.join("spectrum.csv"));
+    assert_eq!(sp, ["frequency_ratio", "mesh_order", "delta_pp"]);
+    let (pc, _) = read_csv(&case.join("poincare.csv"));
+    assert_eq!(pc, ["mesh_period", "x", "dx_dtau"]);
+    let (fs_header, _) = read_csv(&out.join("final_states.csv"));
+    assert_eq!(fs_header, ["case", "x", "dx_dtau"]);
+    // No transverse or axial channel, no SI unit in any name.
+    for name in header.iter().chain(&ts).chain(&sp).chain(&pc) {
+        assert!(
+            !["pinion_", "gear_"].iter().any(|p| name.starts_with(p)),
+            "{name}"
+        );
+        assert!(
+            !["_g", "_s", "_m", "_n", "_hz", "_um", "_s2"]
+                .iter()
+                .any(|u| name.ends_with(u)),
+            "{name}"
+        );
+    }
+    // The spectrum's delta'' at mesh order 1 is the summary's delta_pp_mesh1
+    // (not divided by g), and its frequency is omega times the mesh order.
+    let omega: f64 = rows[0][3].parse().unwrap();
+    let one = bins.iter().find(|b| b[1] == "1.0").unwrap();
+    let summary_mesh1: f64 = rows[0][6].parse().unwrap();
+    let spectrum_mesh1: f64 = one[2].parse().unwrap();
+    assert!(
+        (spectrum_mesh1 - summary_mesh1).abs() <= 1e-9 * summary_mesh1,
+        "{spectrum_mesh1} against {summary_mesh1}"
+    );
+    let ratio: f64 = one[0].parse().unwrap();
+    assert!((ratio - omega).abs() <= 1e-12, "{ratio} against {omega}");
+}
+
+#[test]
+fn the_physical_forms_columns_are_unchanged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = short_run(
+        tmp.path(),
+        "configs/speed-sweep.toml",
+        "sweep.operating.speed_rpm=[1500, 4000]",
+    );
+    let channels = ["pinion_y", "gear_y", "pinion_z", "gear_z", "torsional"];
+    let mut summary = ["case", "status", "branch", "operating.speed_rpm"]
+        .map(String::from)
+        .to_vec();
+    for c in channels {
+        for m in ["rms", "peak", "mesh1", "mesh2", "mesh3"] {
+            summary.push(format!("{c}_{m}_g"));
+        }
+    }
+    summary.extend(["separation_fraction", "backside_fraction"].map(String::from));
+    let (header, rows) = read_csv(&out.join("summary.csv"));
+    assert_eq!(header, summary);
+    let case = out.join("cases").join(&rows[0][0]);
+    let (ts, _) = read_csv(&case.join("timeseries.csv"));
+    assert_eq!(
+        ts,
+        [
+            "time_s",
+            "pinion_y_m_s2",
+            "gear_y_m_s2",
+            "pinion_z_m_s2",
+            "gear_z_m_s2",
+            "torsional_m_s2",
+            "mesh_force_n",
+            "contact_force_n",
+            "mesh_deflection_m",
+            "transmission_error_m",
+            "pinion_angular_acceleration_rad_s2",
+            "gear_angular_acceleration_rad_s2",
+            "dynamic_transmission_error_um",
+            "pinion_y_bearing_force_n",
+            "gear_y_bearing_force_n",
+            "pinion_z_bearing_force_n",
+            "gear_z_bearing_force_n"
+        ]
+    );
+    let (sp, _) = read_csv(&case.join("spectrum.csv"));
+    assert_eq!(
+        sp,
+        [
+            "frequency_hz",
+            "mesh_order",
+            "pinion_order",
+            "gear_order",
+            "pinion_y_g",
+            "gear_y_g",
+            "pinion_z_g",
+            "gear_z_g",
+            "torsional_g"
+        ]
+    );
+    let state = [
+        "y_p_m", "y_g_m", "z_p_m", "z_g_m", "x_m", "y_p_m_s", "y_g_m_s", "z_p_m_s", "z_g_m_s",
+        "x_m_s",
+    ];
+    let (pc, _) = read_csv(&case.join("poincare.csv"));
+    assert_eq!(pc[0], "mesh_period");
+    assert_eq!(pc[1..], state);
+    let (fs_header, _) = read_csv(&out.join("final_states.csv"));
+    assert_eq!(fs_header[0], "case");
+    assert_eq!(fs_header[1..], state);
 }

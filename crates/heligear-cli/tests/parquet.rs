@@ -404,3 +404,74 @@ fn report_writes_the_same_report_from_a_parquet_run() {
         .contains("validation table"));
     assert_eq!(tree(&csv.join("plots")), tree(&pq.join("plots")));
 }
+
+#[test]
+fn a_dimensionless_runs_datasets_have_its_columns_marked_dimensionless() {
+    // configs/sdof-backlash.toml: the columns of the CSV run, each with its
+    // unit, `dimensionless` for the quantities in the form's scales.
+    let tmp = tempfile::tempdir().unwrap();
+    let (csv, pq) = (tmp.path().join("csv"), tmp.path().join("pq"));
+    let args = strings(&[
+        "sweep",
+        "configs/sdof-backlash.toml",
+        "--set",
+        "solver.transient_mesh_periods=20",
+        "--set",
+        "solver.recorded_mesh_periods=8",
+        "--set",
+        "sweep.dimensionless.omega=[0.8, 1.2]",
+    ]);
+    let o = run(&with(args.clone(), &["--out", &path_str(&csv)]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let o = run(&with(
+        args,
+        &["--format", "parquet", "--out", &path_str(&pq)],
+    ));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let s = read(&pq.join("summary.parquet"));
+    let (header, _) = csv_rows(&csv.join("summary.csv"));
+    assert_eq!(s.order, header);
+    for m in ["rms", "peak", "mesh1", "mesh2", "mesh3"] {
+        assert_eq!(s.units[&format!("delta_pp_{m}")], "dimensionless");
+    }
+    assert_eq!(s.units["separation_fraction"], "1");
+    let case = csv.join("cases").join("case-000-up");
+    for (table, units) in [
+        (
+            "timeseries",
+            &[
+                ("tau", "dimensionless"),
+                ("delta_pp", "dimensionless"),
+                ("mesh_force", "dimensionless"),
+                ("contact_force", "dimensionless"),
+                ("delta", "dimensionless"),
+                ("delta_dynamic", "dimensionless"),
+            ][..],
+        ),
+        (
+            "spectrum",
+            &[
+                ("frequency_ratio", "dimensionless"),
+                ("mesh_order", "1"),
+                ("delta_pp", "dimensionless"),
+            ][..],
+        ),
+        (
+            "poincare",
+            &[
+                ("mesh_period", "1"),
+                ("x", "dimensionless"),
+                ("dx_dtau", "dimensionless"),
+            ][..],
+        ),
+    ] {
+        let d = read(&pq.join(format!("{table}.parquet")));
+        let (h, _) = csv_rows(&case.join(format!("{table}.csv")));
+        assert_eq!(d.order[1..], h[..], "{table}");
+        let names: Vec<&str> = units.iter().map(|u| u.0).collect();
+        assert_eq!(h, names, "{table}");
+        for (c, u) in units {
+            assert_eq!(d.units[*c], *u, "{table} {c}");
+        }
+    }
+}

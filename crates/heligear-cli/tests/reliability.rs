@@ -258,6 +258,65 @@ fn continuation_sweep_resumed_midway_matches_the_uninterrupted_one() {
 }
 
 #[test]
+fn a_dimensionless_folder_resumed_midway_matches_the_uninterrupted_one() {
+    // configs/sdof-backlash.toml writes its own columns: the summary of its
+    // one channel (read back through the schema its header names), final
+    // states of its one coordinate (the others held at zero), its case
+    // files' headers. A folder cut after `keep` runs of the up branch
+    // keeps them and finishes as the uninterrupted one, byte for byte.
+    let args = strings(&[
+        "sweep",
+        "configs/sdof-backlash.toml",
+        "--set",
+        "solver.transient_mesh_periods=20",
+        "--set",
+        "solver.recorded_mesh_periods=8",
+        "--set",
+        "output.timeseries_mesh_periods=1",
+        "--set",
+        "sweep.dimensionless.omega=[0.7, 0.8, 0.9, 1.0]",
+    ]);
+    let reference = reference_run("dimensionless", &args, 0);
+    fn copy_tree(from: &Path, to: &Path) {
+        fs::create_dir_all(to).unwrap();
+        for e in fs::read_dir(from).unwrap().flatten() {
+            let target = to.join(e.file_name());
+            if e.path().is_dir() {
+                copy_tree(&e.path(), &target);
+            } else {
+                fs::copy(e.path(), target).unwrap();
+            }
+        }
+    }
+    for keep in [1, 3, 4] {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("d");
+        copy_tree(&reference, &dir);
+        for name in ["summary", "analysis", "final_states"] {
+            let finished = dir.join(format!("{name}.csv"));
+            let t = fs::read_to_string(&finished).unwrap();
+            let lines: Vec<&str> = t.split_inclusive('\n').collect();
+            fs::write(
+                dir.join(format!("{name}.partial.csv")),
+                lines[..=keep].concat(),
+            )
+            .unwrap();
+            fs::remove_file(finished).unwrap();
+        }
+        mark_unfinished(&dir);
+        let o = run(&with(args.clone(), &["--resume", &path_str(&dir)]));
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        assert!(
+            err.contains(&format!("{keep} of 8 cases already finished"))
+                && !err.contains("could not be kept"),
+            "{err}"
+        );
+        assert_same_as_reference(&dir, &reference);
+    }
+}
+
+#[test]
 fn a_diverging_case_is_recorded_with_when_it_diverged_and_the_sweep_goes_on() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("d");

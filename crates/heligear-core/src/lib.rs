@@ -70,7 +70,7 @@ pub use params::{GearPair, Nondimensional};
 pub use solve::{simulate, simulate_from, InitialState, Simulation, SolverSettings};
 pub use study::config::Config;
 pub use study::{Case, CaseReport, Study};
-pub use vocab::{Channel, STANDARD_GRAVITY};
+pub use vocab::{Channel, Form, STANDARD_GRAVITY};
 
 /// Version of heligear.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

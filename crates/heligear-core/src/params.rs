@@ -5,6 +5,7 @@
 //! the reports are computed from.
 
 use crate::excitation::{Excitation, MeshStiffness};
+use crate::vocab::Form;
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -276,6 +277,25 @@ impl GearPair {
             pinion_torque: self.pinion_torque / (force * length),
             // rev/min is a frequency: in the new unit of time it is `rpm * time`.
             pinion_speed_rpm: self.pinion_speed_rpm * time,
+        }
+    }
+
+    /// The form whose units the pair is in, which names its outputs:
+    /// [`Form::Dimensionless`] for a pair in the unit scales of the
+    /// non-dimensional form (half backlash `b' = 1 m`, `m_e = 1 kg`, `k_m =
+    /// 1 N/m`, so `omega_n = 1 rad/s`) on rigid supports, a spur mesh:
+    /// the pair a `[dimensionless]` config resolves to, whose metres are
+    /// `b'` and whose seconds are `1/omega_n`. [`Form::Physical`] for every
+    /// other pair (a physical config's half backlash is at most 50 mm).
+    pub fn form(&self) -> Form {
+        let unit_scales = self.half_backlash == 1.0
+            && self.equivalent_mass() == 1.0
+            && self.excitation.mesh_stiffness.mean == 1.0;
+        let torsional_only = self.supports().iter().all(Support::is_rigid);
+        if unit_scales && torsional_only && self.base_helix_angle == 0.0 {
+            Form::Dimensionless
+        } else {
+            Form::Physical
         }
     }
 

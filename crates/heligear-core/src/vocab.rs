@@ -1,5 +1,6 @@
-//! The words every layer shares: the acceleration channels, the entries of
-//! the state, their names and units, and standard gravity.
+//! The words every layer shares: the form of a study, the acceleration
+//! channels, the entries of the state, their names and units, and standard
+//! gravity.
 //!
 //! Every front (files, plots, reports, Python) takes its names from here, so
 //! that a channel or a state entry is spelt once.
@@ -96,6 +97,84 @@ impl std::fmt::Display for Channel {
         f.write_str(self.name())
     }
 }
+
+/// The form a study is given in. It decides what the outputs are called,
+/// in which units, and which channels they have: every table, plot and
+/// binding takes its column names through it (the `layout` module).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Form {
+    /// A gear pair in SI units: five channels, time in s, accelerations in
+    /// m/s^2 (in g in the summary and the spectra).
+    #[default]
+    Physical,
+    /// The dimensionless single-degree-of-freedom form (`[dimensionless]`
+    /// configs): the torsional coordinate alone, time `tau = omega_n t`,
+    /// displacements in units of the half backlash `b'`, accelerations
+    /// `delta'' = d^2 delta / d tau^2`, every column dimensionless.
+    Dimensionless,
+}
+
+impl Form {
+    /// `physical` or `dimensionless`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Form::Physical => "physical",
+            Form::Dimensionless => "dimensionless",
+        }
+    }
+
+    /// The channels the form has, in output order: all five, or the
+    /// torsional one alone.
+    pub fn channels(self) -> &'static [Channel] {
+        match self {
+            Form::Physical => &Channel::ALL,
+            Form::Dimensionless => &[Channel::Torsional],
+        }
+    }
+
+    /// The stem of a channel's columns: the channel's name (`torsional`),
+    /// or `delta_pp` (`delta''`) for the torsional channel of the
+    /// dimensionless form.
+    pub fn channel_stem(self, channel: Channel) -> &'static str {
+        match (self, channel) {
+            (Form::Dimensionless, Channel::Torsional) => "delta_pp",
+            _ => channel.name(),
+        }
+    }
+
+    /// What an acceleration is divided by in the summary measures and the
+    /// spectra: standard gravity (amplitudes in g), or 1 in the
+    /// dimensionless form (`delta''` as it is).
+    pub fn acceleration_divisor(self) -> f64 {
+        match self {
+            Form::Physical => STANDARD_GRAVITY,
+            Form::Dimensionless => 1.0,
+        }
+    }
+
+    /// The unit suffix of the summary's and the spectra's acceleration
+    /// columns: `_g`, or none in the dimensionless form.
+    pub fn acceleration_suffix(self) -> &'static str {
+        match self {
+            Form::Physical => "_g",
+            Form::Dimensionless => "",
+        }
+    }
+
+    /// The unit of those columns: `g`, or `dimensionless`.
+    pub fn acceleration_unit(self) -> &'static str {
+        match self {
+            Form::Physical => "g",
+            Form::Dimensionless => DIMENSIONLESS,
+        }
+    }
+}
+
+/// The unit of the quantities of the dimensionless form that are scaled by
+/// `b'`, `omega_n` and `m_e` (shares, orders and counts are `1` in either
+/// form).
+pub const DIMENSIONLESS: &str = "dimensionless";
 
 /// Index of `x = r_bp theta_p - r_bg theta_g` in the state.
 pub const X: usize = 4;

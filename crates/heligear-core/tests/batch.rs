@@ -44,6 +44,7 @@ fn reference(
         check_state(&y, period + 1, step as f64 * h, limit)?;
     }
     let mut sim = Simulation {
+        form: pair.form(),
         mesh_frequency_hz: pair.mesh_frequency_hz(),
         steps_per_mesh_period: spp,
         recorded_mesh_periods: solver.recorded_mesh_periods,

@@ -9,7 +9,7 @@ use anyhow::{anyhow, Result};
 use heligear_core::layout::{self, csv, SummarySchema};
 use heligear_core::study::outcome::RunKey;
 use heligear_core::study::OutputFormat;
-use heligear_core::Study;
+use heligear_core::{Form, Study};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -370,7 +370,11 @@ pub(crate) fn read_back(
     let analysis_header: Vec<String> = layout::ANALYSIS_HEADER.map(String::from).to_vec();
     let analysis_lines = take(layout::ANALYSIS, &analysis_header)?.rows;
     let state_lines = if study.continuation.is_some() {
-        take(layout::FINAL_STATES, &layout::final_states_header())?.rows
+        take(
+            layout::FINAL_STATES,
+            &layout::final_states_header(schema.form),
+        )?
+        .rows
     } else {
         BTreeMap::new()
     };
@@ -391,9 +395,10 @@ pub(crate) fn read_back(
                 let files = !case_files
                     || !r.is_ok()
                     || match format {
-                        OutputFormat::Csv => {
-                            case_folder_complete(&dir.join(layout::CASES_DIR).join(&r.name))
-                        }
+                        OutputFormat::Csv => case_folder_complete(
+                            &dir.join(layout::CASES_DIR).join(&r.name),
+                            schema.form,
+                        ),
                         OutputFormat::Parquet => {
                             packed.as_ref().is_some_and(|p| p.complete(&r.name))
                         }
@@ -416,7 +421,7 @@ pub(crate) fn read_back(
         }
     }
     for (key, line) in &state_lines {
-        if let Ok((_, s)) = csv::parse_final_state_line(line) {
+        if let Ok((_, s)) = csv::parse_final_state_line(schema.form, line) {
             resumed.states.insert(*key, s);
         }
     }
@@ -454,13 +459,14 @@ pub(crate) fn read_back(
 }
 
 /// Whether a case folder holds its three files, each whole: its header
-/// line first and a newline last (a file cut or emptied by hand is not; a
-/// folder is renamed into place only once all three are written).
-fn case_folder_complete(dir: &Path) -> bool {
+/// line (of the study's form) first and a newline last (a file cut or
+/// emptied by hand is not; a folder is renamed into place only once all
+/// three are written).
+fn case_folder_complete(dir: &Path, form: Form) -> bool {
     [
-        (layout::TIMESERIES_FILE, layout::timeseries_header()),
-        (layout::SPECTRUM_FILE, layout::spectrum_header()),
-        (layout::POINCARE_FILE, layout::poincare_header()),
+        (layout::TIMESERIES_FILE, layout::timeseries_header(form)),
+        (layout::SPECTRUM_FILE, layout::spectrum_header(form)),
+        (layout::POINCARE_FILE, layout::poincare_header(form)),
     ]
     .iter()
     .all(|(f, header)| whole_table_file(&dir.join(f), &csv::header_line(header)))

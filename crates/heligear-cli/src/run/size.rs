@@ -102,6 +102,7 @@ pub(crate) fn check_size(
         FALLBACK_MEMORY_BYTES,
         "a fixed 16 GB (the available memory is unknown here)",
     ));
+    let form = study.form();
     for c in &study.cases {
         let s = &c.solver;
         steps +=
@@ -117,9 +118,9 @@ pub(crate) fn check_size(
                 + 1;
             let poincare = s.recorded_mesh_periods / c.pair.excitation.period_mesh_periods().max(1);
             numbers += runs_per_case
-                * (ts as f64 * layout::timeseries_header().len() as f64
-                    + sp as f64 * layout::spectrum_header().len() as f64
-                    + poincare as f64 * layout::poincare_header().len() as f64);
+                * (ts as f64 * layout::timeseries_header(form).len() as f64
+                    + sp as f64 * layout::spectrum_header(form).len() as f64
+                    + poincare as f64 * layout::poincare_header(form).len() as f64);
         }
     }
     let estimate = OutputEstimate { numbers };

@@ -66,12 +66,12 @@ impl<'a> CsvSink<'a> {
                 let rows = resumed
                     .states
                     .iter()
-                    .map(|(k, s)| (*k, csv::final_state_line(&name(k), s.as_ref())))
+                    .map(|(k, s)| (*k, csv::final_state_line(schema.form, &name(k), s.as_ref())))
                     .collect();
                 Some(Stream::open(
                     dir,
                     layout::FINAL_STATES,
-                    &layout::final_states_header(),
+                    &layout::final_states_header(schema.form),
                     rows,
                 )?)
             }
@@ -132,7 +132,10 @@ impl Sink for CsvSink<'_> {
         // The final state and analysis row first: a summary row is the mark
         // of a finished run.
         if let Some(states) = &self.states {
-            states.push(key, csv::final_state_line(&name, outcome.final_state()))?;
+            states.push(
+                key,
+                csv::final_state_line(self.schema.form, &name, outcome.final_state()),
+            )?;
         }
         let analysis = AnalysisRecord::of(outcome);
         let hash = self.study.case_fingerprint(key.case);

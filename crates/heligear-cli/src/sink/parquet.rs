@@ -33,7 +33,7 @@ use heligear_core::analysis::{Band, Jump};
 use heligear_core::layout::tables::{self, Table, Values};
 use heligear_core::layout::{self, SummaryRecord, SummarySchema};
 use heligear_core::study::outcome::{Outcome, RunKey};
-use heligear_core::Study;
+use heligear_core::{Form, Study};
 use parquet::arrow::arrow_writer::ArrowWriterOptions;
 use parquet::arrow::{add_encoded_arrow_schema_to_metadata, ArrowSchemaConverter, ArrowWriter};
 use parquet::basic::Compression;
@@ -114,7 +114,8 @@ impl<'a> ParquetSink<'a> {
         {
             let _ = fs::remove_file(dir.join(f));
         }
-        let [a, b, c] = TABLES.map(|t| PartFormat::of(&options.config_hash, t));
+        let form = study.form();
+        let [a, b, c] = TABLES.map(|t| PartFormat::of(&options.config_hash, t, form));
         Ok(ParquetSink {
             formats: [a?, b?, c?],
             clock: DataClock::default(),
@@ -146,7 +147,7 @@ impl<'a> ParquetSink<'a> {
         let mut bytes = Vec::new();
         let writer = ArrowWriter::try_new(
             &mut bytes,
-            table_schema(table),
+            table_schema(table, self.schema.form),
             Some(self.properties(table)),
         )?;
         writer.close()?;
@@ -161,7 +162,6 @@ impl<'a> ParquetSink<'a> {
                 rows.iter().map(|(_, r)| f(r)),
             ))
         };
-        let unit = |name: &str| [("unit".to_string(), tables::unit_of(name).to_string())];
         let mut fields = vec![
             Field::new("case", DataType::Utf8, false),
             Field::new("status", DataType::Utf8, false),
@@ -190,8 +190,9 @@ impl<'a> ParquetSink<'a> {
                 }
             }
         }
-        for (j, name) in self.schema.metric_names().iter().enumerate() {
-            fields.push(Field::new(name, DataType::Float64, true).with_metadata(unit(name)));
+        for (j, c) in self.schema.metric_columns().iter().enumerate() {
+            let unit = [("unit".to_string(), c.unit.to_string())];
+            fields.push(Field::new(&c.name, DataType::Float64, true).with_metadata(unit));
             columns.push(Arc::new(Float64Array::from_iter(
                 rows.iter().map(|(_, r)| r.metrics.map(|m| m.values()[j])),
             )));
@@ -329,8 +330,8 @@ struct PartFormat {
 }
 
 impl PartFormat {
-    fn of(config_hash: &str, table: &str) -> Result<PartFormat> {
-        let schema = table_schema(table);
+    fn of(config_hash: &str, table: &str, form: Form) -> Result<PartFormat> {
+        let schema = table_schema(table, form);
         let mut props = properties(config_hash, table);
         add_encoded_arrow_schema_to_metadata(&schema, &mut props);
         let descr = ArrowSchemaConverter::new().convert(&schema)?;
@@ -353,22 +354,22 @@ fn column_type(name: &str) -> DataType {
     }
 }
 
-/// The schema of a per-run dataset: `case`, then the table's columns with
-/// their units.
-fn table_schema(table: &str) -> SchemaRef {
-    let header = match table {
-        "timeseries" => layout::timeseries_header(),
-        "spectrum" => layout::spectrum_header(),
-        _ => layout::poincare_header(),
+/// The schema of a per-run dataset of a study in `form`: `case`, then the
+/// table's columns with their units.
+fn table_schema(table: &str, form: Form) -> SchemaRef {
+    let columns = match table {
+        "timeseries" => layout::timeseries_columns(form),
+        "spectrum" => layout::spectrum_columns(form),
+        _ => layout::poincare_columns(form),
     };
     let mut fields = vec![Field::new(
         "case",
         DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
         false,
     )];
-    fields.extend(header.iter().map(|n| {
-        Field::new(n, column_type(n), false)
-            .with_metadata([("unit".to_string(), tables::unit_of(n).to_string())])
+    fields.extend(columns.iter().map(|c| {
+        Field::new(&c.name, column_type(&c.name), false)
+            .with_metadata([("unit".to_string(), c.unit.to_string())])
     }));
     Arc::new(Schema::new(fields))
 }

@@ -6,13 +6,13 @@
 //! ([`crate::measures::regime`]).
 
 pub mod calibration;
-pub mod statistics;
 pub mod claims;
+pub mod statistics;
 
-use crate::measures::Metrics;
+use crate::measures::{Measure, Metrics};
 use crate::study::outcome::{Branch, RunKey};
 use crate::study::Study;
-use crate::vocab::Sig;
+use crate::vocab::{Channel, Form, Sig};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -137,8 +137,13 @@ pub fn hysteresis_bands(x: &[f64], up: &[f64], down: &[f64]) -> Vec<HysteresisBa
     bands
 }
 
-/// Summary columns checked for jumps and hysteresis after a sweep.
-pub const SWEEP_COLUMNS: [&str; 2] = ["torsional_rms_g", "torsional_mesh1_g"];
+/// Summary columns checked for jumps and hysteresis after a sweep of a
+/// study in `form`: the torsional channel's RMS and mesh-order-1 amplitude,
+/// `torsional_rms_g` and `torsional_mesh1_g` (`delta_pp_rms` and
+/// `delta_pp_mesh1` in the dimensionless form).
+pub fn sweep_columns(form: Form) -> [String; 2] {
+    [Measure::Rms, Measure::Mesh1].map(|m| m.column_in(form, Channel::Torsional))
+}
 
 /// A jump along a swept parameter of a finished sweep.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -177,6 +182,7 @@ pub fn sweep_analysis(
     metrics: &BTreeMap<RunKey, Metrics>,
 ) -> (Vec<Jump>, Vec<Band>) {
     let paths = &study.sweep_paths;
+    let columns = sweep_columns(study.form());
     let (mut jumps, mut bands) = (Vec::new(), Vec::new());
     // Per run: its swept values (as numbers) and the checked metrics.
     struct Row {
@@ -193,7 +199,7 @@ pub fn sweep_analysis(
                 .map(|v| v.number)
                 .collect(),
             branch: key.branch,
-            metrics: SWEEP_COLUMNS.map(|c| m.get(c).unwrap_or(f64::NAN)),
+            metrics: std::array::from_fn(|c| m.get(&columns[c]).unwrap_or(f64::NAN)),
         })
         .collect();
     for (k, path) in paths.iter().enumerate() {
@@ -219,7 +225,7 @@ pub fn sweep_analysis(
         for ((others, branch), g) in groups.iter_mut() {
             g.sort_by(|a, b| a.values[k].unwrap().total_cmp(&b.values[k].unwrap()));
             let x: Vec<f64> = g.iter().map(|r| r.values[k].unwrap()).collect();
-            for (c, column) in SWEEP_COLUMNS.iter().enumerate() {
+            for (c, column) in columns.iter().enumerate() {
                 let y: Vec<f64> = g.iter().map(|r| r.metrics[c]).collect();
                 for step in steps(&x, &y).into_iter().filter(|s| s.jump) {
                     jumps.push(Jump {
@@ -250,7 +256,7 @@ pub fn sweep_analysis(
                 if x != xd {
                     continue;
                 }
-                for (c, column) in SWEEP_COLUMNS.iter().enumerate() {
+                for (c, column) in columns.iter().enumerate() {
                     let yu: Vec<f64> = up.iter().map(|r| r.metrics[c]).collect();
                     let yd: Vec<f64> = down.iter().map(|r| r.metrics[c]).collect();
                     for band in hysteresis_bands(&x, &yu, &yd) {

@@ -8,6 +8,7 @@ use super::{AnalysisRecord, SummaryRecord, SummarySchema};
 use crate::analysis::{Band, Jump};
 use crate::measures::{Metrics, Regime};
 use crate::study::outcome::Branch;
+use crate::vocab::Form;
 use std::borrow::Cow;
 
 /// Quotes a CSV field when it holds a comma, a quote or a newline.
@@ -86,6 +87,7 @@ pub fn summary_line(schema: &SummarySchema, r: &SummaryRecord) -> String {
     }
     match &r.metrics {
         Some(m) => {
+            debug_assert_eq!(m.form, schema.form, "metrics of another form");
             let mut b = zmij::Buffer::new();
             for v in m.values() {
                 push_number(&mut line, &mut b, v);
@@ -180,7 +182,7 @@ pub fn parse_summary_line(schema: &SummarySchema, line: &str) -> Result<SummaryR
             .zip(&header[i..])
             .map(|(t, c)| finite(c, t))
             .collect::<Result<Vec<f64>, _>>()?;
-        Some(Metrics::from_values(&v).expect("one value per metric column"))
+        Some(Metrics::from_values_in(schema.form, &v).expect("one value per metric column"))
     } else {
         if let Some((t, c)) = f[i..].iter().zip(&header[i..]).find(|(t, _)| !t.is_empty()) {
             return Err(bad(c, t, "empty in the row of a failed run"));
@@ -255,13 +257,14 @@ pub fn parse_analysis_line(line: &str) -> Result<AnalysisLine, RowError> {
     })
 }
 
-/// One line of `final_states.csv` (with its newline): the state in
-/// shortest round-trip form (so that a resumed successor starts from the
-/// same doubles), empty after a failed run.
-pub fn final_state_line(name: &str, state: Option<&[f64; 10]>) -> String {
+/// One line of `final_states.csv` (with its newline): the state entries of
+/// `form` ([`state_columns`](super::state_columns)) in shortest round-trip
+/// form (so that a resumed successor starts from the same doubles), empty
+/// after a failed run.
+pub fn final_state_line(form: Form, name: &str, state: Option<&[f64; 10]>) -> String {
     let mut row = name.to_string();
     let mut b = zmij::Buffer::new();
-    for k in 0..10 {
+    for (k, _) in super::state_columns(form) {
         match state {
             Some(s) => push_number(&mut row, &mut b, s[k]),
             None => row.push(','),
@@ -271,16 +274,21 @@ pub fn final_state_line(name: &str, state: Option<&[f64; 10]>) -> String {
     row
 }
 
-/// Reads a `final_states.csv` line back: the run's name and its state
-/// (`None` after a failed run).
-pub fn parse_final_state_line(line: &str) -> Result<(String, Option<[f64; 10]>), RowError> {
-    let f = line_fields(line, 11)?;
+/// Reads a `final_states.csv` line of `form` back: the run's name and its
+/// state (`None` after a failed run); the entries the form's table does not
+/// hold (held at zero) are zero.
+pub fn parse_final_state_line(
+    form: Form,
+    line: &str,
+) -> Result<(String, Option<[f64; 10]>), RowError> {
+    let columns = super::state_columns(form);
+    let f = line_fields(line, 1 + columns.len())?;
     if f[1..].iter().all(String::is_empty) {
         return Ok((f[0].clone(), None));
     }
     let mut s = [0.0; 10];
-    for (k, t) in f[1..].iter().enumerate() {
-        s[k] = finite(crate::vocab::STATE_COLUMNS[k], t)?;
+    for ((k, c), t) in columns.iter().zip(&f[1..]) {
+        s[*k] = finite(&c.name, t)?;
     }
     Ok((f[0].clone(), Some(s)))
 }
@@ -331,6 +339,7 @@ mod tests {
     #[test]
     fn summary_lines_read_back_into_their_records_and_bad_fields_are_refused() {
         let schema = SummarySchema {
+            form: Form::Physical,
             sweep_paths: vec!["pitch_error.scale".into()],
             branches: true,
             shaft_orders: false,
@@ -367,6 +376,50 @@ mod tests {
             parse_summary_line(&schema, good.trim_end()),
             Err(RowError::Cut)
         );
+    }
+
+    #[test]
+    fn dimensionless_summary_and_final_state_lines_read_back() {
+        let schema = SummarySchema {
+            form: Form::Dimensionless,
+            sweep_paths: vec!["dimensionless.omega".into()],
+            branches: true,
+            shaft_orders: false,
+        };
+        let values: Vec<f64> = (0..7).map(|k| k as f64 * 0.37).collect();
+        let ok = SummaryRecord {
+            name: "case-002-down".into(),
+            status: "ok".into(),
+            branch: Some(Branch::Down),
+            values: vec!["0.8".into()],
+            metrics: Metrics::from_values_in(Form::Dimensionless, &values),
+        };
+        let line = summary_line(&schema, &ok);
+        assert_eq!(line.split(',').count(), schema.header().len());
+        assert_eq!(parse_summary_line(&schema, &line).unwrap(), ok);
+        assert_eq!(SummarySchema::from_header(&schema.header()), Some(schema));
+        // The state of the torsional coordinate alone; the others are zero.
+        let mut state = [0.0; 10];
+        state[crate::vocab::X] = 1.0977876105456987;
+        state[crate::vocab::X + 5] = -0.06659292257513526;
+        let line = final_state_line(Form::Dimensionless, "case-001-up", Some(&state));
+        assert_eq!(
+            line,
+            "case-001-up,1.0977876105456987,-0.06659292257513526\n"
+        );
+        assert_eq!(
+            parse_final_state_line(Form::Dimensionless, &line).unwrap(),
+            ("case-001-up".to_string(), Some(state))
+        );
+        let failed = final_state_line(Form::Dimensionless, "case-001-up", None);
+        assert_eq!(failed, "case-001-up,,\n");
+        assert_eq!(
+            parse_final_state_line(Form::Dimensionless, &failed).unwrap(),
+            ("case-001-up".to_string(), None)
+        );
+        // A physical line is not a dimensionless one.
+        let physical = final_state_line(Form::Physical, "case-001-up", Some(&state));
+        assert!(parse_final_state_line(Form::Dimensionless, &physical).is_err());
     }
 
     #[test]

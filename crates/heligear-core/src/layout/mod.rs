@@ -1,10 +1,17 @@
 //! The layout of a run folder: its file names, the column schema of each
 //! table, and typed records of their rows.
 //!
-//! This is the one place that names a file or a column. The CSV encoding of
-//! the records is in [`csv`], used only where text meets a file: the CLI's
-//! CSV sink, the readers of a finished folder (resume, plots), and Python's
-//! `Sweep.to_csv`. Everything inside heligear passes the typed records.
+//! This is the one place that names a file or a column. The names depend
+//! on the study's [`Form`]: a physical study's columns carry their SI unit
+//! in the name (`time_s`, `torsional_m_s2`, `torsional_rms_g`); the
+//! dimensionless form's are dimensionless and hold its one channel only
+//! (`tau`, `delta_pp`, `delta_pp_rms`). [`SummarySchema`] carries the form,
+//! so that a folder read back knows it from its summary's header.
+//!
+//! The CSV encoding of the records is in [`csv`], used only where text
+//! meets a file: the CLI's CSV sink, the readers of a finished folder
+//! (resume, plots), and Python's `Sweep.to_csv`. Everything inside heligear
+//! passes the typed records.
 //!
 //! A folder holds:
 //!
@@ -23,10 +30,11 @@
 pub mod csv;
 pub mod tables;
 
+use crate::measures::metrics::MetricColumn;
 use crate::measures::{Impact, Metrics, Periodicity, Regime};
 use crate::study::outcome::{Branch, Outcome, RunKey};
 use crate::study::Study;
-use crate::vocab::{Channel, STATE_COLUMNS};
+use crate::vocab::{Channel, Form, DIMENSIONLESS, STATE_COLUMNS, X};
 
 /// Stem of the summary table (`summary.csv`, `summary.partial.csv`).
 pub const SUMMARY: &str = "summary";
@@ -97,31 +105,144 @@ pub const HYSTERESIS_HEADER: [&str; 6] = [
     "max_relative_difference",
 ];
 
-/// Columns of `final_states.csv`: the run, then the state with units.
-pub fn final_states_header() -> Vec<String> {
-    std::iter::once("case".to_string())
-        .chain(STATE_COLUMNS.iter().map(|s| s.to_string()))
+/// A column of a per-run or state table: its name and its unit.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColumnSpec {
+    /// The name, as in the CSV header (`time_s`, `tau`).
+    pub name: String,
+    /// The unit: `s`, `m/s^2`, `N`, `m`, `m/s`, `um`, `rad/s^2`, `Hz`, `g`,
+    /// `dimensionless` (the scaled quantities of the dimensionless form),
+    /// or `1` for orders, counts and shares.
+    pub unit: &'static str,
+}
+
+impl ColumnSpec {
+    fn new(name: impl Into<String>, unit: &'static str) -> Self {
+        ColumnSpec {
+            name: name.into(),
+            unit,
+        }
+    }
+}
+
+fn names(columns: Vec<ColumnSpec>) -> Vec<String> {
+    columns.into_iter().map(|c| c.name).collect()
+}
+
+/// A series of `timeseries.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Series {
+    /// Time from the start of the integration: `time_s`, or `tau`.
+    Time,
+    /// A channel's acceleration: `<channel>_m_s2`, or `delta_pp` (`delta''`)
+    /// for the torsional channel of the dimensionless form.
+    Acceleration(Channel),
+    /// The normal mesh force: `mesh_force_n`, or `mesh_force` (in units of
+    /// `m_e b' omega_n^2 = k_m b'`).
+    MeshForce,
+    /// The contact force: `contact_force_n`, or `contact_force`.
+    ContactForce,
+    /// The normal mesh deflection, `mesh_deflection_m` (physical form only:
+    /// in the dimensionless form it is `delta` itself).
+    MeshDeflection,
+    /// The transmission error `x - e`: `transmission_error_m`, or `delta`
+    /// (`delta_5 = (x - e) / b'`).
+    TransmissionError,
+    /// `theta_p''`, `pinion_angular_acceleration_rad_s2` (physical form only).
+    PinionAngularAcceleration,
+    /// `theta_g''`, `gear_angular_acceleration_rad_s2` (physical form only).
+    GearAngularAcceleration,
+    /// The transmission error less its record mean:
+    /// `dynamic_transmission_error_um`, or `delta_dynamic` (in `b'`).
+    DynamicTransmissionError,
+    /// The force of support `0..4` (pinion y, gear y, pinion z, gear z),
+    /// [`BEARING_FORCE_COLUMNS`] (physical form only: the dimensionless
+    /// form's supports are rigid).
+    BearingForce(usize),
+}
+
+impl Series {
+    /// The series of `timeseries.csv` in `form`, in column order.
+    pub fn all(form: Form) -> Vec<Series> {
+        let accelerations = form.channels().iter().map(|&c| Series::Acceleration(c));
+        let mut s: Vec<Series> = std::iter::once(Series::Time).chain(accelerations).collect();
+        match form {
+            Form::Physical => {
+                s.extend([
+                    Series::MeshForce,
+                    Series::ContactForce,
+                    Series::MeshDeflection,
+                    Series::TransmissionError,
+                    Series::PinionAngularAcceleration,
+                    Series::GearAngularAcceleration,
+                    Series::DynamicTransmissionError,
+                ]);
+                s.extend((0..4).map(Series::BearingForce));
+            }
+            Form::Dimensionless => s.extend([
+                Series::MeshForce,
+                Series::ContactForce,
+                Series::TransmissionError,
+                Series::DynamicTransmissionError,
+            ]),
+        }
+        s
+    }
+
+    /// The column of the series in `form` (a series the form does not
+    /// have, see [`all`](Self::all), is named as in the physical form).
+    pub fn column(self, form: Form) -> ColumnSpec {
+        let physical = match self {
+            Series::Time => ColumnSpec::new("time_s", "s"),
+            Series::Acceleration(c) => ColumnSpec::new(format!("{}_m_s2", c.name()), "m/s^2"),
+            Series::MeshForce => ColumnSpec::new("mesh_force_n", "N"),
+            Series::ContactForce => ColumnSpec::new("contact_force_n", "N"),
+            Series::MeshDeflection => ColumnSpec::new("mesh_deflection_m", "m"),
+            Series::TransmissionError => ColumnSpec::new("transmission_error_m", "m"),
+            Series::PinionAngularAcceleration => {
+                ColumnSpec::new("pinion_angular_acceleration_rad_s2", "rad/s^2")
+            }
+            Series::GearAngularAcceleration => {
+                ColumnSpec::new("gear_angular_acceleration_rad_s2", "rad/s^2")
+            }
+            Series::DynamicTransmissionError => {
+                ColumnSpec::new("dynamic_transmission_error_um", "um")
+            }
+            Series::BearingForce(i) => ColumnSpec::new(BEARING_FORCE_COLUMNS[i], "N"),
+        };
+        let dimensionless = |name: &str| ColumnSpec::new(name, DIMENSIONLESS);
+        match (form, self) {
+            (Form::Physical, _) => physical,
+            (Form::Dimensionless, Series::Time) => dimensionless("tau"),
+            (Form::Dimensionless, Series::Acceleration(c)) => dimensionless(form.channel_stem(c)),
+            (Form::Dimensionless, Series::MeshForce) => dimensionless("mesh_force"),
+            (Form::Dimensionless, Series::ContactForce) => dimensionless("contact_force"),
+            (Form::Dimensionless, Series::TransmissionError) => dimensionless("delta"),
+            (Form::Dimensionless, Series::DynamicTransmissionError) => {
+                dimensionless("delta_dynamic")
+            }
+            (Form::Dimensionless, _) => physical,
+        }
+    }
+
+    /// The column's name in `form`.
+    pub fn name(self, form: Form) -> String {
+        self.column(form).name
+    }
+}
+
+/// The columns of `timeseries.csv` in `form`, in order.
+pub fn timeseries_columns(form: Form) -> Vec<ColumnSpec> {
+    Series::all(form)
+        .into_iter()
+        .map(|s| s.column(form))
         .collect()
 }
 
-/// The series of `timeseries.csv`, in order, with their units in the name.
-pub fn timeseries_header() -> Vec<String> {
-    let mut h = vec!["time_s".to_string()];
-    h.extend(Channel::ALL.iter().map(|c| format!("{}_m_s2", c.name())));
-    h.extend(
-        [
-            "mesh_force_n",
-            "contact_force_n",
-            "mesh_deflection_m",
-            "transmission_error_m",
-            "pinion_angular_acceleration_rad_s2",
-            "gear_angular_acceleration_rad_s2",
-            "dynamic_transmission_error_um",
-        ]
-        .map(String::from),
-    );
-    h.extend(BEARING_FORCE_COLUMNS.map(String::from));
-    h
+/// The series of `timeseries.csv`, in order: with their units in the name
+/// in the physical form, dimensionless in the dimensionless one.
+pub fn timeseries_header(form: Form) -> Vec<String> {
+    names(timeseries_columns(form))
 }
 
 /// The support force columns of `timeseries.csv`, in support order (pinion
@@ -133,29 +254,131 @@ pub const BEARING_FORCE_COLUMNS: [&str; 4] = [
     "gear_z_bearing_force_n",
 ];
 
-/// Columns of `spectrum.csv`: frequency, mesh order, the shaft orders of
-/// the bin (`pinion_order = mesh_order z_p`, `gear_order = mesh_order z_g`:
-/// multiples of the pinion's and the gear's rotation frequency), each
-/// channel in g.
-pub fn spectrum_header() -> Vec<String> {
-    let mut h = ["frequency_hz", "mesh_order", "pinion_order", "gear_order"]
-        .map(String::from)
-        .to_vec();
-    h.extend(Channel::ALL.iter().map(|c| format!("{}_g", c.name())));
-    h
+/// A column of `spectrum.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpectrumColumn {
+    /// The bin's frequency: `frequency_hz`, or `frequency_ratio`, the bin's
+    /// angular frequency over the natural frequency, `omega / omega_n`.
+    Frequency,
+    /// The bin in mesh orders, `mesh_order`.
+    MeshOrder,
+    /// The bin in pinion shaft orders, `pinion_order = mesh_order z_p`
+    /// (physical form only).
+    PinionOrder,
+    /// The bin in gear shaft orders, `gear_order = mesh_order z_g`
+    /// (physical form only).
+    GearOrder,
+    /// A channel's single-sided amplitude: `<channel>_g`, or `delta_pp`.
+    Amplitude(Channel),
 }
 
-/// Columns of `poincare.csv`: the period index, then the state with units.
-pub fn poincare_header() -> Vec<String> {
-    std::iter::once("mesh_period".to_string())
-        .chain(STATE_COLUMNS.iter().map(|s| s.to_string()))
+impl SpectrumColumn {
+    /// The columns of `spectrum.csv` in `form`, in order.
+    pub fn all(form: Form) -> Vec<SpectrumColumn> {
+        let mut s = match form {
+            Form::Physical => vec![
+                SpectrumColumn::Frequency,
+                SpectrumColumn::MeshOrder,
+                SpectrumColumn::PinionOrder,
+                SpectrumColumn::GearOrder,
+            ],
+            Form::Dimensionless => vec![SpectrumColumn::Frequency, SpectrumColumn::MeshOrder],
+        };
+        s.extend(
+            form.channels()
+                .iter()
+                .map(|&c| SpectrumColumn::Amplitude(c)),
+        );
+        s
+    }
+
+    /// The column in `form` (one the form does not have is named as in the
+    /// physical form).
+    pub fn column(self, form: Form) -> ColumnSpec {
+        match (form, self) {
+            (Form::Physical, SpectrumColumn::Frequency) => ColumnSpec::new("frequency_hz", "Hz"),
+            (Form::Dimensionless, SpectrumColumn::Frequency) => {
+                ColumnSpec::new("frequency_ratio", DIMENSIONLESS)
+            }
+            (_, SpectrumColumn::MeshOrder) => ColumnSpec::new("mesh_order", "1"),
+            (_, SpectrumColumn::PinionOrder) => ColumnSpec::new("pinion_order", "1"),
+            (_, SpectrumColumn::GearOrder) => ColumnSpec::new("gear_order", "1"),
+            (_, SpectrumColumn::Amplitude(c)) => ColumnSpec::new(
+                format!("{}{}", form.channel_stem(c), form.acceleration_suffix()),
+                form.acceleration_unit(),
+            ),
+        }
+    }
+
+    /// The column's name in `form`.
+    pub fn name(self, form: Form) -> String {
+        self.column(form).name
+    }
+}
+
+/// The columns of `spectrum.csv` in `form`, in order.
+pub fn spectrum_columns(form: Form) -> Vec<ColumnSpec> {
+    SpectrumColumn::all(form)
+        .into_iter()
+        .map(|c| c.column(form))
         .collect()
 }
 
+/// Columns of `spectrum.csv`: frequency, mesh order, the shaft orders of
+/// the bin (`pinion_order = mesh_order z_p`, `gear_order = mesh_order z_g`:
+/// multiples of the pinion's and the gear's rotation frequency), each
+/// channel in g. In the dimensionless form: `frequency_ratio`
+/// (`omega / omega_n`), `mesh_order`, and the amplitude of `delta''`,
+/// `delta_pp`.
+pub fn spectrum_header(form: Form) -> Vec<String> {
+    names(spectrum_columns(form))
+}
+
+/// The entries of the state that a form's state tables (`poincare.csv`,
+/// `final_states.csv`) hold, as `(index in the state, column)`: all ten
+/// with their units in the physical form; `x` (`x / b'`, that is `delta +
+/// e_bar`) and `dx_dtau` in the dimensionless form, whose other entries
+/// are held at zero by the rigid supports.
+pub fn state_columns(form: Form) -> Vec<(usize, ColumnSpec)> {
+    match form {
+        Form::Physical => STATE_COLUMNS
+            .iter()
+            .enumerate()
+            .map(|(i, &name)| (i, ColumnSpec::new(name, if i < 5 { "m" } else { "m/s" })))
+            .collect(),
+        Form::Dimensionless => vec![
+            (X, ColumnSpec::new("x", DIMENSIONLESS)),
+            (X + 5, ColumnSpec::new("dx_dtau", DIMENSIONLESS)),
+        ],
+    }
+}
+
+/// Columns of `final_states.csv`: the run, then the state.
+pub fn final_states_header(form: Form) -> Vec<String> {
+    std::iter::once("case".to_string())
+        .chain(state_columns(form).into_iter().map(|(_, c)| c.name))
+        .collect()
+}
+
+/// The columns of `poincare.csv` in `form`: the period index, then the state.
+pub fn poincare_columns(form: Form) -> Vec<ColumnSpec> {
+    std::iter::once(ColumnSpec::new("mesh_period", "1"))
+        .chain(state_columns(form).into_iter().map(|(_, c)| c))
+        .collect()
+}
+
+/// Columns of `poincare.csv`: the period index, then the state.
+pub fn poincare_header(form: Form) -> Vec<String> {
+    names(poincare_columns(form))
+}
+
 /// The columns of a study's summary table: `case, status, [branch,]` the
-/// swept paths, the metrics.
+/// swept paths, the metrics of the study's form.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SummarySchema {
+    /// The form of the study: the names and units of every column of its
+    /// folder (the per-run tables' too).
+    pub form: Form,
     /// The swept paths, in config order.
     pub sweep_paths: Vec<String>,
     /// Whether rows carry a continuation branch.
@@ -169,6 +392,7 @@ impl SummarySchema {
     /// The schema of a study's summary.
     pub fn of(study: &Study) -> Self {
         SummarySchema {
+            form: study.form(),
             sweep_paths: study.sweep_paths.clone(),
             branches: study.continuation.is_some(),
             shaft_orders: study
@@ -178,9 +402,14 @@ impl SummarySchema {
         }
     }
 
-    /// The metric columns of this schema.
+    /// The metric columns of this schema, with their units.
+    pub fn metric_columns(&self) -> Vec<MetricColumn> {
+        Metrics::columns_in(self.form, self.shaft_orders)
+    }
+
+    /// The names of the metric columns of this schema.
     pub fn metric_names(&self) -> Vec<String> {
-        Metrics::names_for(self.shaft_orders)
+        Metrics::names_in(self.form, self.shaft_orders)
     }
 
     /// The column names.
@@ -194,9 +423,10 @@ impl SummarySchema {
         h
     }
 
-    /// The schema of a header read back from a file: the swept paths are
-    /// the columns between `status` (or `branch`) and the first metric.
-    /// `None` when the header is not a summary's.
+    /// The schema of a header read back from a file: the form is the one
+    /// whose metric columns end it, the swept paths are the columns between
+    /// `status` (or `branch`) and the first metric. `None` when the header
+    /// is not a summary's.
     pub fn from_header(header: &[String]) -> Option<Self> {
         if header.first().map(String::as_str) != Some("case")
             || header.get(1).map(String::as_str) != Some("status")
@@ -207,16 +437,18 @@ impl SummarySchema {
         let first = 2 + usize::from(branches);
         // With the shaft block the header ends in its last column.
         let shaft_orders = header.last().map(String::as_str) == Some("min_pair_contact_fraction");
-        let metrics = Metrics::names_for(shaft_orders);
-        let paths = header.len().checked_sub(metrics.len())?;
-        if paths < first || header[paths..] != metrics[..] {
-            return None;
-        }
-        Some(SummarySchema {
-            sweep_paths: header[first..paths].to_vec(),
-            branches,
-            shaft_orders,
-        })
+        [Form::Physical, Form::Dimensionless]
+            .into_iter()
+            .find_map(|form| {
+                let metrics = Metrics::names_in(form, shaft_orders);
+                let paths = header.len().checked_sub(metrics.len())?;
+                (paths >= first && header[paths..] == metrics[..]).then(|| SummarySchema {
+                    form,
+                    sweep_paths: header[first..paths].to_vec(),
+                    branches,
+                    shaft_orders,
+                })
+            })
     }
 }
 
@@ -326,5 +558,43 @@ mod impact_tests {
         ] {
             assert_eq!(parse_impact(&i.to_string()), Some(i));
         }
+    }
+}
+
+#[cfg(test)]
+mod form_tests {
+    use super::*;
+
+    fn study(text: &str, name: &str) -> Study {
+        crate::Config::from_toml_str(text, name)
+            .unwrap()
+            .study()
+            .unwrap()
+    }
+
+    #[test]
+    fn the_form_of_a_study_names_its_summary_and_reads_back_from_its_header() {
+        let sdof = study(
+            include_str!("../../../../configs/sdof-backlash.toml"),
+            "sdof-backlash.toml",
+        );
+        let schema = SummarySchema::of(&sdof);
+        assert_eq!(schema.form, Form::Dimensionless);
+        assert_eq!(
+            schema.header()[2..5],
+            ["branch", "dimensionless.omega", "delta_pp_rms"]
+        );
+        assert_eq!(SummarySchema::from_header(&schema.header()), Some(schema));
+        let lumped = study(
+            include_str!("../../../../configs/baseline-lumped.toml"),
+            "baseline-lumped.toml",
+        );
+        let schema = SummarySchema::of(&lumped);
+        assert_eq!(schema.form, Form::Physical);
+        assert_eq!(schema.metric_names(), Metrics::names());
+        assert_eq!(SummarySchema::from_header(&schema.header()), Some(schema));
+        // The same pair scaled to physical units is a physical pair.
+        let pair = &sdof.cases[0].pair;
+        assert_eq!(pair.scaled(1.0 / 50e-6, 1.0, 1.0).form(), Form::Physical);
     }
 }

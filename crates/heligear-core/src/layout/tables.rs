@@ -2,12 +2,17 @@
 //! `timeseries`, `spectrum` and `poincare` hold, whatever the format that
 //! writes them (CSV files per run, or one Parquet dataset per table).
 //!
-//! Each column carries its name (the unit in the name, as in the CSV
-//! headers) and its unit as text, for formats that store units as metadata.
+//! Each column carries its name (as in the CSV headers: the unit in the
+//! name in the physical form, none in the dimensionless one) and its unit
+//! as text, for formats that store units as metadata. The columns are the
+//! layout's for the record's [`Form`].
 
-use super::{poincare_header, spectrum_header, timeseries_header};
+use super::{
+    poincare_columns, spectrum_columns, state_columns, timeseries_columns, ColumnSpec, Series,
+    SpectrumColumn,
+};
 use crate::study::OutputSettings;
-use crate::{Channel, Simulation, STANDARD_GRAVITY};
+use crate::{Form, Simulation};
 
 /// The values of one column.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,10 +41,11 @@ impl Values {
 /// One named column with its unit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Column {
-    /// The name, as in the CSV header (`time_s`, `torsional_g`).
+    /// The name, as in the CSV header (`time_s`, `torsional_g`, `tau`).
     pub name: String,
-    /// The unit: `s`, `m/s^2`, `N`, `m`, `m/s`, `rad/s^2`, `Hz`, `g`, or `1`
-    /// for orders and counts.
+    /// The unit: `s`, `m/s^2`, `N`, `m`, `m/s`, `um`, `rad/s^2`, `Hz`, `g`,
+    /// `dimensionless`, or `1` for orders and counts
+    /// ([`ColumnSpec::unit`]).
     pub unit: &'static str,
     /// The values.
     pub values: Values,
@@ -59,34 +65,15 @@ impl Table {
     }
 }
 
-/// The unit of a column from the suffix of its name.
-pub fn unit_of(name: &str) -> &'static str {
-    const SUFFIXES: [(&str, &str); 10] = [
-        ("_rad_s2", "rad/s^2"),
-        ("_um", "um"),
-        ("_m_s2", "m/s^2"),
-        ("_m_s", "m/s"),
-        ("_hz", "Hz"),
-        ("_s", "s"),
-        ("_n", "N"),
-        ("_m", "m"),
-        ("_g", "g"),
-        ("_order", "1"),
-    ];
-    SUFFIXES
-        .iter()
-        .find(|(s, _)| name.ends_with(s))
-        .map_or("1", |(_, u)| u)
-}
-
-fn table(header: Vec<String>, values: Vec<Values>) -> Table {
+fn table(columns: Vec<ColumnSpec>, values: Vec<Values>) -> Table {
+    debug_assert_eq!(columns.len(), values.len());
     Table {
-        columns: header
+        columns: columns
             .into_iter()
             .zip(values)
-            .map(|(name, values)| Column {
-                unit: unit_of(&name),
-                name,
+            .map(|(c, values)| Column {
+                name: c.name,
+                unit: c.unit,
                 values,
             })
             .collect(),
@@ -94,9 +81,14 @@ fn table(header: Vec<String>, values: Vec<Values>) -> Table {
 }
 
 /// The last `output.timeseries_mesh_periods` recorded mesh periods (the
-/// whole record when shorter): time, the five accelerations, mesh force,
-/// deflection, transmission error, the two angular accelerations.
+/// whole record when shorter): the series of [`Series::all`] for the
+/// record's form (time, the accelerations, mesh and contact force,
+/// deflection, transmission error, the two angular accelerations, the
+/// dynamic transmission error in um, the support forces; in the
+/// dimensionless form `tau`, `delta''`, the forces, `delta` and `delta`
+/// less its mean).
 pub fn timeseries(sim: &Simulation, output: &OutputSettings) -> Table {
+    let form = sim.form;
     let n = sim.time.len();
     let keep = (output
         .timeseries_mesh_periods
@@ -104,95 +96,145 @@ pub fn timeseries(sim: &Simulation, output: &OutputSettings) -> Table {
         * sim.steps_per_mesh_period)
         .min(n);
     let window = |v: &[f64]| Values::Real(v[v.len() - keep.min(v.len())..].to_vec());
-    let mut values = vec![window(&sim.time)];
-    values.extend(Channel::ALL.iter().map(|&c| window(sim.channel(c))));
-    for v in [
-        &sim.mesh_force,
-        &sim.contact_force,
-        &sim.mesh_deflection,
-        &sim.transmission_error,
-        &sim.pinion_angular_acceleration,
-        &sim.gear_angular_acceleration,
-    ] {
-        values.push(window(v));
-    }
     let range = n - keep.min(n)..n;
-    values.push(Values::Real(
-        sim.dynamic_transmission_error(range.clone())
-            .into_iter()
-            .map(|x| x * 1e6)
-            .collect(),
-    ));
-    for i in 0..4 {
-        values.push(Values::Real(sim.bearing_force(i, range.clone())));
-    }
-    table(timeseries_header(), values)
+    let series = Series::all(form);
+    let values = series
+        .iter()
+        .map(|s| match *s {
+            Series::Time => window(&sim.time),
+            Series::Acceleration(c) => window(sim.channel(c)),
+            Series::MeshForce => window(&sim.mesh_force),
+            Series::ContactForce => window(&sim.contact_force),
+            Series::MeshDeflection => window(&sim.mesh_deflection),
+            Series::TransmissionError => window(&sim.transmission_error),
+            Series::PinionAngularAcceleration => window(&sim.pinion_angular_acceleration),
+            Series::GearAngularAcceleration => window(&sim.gear_angular_acceleration),
+            Series::DynamicTransmissionError => {
+                let dte = sim.dynamic_transmission_error(range.clone());
+                Values::Real(match form {
+                    // In um.
+                    Form::Physical => dte.into_iter().map(|x| x * 1e6).collect(),
+                    // In b'.
+                    Form::Dimensionless => dte,
+                })
+            }
+            Series::BearingForce(i) => Values::Real(sim.bearing_force(i, range.clone())),
+        })
+        .collect();
+    table(timeseries_columns(form), values)
 }
 
 /// The spectrum's bins from 0 Hz up to mesh order
 /// `output.spectrum_max_order` (or Nyquist): frequency, mesh order, the
 /// shaft orders of the bin for `teeth = (z_p, z_g)`, the five channels'
-/// single-sided amplitudes in g.
+/// single-sided amplitudes in g. In the dimensionless form: the bin's
+/// `omega / omega_n` (`2 pi` times its cycles per unit of `tau`), mesh
+/// order, and the amplitude of `delta''`.
 pub fn spectrum(sim: &Simulation, teeth: [usize; 2], output: &OutputSettings) -> Table {
+    let form = sim.form;
     let max_order = output.spectrum_max_order;
-    let spectra: Vec<_> = Channel::ALL
+    let spectra: Vec<_> = form
+        .channels()
         .iter()
         .map(|&c| sim.spectrum_to_order(c, max_order as f64))
         .collect();
     let bins = (max_order * sim.recorded_mesh_periods + 1).min(spectra[0].amplitude.len());
     let periods = sim.recorded_mesh_periods as f64;
-    let mut values = vec![
-        Values::Real(spectra[0].frequency_hz[..bins].to_vec()),
-        Values::Real((0..bins).map(|k| k as f64 / periods).collect()),
-    ];
-    // Bin k is mesh order k / N; its shaft orders k z / N are formed from
-    // the integer product, so that a whole shaft order is a whole number.
-    for z in teeth {
-        values.push(Values::Real(
-            (0..bins).map(|k| (k * z) as f64 / periods).collect(),
-        ));
-    }
-    for s in &spectra {
-        values.push(Values::Real(
-            s.amplitude[..bins]
-                .iter()
-                .map(|a| a / STANDARD_GRAVITY)
-                .collect(),
-        ));
-    }
-    table(spectrum_header(), values)
+    let g = form.acceleration_divisor();
+    let mut amplitudes = spectra
+        .iter()
+        .map(|s| Values::Real(s.amplitude[..bins].iter().map(|a| a / g).collect()));
+    let values = SpectrumColumn::all(form)
+        .into_iter()
+        .map(|c| match c {
+            SpectrumColumn::Frequency => Values::Real(match form {
+                Form::Physical => spectra[0].frequency_hz[..bins].to_vec(),
+                // omega_n = 1 rad/s: cycles per second are cycles per unit of tau.
+                Form::Dimensionless => spectra[0].frequency_hz[..bins]
+                    .iter()
+                    .map(|f| 2.0 * std::f64::consts::PI * f)
+                    .collect(),
+            }),
+            SpectrumColumn::MeshOrder => {
+                Values::Real((0..bins).map(|k| k as f64 / periods).collect())
+            }
+            // Bin k is mesh order k / N; its shaft orders k z / N are formed
+            // from the integer product, so that a whole shaft order is a
+            // whole number.
+            SpectrumColumn::PinionOrder | SpectrumColumn::GearOrder => {
+                let z = teeth[usize::from(c == SpectrumColumn::GearOrder)];
+                Values::Real((0..bins).map(|k| (k * z) as f64 / periods).collect())
+            }
+            SpectrumColumn::Amplitude(_) => amplitudes.next().expect("one per channel"),
+        })
+        .collect();
+    table(spectrum_columns(form), values)
 }
 
 /// The Poincaré section: the period index, then the state once per period
-/// of the excitation.
+/// of the excitation (the entries of [`state_columns`] for the record's
+/// form).
 pub fn poincare(sim: &Simulation) -> Table {
     let mut values = vec![Values::Index((0..sim.poincare.len() as u64).collect())];
-    for i in 0..10 {
+    for (i, _) in state_columns(sim.form) {
         values.push(Values::Real(sim.poincare.iter().map(|p| p[i]).collect()));
     }
-    table(poincare_header(), values)
+    table(poincare_columns(sim.form), values)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn units(columns: Vec<ColumnSpec>) -> Vec<&'static str> {
+        columns.iter().map(|c| c.unit).collect()
+    }
+
     #[test]
-    fn units_follow_the_names() {
-        let units: Vec<&str> = timeseries_header().iter().map(|n| unit_of(n)).collect();
+    fn physical_units_follow_the_names() {
         assert_eq!(
-            units,
+            units(timeseries_columns(Form::Physical)),
             [
                 "s", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "N", "N", "m", "m", "rad/s^2",
                 "rad/s^2", "um", "N", "N", "N", "N"
             ]
         );
-        let units: Vec<&str> = spectrum_header().iter().map(|n| unit_of(n)).collect();
-        assert_eq!(units, ["Hz", "1", "1", "1", "g", "g", "g", "g", "g"]);
-        let units: Vec<&str> = poincare_header().iter().map(|n| unit_of(n)).collect();
         assert_eq!(
-            units,
+            units(spectrum_columns(Form::Physical)),
+            ["Hz", "1", "1", "1", "g", "g", "g", "g", "g"]
+        );
+        assert_eq!(
+            units(poincare_columns(Form::Physical)),
             ["1", "m", "m", "m", "m", "m", "m/s", "m/s", "m/s", "m/s", "m/s"]
+        );
+    }
+
+    #[test]
+    fn the_dimensionless_form_names_its_own_columns_without_units() {
+        let d = Form::Dimensionless;
+        let names = |c: Vec<ColumnSpec>| c.into_iter().map(|c| c.name).collect::<Vec<_>>();
+        assert_eq!(
+            names(timeseries_columns(d)),
+            [
+                "tau",
+                "delta_pp",
+                "mesh_force",
+                "contact_force",
+                "delta",
+                "delta_dynamic"
+            ]
+        );
+        assert_eq!(
+            names(spectrum_columns(d)),
+            ["frequency_ratio", "mesh_order", "delta_pp"]
+        );
+        assert_eq!(names(poincare_columns(d)), ["mesh_period", "x", "dx_dtau"]);
+        assert!(units(timeseries_columns(d))
+            .iter()
+            .all(|&u| u == "dimensionless"));
+        assert_eq!(
+            units(spectrum_columns(d)),
+            ["dimensionless", "1", "dimensionless"]
         );
     }
 }

@@ -4,12 +4,18 @@
 //! ([`Metrics::columns`]) and values ([`Metrics::values`]) are listed side
 //! by side here, in the one order every output format uses; a new metric is
 //! one field, one column and one value.
+//!
+//! The metrics are in the units of their [`Form`]: accelerations in g for a
+//! physical pair, `delta''` itself for the dimensionless form, whose columns
+//! are the torsional channel's alone (`delta_pp_rms`, ...; its transverse
+//! and axial coordinates are held still).
 
 use super::Amplitudes;
-use crate::vocab::{Channel, STANDARD_GRAVITY};
+use crate::vocab::{Channel, Form};
 use serde::Serialize;
 
-/// The summary measures of one acceleration channel, in g.
+/// The summary measures of one acceleration channel, in g (in the
+/// dimensionless form: `delta''`, not divided by g).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ChannelMetrics {
     /// RMS of the fluctuating part, g.
@@ -26,7 +32,10 @@ pub struct ChannelMetrics {
 /// The metrics of a finished case.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Metrics {
-    /// Per channel, in [`Channel::ALL`] order.
+    /// The form whose units and columns these are.
+    pub form: Form,
+    /// Per channel, in [`Channel::ALL`] order (in the dimensionless form
+    /// the transverse and axial ones are zero and have no columns).
     pub channels: [ChannelMetrics; 5],
     /// Share of recorded samples with the teeth apart (`|delta_n| <= b_n`).
     pub separation_fraction: f64,
@@ -107,16 +116,28 @@ impl ShaftMeasure {
 
     /// The summary column of this measure of `channel`: `torsional_pinion1_g`.
     pub fn column(self, channel: Channel) -> String {
-        format!("{}_{}_g", channel.name(), self.name())
+        self.column_in(Form::Physical, channel)
+    }
+
+    /// The summary column of this measure of `channel` in `form`:
+    /// `torsional_pinion1_g`, or `delta_pp_pinion1` in the dimensionless form.
+    pub fn column_in(self, form: Form, channel: Channel) -> String {
+        format!(
+            "{}_{}{}",
+            form.channel_stem(channel),
+            self.name(),
+            form.acceleration_suffix()
+        )
     }
 }
 
 /// One metric column: its name and unit.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct MetricColumn {
-    /// Column name, e.g. `torsional_rms_g`.
+    /// Column name, e.g. `torsional_rms_g`, `delta_pp_rms`.
     pub name: String,
-    /// Unit: `g`, or `1` for a share.
+    /// Unit: `g` (`dimensionless` in the dimensionless form), or `1` for a
+    /// share.
     pub unit: &'static str,
 }
 
@@ -170,7 +191,18 @@ impl Measure {
 
     /// The summary column of this measure of `channel`: `torsional_mesh1_g`.
     pub fn column(self, channel: Channel) -> String {
-        format!("{}_{}_g", channel.name(), self.name())
+        self.column_in(Form::Physical, channel)
+    }
+
+    /// The summary column of this measure of `channel` in `form`:
+    /// `torsional_mesh1_g`, or `delta_pp_mesh1` in the dimensionless form.
+    pub fn column_in(self, form: Form, channel: Channel) -> String {
+        format!(
+            "{}_{}{}",
+            form.channel_stem(channel),
+            self.name(),
+            form.acceleration_suffix()
+        )
     }
 }
 
@@ -193,26 +225,36 @@ impl ChannelMetrics {
     }
 }
 
-/// Metric columns without the shaft block.
-const BASE_COLUMNS: usize = 27;
-/// Metric columns with it: eight per channel and the pair contact share.
-const SHAFT_COLUMNS: usize = BASE_COLUMNS + 5 * 8 + 1;
+/// Metric columns of `form` without the shaft block: five per channel and
+/// the two contact shares.
+fn base_columns(form: Form) -> usize {
+    5 * form.channels().len() + 2
+}
+
+/// Metric columns of `form` with it: eight more per channel and the pair
+/// contact share.
+fn shaft_columns(form: Form) -> usize {
+    base_columns(form) + 8 * form.channels().len() + 1
+}
 
 impl Metrics {
-    /// Metrics from the amplitudes of the five channels (m/s^2) and the
-    /// contact shares (the pair shares with per-tooth errors).
+    /// Metrics in `form` from the amplitudes of the five channels (m/s^2)
+    /// and the contact shares (the pair shares with per-tooth errors).
     pub fn new(
+        form: Form,
         amplitudes: &[Amplitudes; 5],
         separation_fraction: f64,
         backside_fraction: f64,
         min_pair_contact_fraction: Option<f64>,
     ) -> Self {
+        let g = form.acceleration_divisor();
         Metrics {
+            form,
             channels: amplitudes.map(|a| ChannelMetrics {
-                rms_g: a.rms / STANDARD_GRAVITY,
-                peak_g: a.peak / STANDARD_GRAVITY,
-                mesh_g: a.mesh_orders.map(|m| m / STANDARD_GRAVITY),
-                shaft_g: a.shaft_orders.map(|s| s.map(|m| m / STANDARD_GRAVITY)),
+                rms_g: a.rms / g,
+                peak_g: a.peak / g,
+                mesh_g: a.mesh_orders.map(|m| m / g),
+                shaft_g: a.shaft_orders.map(|s| s.map(|m| m / g)),
             }),
             separation_fraction,
             backside_fraction,
@@ -242,12 +284,22 @@ impl Metrics {
     /// [`ShaftMeasure`] columns `C_pinion1_g` .. `C_mesh1_plus_gear1_g`,
     /// then `min_pair_contact_fraction`.
     pub fn columns_for(shaft: bool) -> Vec<MetricColumn> {
-        let mut out = Vec::with_capacity(SHAFT_COLUMNS);
-        for c in Channel::ALL {
+        Self::columns_in(Form::Physical, shaft)
+    }
+
+    /// The columns of `form`: [`columns_for`](Self::columns_for) for the
+    /// physical form; for the dimensionless one the same measures of its
+    /// one channel, `delta''`, without the division by g: `delta_pp_rms,
+    /// delta_pp_peak, delta_pp_mesh1, delta_pp_mesh2, delta_pp_mesh3,
+    /// separation_fraction, backside_fraction`.
+    pub fn columns_in(form: Form, shaft: bool) -> Vec<MetricColumn> {
+        let mut out = Vec::with_capacity(shaft_columns(form));
+        let unit = form.acceleration_unit();
+        for &c in form.channels() {
             for m in Measure::ALL {
                 out.push(MetricColumn {
-                    name: m.column(c),
-                    unit: "g",
+                    name: m.column_in(form, c),
+                    unit,
                 });
             }
         }
@@ -258,11 +310,11 @@ impl Metrics {
             });
         }
         if shaft {
-            for c in Channel::ALL {
+            for &c in form.channels() {
                 for m in ShaftMeasure::ALL {
                     out.push(MetricColumn {
-                        name: m.column(c),
-                        unit: "g",
+                        name: m.column_in(form, c),
+                        unit,
                     });
                 }
             }
@@ -281,23 +333,29 @@ impl Metrics {
 
     /// The column names of [`columns_for`](Self::columns_for).
     pub fn names_for(shaft: bool) -> Vec<String> {
-        Self::columns_for(shaft)
+        Self::names_in(Form::Physical, shaft)
+    }
+
+    /// The column names of [`columns_in`](Self::columns_in).
+    pub fn names_in(form: Form, shaft: bool) -> Vec<String> {
+        Self::columns_in(form, shaft)
             .into_iter()
             .map(|c| c.name)
             .collect()
     }
 
-    /// The values, in the order of [`columns_for`](Self::columns_for) (with
-    /// the shaft block when these metrics have it).
+    /// The values, in the order of [`columns_in`](Self::columns_in) for
+    /// these metrics' form (with the shaft block when they have it).
     pub fn values(&self) -> Vec<f64> {
-        let mut v = Vec::with_capacity(SHAFT_COLUMNS);
-        for c in &self.channels {
+        let channels = || self.form.channels().iter().map(|&c| self.channel(c));
+        let mut v = Vec::with_capacity(shaft_columns(self.form));
+        for c in channels() {
             v.extend(Measure::ALL.map(|m| c.value(m)));
         }
         v.push(self.separation_fraction);
         v.push(self.backside_fraction);
         if let Some(pairs) = self.min_pair_contact_fraction {
-            for c in &self.channels {
+            for c in channels() {
                 v.extend(ShaftMeasure::ALL.map(|m| c.shaft_value(m)));
             }
             v.push(pairs);
@@ -309,29 +367,47 @@ impl Metrics {
     /// with or without the shaft block, for reading a summary back; `None`
     /// unless there is one value per column of either.
     pub fn from_values(v: &[f64]) -> Option<Metrics> {
-        if v.len() != BASE_COLUMNS && v.len() != SHAFT_COLUMNS {
+        Self::from_values_in(Form::Physical, v)
+    }
+
+    /// Metrics of `form` from values in the order of
+    /// [`columns_in`](Self::columns_in), with or without the shaft block;
+    /// `None` unless there is one value per column of either. The channels
+    /// the form does not have read back as zeros.
+    pub fn from_values_in(form: Form, v: &[f64]) -> Option<Metrics> {
+        let (base, all) = (base_columns(form), shaft_columns(form));
+        if v.len() != base && v.len() != all {
             return None;
         }
-        let shaft = v.len() == SHAFT_COLUMNS;
+        let shaft = v.len() == all;
+        let zero = ChannelMetrics {
+            rms_g: 0.0,
+            peak_g: 0.0,
+            mesh_g: [0.0; 3],
+            shaft_g: shaft.then_some([0.0; 8]),
+        };
+        let mut channels = [zero; 5];
+        for (k, c) in form.channels().iter().enumerate() {
+            let m = &v[5 * k..5 * k + 5];
+            channels[c.index()] = ChannelMetrics {
+                rms_g: m[0],
+                peak_g: m[1],
+                mesh_g: [m[2], m[3], m[4]],
+                shaft_g: shaft.then(|| std::array::from_fn(|j| v[base + 8 * k + j])),
+            };
+        }
         Some(Metrics {
-            channels: std::array::from_fn(|c| {
-                let m = &v[5 * c..5 * c + 5];
-                ChannelMetrics {
-                    rms_g: m[0],
-                    peak_g: m[1],
-                    mesh_g: [m[2], m[3], m[4]],
-                    shaft_g: shaft.then(|| std::array::from_fn(|k| v[BASE_COLUMNS + 8 * c + k])),
-                }
-            }),
-            separation_fraction: v[25],
-            backside_fraction: v[26],
-            min_pair_contact_fraction: shaft.then(|| v[SHAFT_COLUMNS - 1]),
+            form,
+            channels,
+            separation_fraction: v[base - 2],
+            backside_fraction: v[base - 1],
+            min_pair_contact_fraction: shaft.then(|| v[all - 1]),
         })
     }
 
-    /// The value of a column by name.
+    /// The value of a column (of these metrics' form) by name.
     pub fn get(&self, name: &str) -> Option<f64> {
-        let k = Self::columns_for(self.has_shaft_orders())
+        let k = Self::columns_in(self.form, self.has_shaft_orders())
             .iter()
             .position(|c| c.name == name)?;
         Some(self.values()[k])
@@ -350,6 +426,45 @@ mod tests {
         assert_eq!(m.get("torsional_mesh1_g"), Some(22.0));
         assert_eq!(m.channel(Channel::GearY).peak_g, 6.0);
         assert!(Metrics::from_values(&[0.0; 26]).is_none());
+    }
+
+    #[test]
+    fn the_dimensionless_form_has_the_torsional_columns_alone_not_divided_by_g() {
+        let d = Form::Dimensionless;
+        assert_eq!(
+            Metrics::names_in(d, false),
+            [
+                "delta_pp_rms",
+                "delta_pp_peak",
+                "delta_pp_mesh1",
+                "delta_pp_mesh2",
+                "delta_pp_mesh3",
+                "separation_fraction",
+                "backside_fraction"
+            ]
+        );
+        assert!(Metrics::columns_in(d, false)[..5]
+            .iter()
+            .all(|c| c.unit == "dimensionless"));
+        assert_eq!(Metrics::columns_in(d, true).len(), 7 + 8 + 1);
+        // delta'' as it is: an RMS of 2 is 2, not 2 / 9.80665.
+        let a = |rms: f64| Amplitudes {
+            mean: 0.0,
+            rms,
+            peak: 2.0 * rms,
+            mesh_orders: [rms, 0.5 * rms, 0.25 * rms],
+            shaft_orders: None,
+        };
+        let amplitudes = [a(0.0), a(0.0), a(0.0), a(0.0), a(2.0)];
+        let m = Metrics::new(d, &amplitudes, 0.25, 0.0, None);
+        assert_eq!(m.values(), [2.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.0]);
+        assert_eq!(m.get("delta_pp_rms"), Some(2.0));
+        assert_eq!(m.get("torsional_rms_g"), None);
+        assert_eq!(Metrics::from_values_in(d, &m.values()), Some(m));
+        assert!(Metrics::from_values_in(d, &[0.0; 27]).is_none());
+        let physical = Metrics::new(Form::Physical, &amplitudes, 0.25, 0.0, None);
+        assert_eq!(physical.get("torsional_rms_g"), Some(2.0 / 9.80665));
+        assert_eq!(physical.values().len(), 27);
     }
 
     #[test]

@@ -105,6 +105,7 @@ impl Simulation {
     /// The metrics of the summary row of this simulation.
     pub fn metrics(&self) -> Metrics {
         Metrics::new(
+            self.form,
             &self.all_amplitudes(),
             self.separation_fraction,
             self.backside_fraction,

@@ -29,6 +29,8 @@ use serde::Serialize;
 /// [`Simulation`](crate::solve::Simulation) of the same case.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
+    /// The form of the pair ([`GearPair::form`]): the units of the metrics.
+    pub form: crate::vocab::Form,
     /// Mesh frequency, Hz.
     pub mesh_frequency_hz: f64,
     /// Steps per mesh period of the record.
@@ -64,6 +66,7 @@ impl Summary {
     /// simulation of the case.
     pub fn metrics(&self) -> Metrics {
         Metrics::new(
+            self.form,
             &self.amplitudes,
             self.separation_fraction,
             self.backside_fraction,
@@ -212,6 +215,7 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
             .amplitudes
             .get_or_insert_with(|| plan.amplitudes(stats, bases))[l];
         Summary {
+            form: models[l].pair().form(),
             mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
             steps_per_mesh_period: self.steps_per_mesh_period,
             recorded_mesh_periods: self.recorded_mesh_periods,

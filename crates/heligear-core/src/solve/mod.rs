@@ -91,6 +91,10 @@ pub enum InitialState {
 /// Its measures (amplitudes, spectra) are in the `measures` layer.
 #[derive(Debug, Clone, Serialize)]
 pub struct Simulation {
+    /// The form of the pair ([`GearPair::form`](crate::GearPair::form)):
+    /// the units its record is read in (in the dimensionless form seconds
+    /// are `tau`, metres `b'`) and the columns of its tables.
+    pub form: crate::vocab::Form,
     /// Mesh frequency, Hz.
     pub mesh_frequency_hz: f64,
     /// Steps per mesh period of the record.
@@ -197,6 +201,7 @@ impl Simulation {
     /// A simulation with no record.
     pub(crate) fn empty() -> Simulation {
         Simulation {
+            form: crate::vocab::Form::Physical,
             mesh_frequency_hz: 0.0,
             steps_per_mesh_period: 0,
             recorded_mesh_periods: 0,

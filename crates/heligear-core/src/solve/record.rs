@@ -62,6 +62,7 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
                 poincare.try_reserve_exact(sections).map_err(|_| failed())?;
             }
             *sim = Simulation {
+                form: models[l].pair().form(),
                 mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
                 steps_per_mesh_period: spp,
                 recorded_mesh_periods: solver.recorded_mesh_periods,

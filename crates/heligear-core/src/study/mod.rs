@@ -261,6 +261,14 @@ pub struct Study {
 }
 
 impl Study {
+    /// The form of the study's outputs ([`GearPair::form`]): one for every
+    /// case, since a config gives one form and its sweeps stay in it.
+    pub fn form(&self) -> crate::vocab::Form {
+        self.cases
+            .first()
+            .map_or(crate::vocab::Form::Physical, |c| c.pair.form())
+    }
+
     /// The fingerprint of the whole study (`run.json`'s `config_hash`): its
     /// cases, the continuation and the output settings that shape the case
     /// files (not the folder name, title or format).
