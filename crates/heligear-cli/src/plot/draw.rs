@@ -179,9 +179,12 @@ pub(super) fn thin(run: &[(f64, f64)], max_points: usize) -> Vec<(f64, f64)> {
     out
 }
 
-/// Tick labels with as many decimals as the tick spacing needs.
+/// Tick labels with as many decimals as the tick spacing needs. A tick
+/// that is zero but for rounding (`-1e-16` on an axis from -1 in steps of
+/// 0.2) is `0`.
 pub(super) fn tick_label(v: f64, step: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
+    let noise = step.is_finite() && v.abs() <= step.abs() * 1e-9;
+    if v == 0.0 || !v.is_finite() || noise {
         return "0".into();
     }
     let a = v.abs();

@@ -198,6 +198,12 @@ fn tick_labels_have_the_decimals_the_spacing_needs() {
     assert_eq!(tick_label(2.0, 0.5), "2");
     assert_eq!(tick_label(1500.0, 500.0), "1500");
     assert_eq!(tick_label(0.0, 0.1), "0");
+    assert_eq!(tick_label(-0.0, 0.1), "0");
+    // Zero but for rounding: the tick an axis reaches by adding steps.
+    assert_eq!(tick_label(-1.1102230246251565e-16, 0.2), "0");
+    assert_eq!(tick_label(-6e-17, 0.5), "0");
+    assert_eq!(tick_label(-9e-19, 0.002), "0");
+    assert_eq!(tick_label(2e-7, 1e-7), "2e-7");
     assert_eq!(tick_label(2.5e-5, 5e-6), "2.5e-5");
     assert_eq!(log_tick_label(100.0), "100");
     assert_eq!(log_tick_label(1e-4), "1e-4");
