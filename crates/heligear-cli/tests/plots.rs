@@ -8,7 +8,8 @@
 //! through the manifest that `plot.rs` writes into every figure
 //! (`<g class="heligear-panel">` holding `<g class="heligear-series"
 //! data-label=".." data-points="N"/>`), plus the legend and axis text; no
-//! pixels are compared.
+//! pixels are compared. One test draws a folder that a dimensionless sweep
+//! wrote, to check the words and the panels of that form.
 
 use std::fmt::Write as _;
 use std::fs;
@@ -551,4 +552,96 @@ fn garbled_files_of_a_folder_are_bad_input_naming_the_file() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("run.json: not valid JSON"), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// The words of a figure: its text elements and its panels' axis labels.
+fn words(svg: &Svg) -> Vec<String> {
+    let mut w = svg.texts.clone();
+    for p in &svg.panels {
+        w.push(p.x_label.clone());
+        w.push(p.y_label.clone());
+    }
+    w
+}
+
+#[test]
+fn a_dimensionless_run_is_drawn_in_tau_and_delta_with_its_one_channel() {
+    // configs/sdof-backlash.toml has the torsional coordinate alone, time
+    // in tau = omega_n t and displacements in b': one panel per figure of
+    // the channels, no SI unit anywhere, no tick of rounding noise.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sdof");
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/sdof-backlash.toml");
+    let out = heligear(&[
+        "sweep",
+        config.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "solver.transient_mesh_periods=20",
+        "--set",
+        "solver.recorded_mesh_periods=8",
+        "--set",
+        "sweep.dimensionless.omega=[0.6, 0.8, 1.0, 1.2]",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    plot_ok(&dir, &[]);
+    assert_eq!(
+        plot_files(&dir),
+        [
+            "bifurcation.svg",
+            "phase_portrait.svg",
+            "poincare_section.svg",
+            "spectra.svg",
+            "summary_delta_pp_mesh1.svg",
+            "summary_delta_pp_rms.svg",
+            "time_histories.svg"
+        ]
+    );
+    let plots = dir.join("plots");
+    let th = read_svg(plots.join("time_histories.svg"));
+    assert_eq!(th.panels.len(), 1, "the torsional channel alone");
+    assert_eq!(th.panels[0].x_label, "time in window, τ − τ₀ (τ = ω_n t)");
+    assert_eq!(th.panels[0].y_label, "δ″ = d²δ/dτ²");
+    assert_eq!(th.panels[0].series.len(), 4);
+    let sp = read_svg(plots.join("spectra.svg"));
+    assert_eq!(sp.panels.len(), 1);
+    assert_eq!(sp.panels[0].y_label, "amplitude of δ″");
+    assert_eq!(sp.panels[0].x_label, "frequency (mesh orders)");
+    let ph = read_svg(plots.join("phase_portrait.svg"));
+    assert_eq!(ph.panels[0].x_label, "δ = (x − e)/b′");
+    assert_eq!(ph.panels[0].y_label, "its rate dδ/dτ");
+    let rms = read_svg(plots.join("summary_delta_pp_rms.svg"));
+    let labels: Vec<&str> = rms.panels[0].series.iter().map(|s| s.0.as_str()).collect();
+    assert_eq!(labels, ["delta_pp_rms, up", "delta_pp_rms, down"]);
+    assert_eq!(rms.panels[0].y_label, "RMS of δ″");
+    let bif = read_svg(plots.join("bifurcation.svg"));
+    assert_eq!(bif.panels[0].y_label, "relative displacement x/b′ = δ + ē");
+    for file in plot_files(&dir) {
+        let svg = read_svg(plots.join(&file));
+        for w in words(&svg) {
+            assert!(!w.contains("m/s"), "{file}: {w}");
+            for unit in ["ms", "µm", "Hz", "g", "N"] {
+                assert!(
+                    !w.split(|c: char| !c.is_alphanumeric()).any(|t| t == unit),
+                    "{file}: {w}"
+                );
+            }
+            if let Ok(v) = w.parse::<f64>() {
+                assert!(v == 0.0 || v.abs() >= 1e-12, "{file}: a tick of noise, {w}");
+            }
+        }
+    }
+    // A channel the form does not have is bad input.
+    let out = plot(&dir, &["--channel", "pinion_y"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("the dimensionless form has no such channel"),
+        "{err}"
+    );
 }

@@ -2,64 +2,73 @@
 
 use super::*;
 
-/// Time-history panels, spectrum panels and the phase portrait of `cases`.
+/// Time-history panels and spectrum panels (one per channel of the run's
+/// form) and the phase portrait of `cases`.
 pub(super) fn case_figures(
     run: &Run,
     cases: &[&CaseRow],
     options: &PlotOptions,
 ) -> Result<(Vec<Figure>, Vec<Figure>, Figure)> {
-    let mut time: Vec<Figure> = Channel::ALL
-        .iter()
-        .map(|c| Figure {
-            title: c.label().to_string(),
-            x_label: "time in window, t − t₀ (ms)".into(),
-            y_label: "acceleration (m/s²)".into(),
-            series: Vec::new(),
-            log_y: false,
-            marks: Vec::new(),
-        })
-        .collect();
-    let mut spectra: Vec<Figure> = Channel::ALL
-        .iter()
-        .map(|c| Figure {
-            title: c.label().to_string(),
-            x_label: "frequency (mesh orders)".into(),
-            y_label: "amplitude (g)".into(),
-            series: Vec::new(),
-            log_y: false,
-            marks: Vec::new(),
-        })
-        .collect();
+    let form = run.form;
+    let words = run.quantities();
+    let channels = form.channels();
+    let panels = |y_label: &str| -> Vec<Figure> {
+        channels
+            .iter()
+            .map(|&c| Figure {
+                title: words.channel_title(c),
+                x_label: String::new(),
+                y_label: y_label.into(),
+                series: Vec::new(),
+                log_y: false,
+                marks: Vec::new(),
+            })
+            .collect()
+    };
+    let time_axis = words.time_window();
+    let mut time = panels(words.acceleration());
+    for fig in &mut time {
+        fig.x_label = time_axis.label.into();
+    }
+    let mut spectra = panels(words.amplitude());
+    for fig in &mut spectra {
+        fig.x_label = "frequency (mesh orders)".into();
+    }
+    let (te_axis, rate_axis) = (words.transmission_error(), words.transmission_error_rate());
     let mut phase = Figure {
-        title: "Phase portrait of the transmission error".into(),
-        x_label: "dynamic transmission error (µm)".into(),
-        y_label: "its rate of change (mm/s)".into(),
+        title: words.phase_title().into(),
+        x_label: te_axis.label.into(),
+        y_label: rate_axis.label.into(),
         series: Vec::new(),
         log_y: false,
         marks: Vec::new(),
     };
+    let time_column = layout::Series::Time.name(form);
     let mut mesh_frequencies = Vec::new();
     let mut teeth = Vec::new();
     for case in cases {
         let label = case.label();
         let spectrum = run.case_table(case, layout::SPECTRUM_FILE)?;
-        let f_mesh = run.mesh_frequency_hz(spectrum.as_ref());
+        let f_mesh = run.mesh_frequency(spectrum.as_ref());
         mesh_frequencies.push(f_mesh);
 
         let ts = run
             .case_table(case, layout::TIMESERIES_FILE)?
             .ok_or_else(|| anyhow!("{}: no time series", case.name))?;
-        let t = ts.numbers("time_s")?;
+        let t = ts.numbers(&time_column)?;
         let t_end = t
             .iter()
             .copied()
             .filter(|v| v.is_finite())
             .fold(f64::NAN, f64::max);
         if !t_end.is_finite() {
-            bail!("{}: column time_s has no finite values", ts.path.display());
+            bail!(
+                "{}: column {time_column} has no finite values",
+                ts.path.display()
+            );
         }
         let t_start = match f_mesh {
-            Some(f) => t_end - options.mesh_periods as f64 / f,
+            Some(f) => t_end - options.mesh_periods as f64 / words.cycles_per_time_unit(f),
             None => f64::NEG_INFINITY,
         };
         let first = t
@@ -71,34 +80,37 @@ pub(super) fn case_figures(
             .copied()
             .filter(|v| v.is_finite())
             .fold(f64::INFINITY, f64::min);
-        let x_ms: Vec<f64> = t[first..].iter().map(|v| (v - t0) * 1e3).collect();
-        for (fig, c) in time.iter_mut().zip(Channel::ALL) {
-            let y = ts.numbers(&format!("{}_m_s2", c.name()))?;
+        let x: Vec<f64> = t[first..]
+            .iter()
+            .map(|v| (v - t0) * time_axis.factor)
+            .collect();
+        for (fig, &c) in time.iter_mut().zip(channels) {
+            let y = ts.numbers(&layout::Series::Acceleration(c).name(form))?;
             fig.series.push(Series {
                 label: label.clone(),
-                x: x_ms.clone(),
+                x: x.clone(),
                 y: y[first..].to_vec(),
                 style: Style::Line,
             });
         }
 
-        let te = ts.numbers("transmission_error_m")?;
+        let te = ts.numbers(&layout::Series::TransmissionError.name(form))?;
         let rate = derivative(&t, &te);
         phase.series.push(Series {
             label: label.clone(),
-            x: te.iter().map(|v| v * 1e6).collect(),
-            y: rate.iter().map(|v| v * 1e3).collect(),
+            x: te.iter().map(|v| v * te_axis.factor).collect(),
+            y: rate.iter().map(|v| v * rate_axis.factor).collect(),
             style: Style::Line,
         });
 
         if let Some(sp) = &spectrum {
-            teeth.push(Run::teeth(sp));
-            let order = sp.numbers("mesh_order")?;
+            teeth.push(run.teeth(sp));
+            let order = sp.numbers(&SpectrumColumn::MeshOrder.name(form))?;
             let keep: Vec<usize> = (0..order.len())
                 .filter(|&i| order[i] <= options.max_order * (1.0 + 1e-9))
                 .collect();
-            for (fig, c) in spectra.iter_mut().zip(Channel::ALL) {
-                let y = sp.numbers(&format!("{}_g", c.name()))?;
+            for (fig, &c) in spectra.iter_mut().zip(channels) {
+                let y = sp.numbers(&SpectrumColumn::Amplitude(c).name(form))?;
                 fig.series.push(Series {
                     label: label.clone(),
                     x: keep.iter().map(|&i| order[i]).collect(),
@@ -119,7 +131,7 @@ pub(super) fn case_figures(
             .iter()
             .all(|g| g.is_some_and(|g| (g - f).abs() <= 1e-9 * f))
         {
-            let label = format!("frequency (mesh orders; order 1 = {} Hz)", sig(*f, 4));
+            let label = words.mesh_order_axis(*f);
             for fig in &mut spectra {
                 fig.x_label = label.clone();
             }

@@ -25,11 +25,15 @@
 //! - `figure`: formats, series, figures, rendering to files;
 //! - `draw`: axes, ticks, legends and series as SVG, the manifest, PNG;
 //! - `run`: a finished run folder read back through the layout;
+//! - `quantities`: the words and scales of the figures in the run's form
+//!   (a dimensionless run is drawn in `τ`, `δ` and `δ″`, with its one
+//!   channel);
 //! - `case`, `summary`, `sections`: the families of figures.
 
 mod case;
 mod draw;
 mod figure;
+mod quantities;
 mod run;
 mod sections;
 mod summary;
@@ -38,9 +42,9 @@ mod tests;
 
 use crate::BadInput;
 use anyhow::{anyhow, bail, Context, Result};
-use heligear_core::layout::{self, SummarySchema};
+use heligear_core::layout::{self, SpectrumColumn, SummarySchema};
 use heligear_core::measures::{Measure, ShaftMeasure};
-use heligear_core::Channel;
+use heligear_core::{Channel, Form};
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -56,6 +60,7 @@ use case::*;
 use draw::*;
 use figure::*;
 pub use figure::{render, render_panels, shaft_order_marks, Figure, Format, Mark, Series, Style};
+use quantities::*;
 use run::*;
 use sections::*;
 use summary::*;
@@ -73,7 +78,8 @@ pub struct PlotOptions {
     /// Swept parameter on the horizontal axis (default: the first swept path).
     pub parameter: Option<String>,
     /// Channels of the time histories and spectra, comma-separated names
-    /// (default: all five).
+    /// (default: all the run's form has: five, or the torsional one of the
+    /// dimensionless form).
     pub channels: Option<String>,
 }
 
@@ -89,10 +95,11 @@ impl Default for PlotOptions {
     }
 }
 
-/// The channels named in `--channel` (comma-separated), all five without it.
-fn chosen_channels(list: Option<&str>) -> Result<Vec<Channel>> {
+/// The channels named in `--channel` (comma-separated), every channel of
+/// `form` without it; a channel the form does not have is bad input.
+fn chosen_channels(list: Option<&str>, form: Form) -> Result<Vec<Channel>> {
     let Some(list) = list else {
-        return Ok(Channel::ALL.to_vec());
+        return Ok(form.channels().to_vec());
     };
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim) {
@@ -102,6 +109,18 @@ fn chosen_channels(list: Option<&str>) -> Result<Vec<Channel>> {
                 Channel::ALL.map(|c| c.name()).join(", ")
             ))
         })?;
+        if !form.channels().contains(&c) {
+            return Err(BadInput(format!(
+                "--channel {name}: the {} form has no such channel (it has {})",
+                form.name(),
+                form.channels()
+                    .iter()
+                    .map(|c| c.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+            .into());
+        }
         if !out.contains(&c) {
             out.push(c);
         }
@@ -121,8 +140,9 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
         ))
         .into());
     }
-    let channels = chosen_channels(options.channels.as_deref())?;
     let run = Run::load(dir)?;
+    let channels = chosen_channels(options.channels.as_deref(), run.form)?;
+    let words = run.quantities();
     let out = dir.join("plots");
     fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let mut written = Vec::new();
@@ -132,21 +152,26 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
         let (time, spectra, phase) = case_figures(&run, &cases, options)?;
         let keep = |figs: Vec<Figure>| -> Vec<Figure> {
             figs.into_iter()
-                .zip(Channel::ALL)
+                .zip(run.form.channels())
                 .filter(|(_, c)| channels.contains(c))
                 .map(|(f, _)| f)
                 .collect()
         };
         let (time, spectra) = (keep(time), keep(spectra));
         written.push(render_panels(
-            &format!("Acceleration, last {} mesh periods", options.mesh_periods),
+            &format!(
+                "{}, last {} mesh periods",
+                words.channels_heading(),
+                options.mesh_periods
+            ),
             &time,
             &out.join("time_histories"),
             format,
         )?);
         written.push(render_panels(
             &format!(
-                "Acceleration spectra up to mesh order {}",
+                "{} spectra up to mesh order {}",
+                words.channels_heading(),
                 sig(options.max_order, 4)
             ),
             &spectra,

@@ -95,11 +95,18 @@ impl CaseRow {
 pub(super) struct Run {
     pub(super) dir: PathBuf,
     pub(super) summary: Csv,
+    /// The form of the run, read from its summary's columns: the names of
+    /// every table's columns and the words of the figures.
+    pub(super) form: Form,
     pub(super) sweep_paths: Vec<String>,
     pub(super) cases: Vec<CaseRow>,
-    pub(super) base_mesh_frequency_hz: Option<f64>,
+    /// The base case's mesh frequency in the unit of the spectra's
+    /// frequency column (Hz, or `Ω/ω_n`).
+    pub(super) base_mesh_frequency: Option<f64>,
     /// Whether the summary has the shaft block (per-tooth errors).
     pub(super) shaft_orders: bool,
+    /// The summary's metric columns.
+    pub(super) metric_names: Vec<String>,
     /// The per-run Parquet datasets (`--format parquet`), by the name of
     /// the CSV file they stand for; empty for a CSV folder.
     pub(super) datasets: BTreeMap<&'static str, Dataset>,
@@ -134,18 +141,20 @@ impl Run {
         let status = 1;
         let case_col = 0;
         let branch_col = schema.branches.then_some(2);
+        let metric_names = schema.metric_names();
         let sweep_paths = schema.sweep_paths;
         let shaft_orders = schema.shaft_orders;
+        let form = schema.form;
 
         let run_json = dir.join(layout::RUN_JSON);
-        let mut base_mesh_frequency_hz = None;
+        let mut base_mesh_frequency = None;
         if run_json.exists() {
             let text = fs::read_to_string(&run_json)
                 .with_context(|| format!("reading {}", run_json.display()))?;
             let v: serde_json::Value = serde_json::from_str(&text)
                 .with_context(|| format!("{}: not valid JSON", run_json.display()))?;
-            base_mesh_frequency_hz = v
-                .pointer("/parameters/derived/mesh_frequency_hz")
+            base_mesh_frequency = v
+                .pointer(Quantities::of(form).base_mesh_frequency_pointer())
                 .and_then(|f| f.as_f64())
                 .filter(|f| f.is_finite() && *f > 0.0);
         }
@@ -183,11 +192,18 @@ impl Run {
             datasets,
             dir: dir.to_path_buf(),
             summary,
+            form,
             sweep_paths,
             cases,
-            base_mesh_frequency_hz,
+            base_mesh_frequency,
             shaft_orders,
+            metric_names,
         })
+    }
+
+    /// The words and scales of the run's figures.
+    pub(super) fn quantities(&self) -> Quantities {
+        Quantities::of(self.form)
     }
 
     pub(super) fn case_file(&self, case: &CaseRow, file: &str) -> PathBuf {
@@ -241,11 +257,12 @@ impl Run {
     /// The tooth counts `(z_p, z_g)` of a case from its spectrum: the
     /// ratios of `pinion_order` and `gear_order` to `mesh_order` at the
     /// first bin above zero. `None` for a spectrum without those columns.
-    pub(super) fn teeth(spectrum: &Csv) -> Option<[usize; 2]> {
+    pub(super) fn teeth(&self, spectrum: &Csv) -> Option<[usize; 2]> {
+        let name = |c: SpectrumColumn| c.name(self.form);
         let (o, p, g) = (
-            spectrum.index("mesh_order")?,
-            spectrum.index("pinion_order")?,
-            spectrum.index("gear_order")?,
+            spectrum.index(&name(SpectrumColumn::MeshOrder))?,
+            spectrum.index(&name(SpectrumColumn::PinionOrder))?,
+            spectrum.index(&name(SpectrumColumn::GearOrder))?,
         );
         (0..spectrum.rows.len()).find_map(|r| {
             let order = parse_number(spectrum.text(r, o));
@@ -260,11 +277,16 @@ impl Run {
         })
     }
 
-    /// The mesh frequency of a case: from its spectrum (frequency / mesh
-    /// order, exact whatever parameter was swept), else the base case's.
-    pub(super) fn mesh_frequency_hz(&self, spectrum: Option<&Csv>) -> Option<f64> {
+    /// The mesh frequency of a case in the unit of its spectrum's frequency
+    /// column (Hz, or `Ω/ω_n`): from its spectrum (frequency / mesh order,
+    /// exact whatever parameter was swept), else the base case's.
+    pub(super) fn mesh_frequency(&self, spectrum: Option<&Csv>) -> Option<f64> {
         if let Some(s) = spectrum {
-            if let (Some(f), Some(o)) = (s.index("frequency_hz"), s.index("mesh_order")) {
+            let name = |c: SpectrumColumn| c.name(self.form);
+            if let (Some(f), Some(o)) = (
+                s.index(&name(SpectrumColumn::Frequency)),
+                s.index(&name(SpectrumColumn::MeshOrder)),
+            ) {
                 for r in 0..s.rows.len() {
                     let (f, o) = (parse_number(s.text(r, f)), parse_number(s.text(r, o)));
                     if o > 0.0 && f > 0.0 && (f / o).is_finite() {
@@ -273,6 +295,6 @@ impl Run {
                 }
             }
         }
-        self.base_mesh_frequency_hz
+        self.base_mesh_frequency
     }
 }

@@ -2,10 +2,21 @@
 
 use super::*;
 
+/// The name of the state column of entry `index` in the run's form.
+fn state_column(run: &Run, index: usize) -> Result<String> {
+    layout::state_columns(run.form)
+        .into_iter()
+        .find(|(i, _)| *i == index)
+        .map(|(_, c)| c.name)
+        .ok_or_else(|| anyhow!("the {} form has no state entry {index}", run.form.name()))
+}
+
 /// The state once per mesh period against the swept parameter, if the case
 /// folders have `poincare.csv`.
 pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure>> {
     let (x, x_label) = parameter_values(run, param);
+    let drawn = run.quantities().state_displacement();
+    let column = state_column(run, heligear_core::vocab::X)?;
     let mut by_branch: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
     let mut any = false;
     for c in run.cases.iter().filter(|c| c.ok) {
@@ -17,10 +28,10 @@ pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure
         };
         any = true;
         let mut y: Vec<f64> = csv
-            .numbers(heligear_core::vocab::STATE_COLUMNS[heligear_core::vocab::X])?
+            .numbers(&column)?
             .into_iter()
             .filter(|v| v.is_finite())
-            .map(|v| v * 1e6)
+            .map(|v| v * drawn.factor)
             .collect();
         // A periodic response repeats the same few values: draw each once.
         let (lo, hi) = min_max(y.iter().copied());
@@ -59,7 +70,7 @@ pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure
             "Bifurcation diagram: mesh displacement once per mesh period against {param}"
         ),
         x_label,
-        y_label: "relative mesh displacement x (µm)".into(),
+        y_label: drawn.label.into(),
         series,
         log_y: false,
         marks: Vec::new(),
@@ -69,6 +80,10 @@ pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure
 /// Poincaré section (x against x' once per mesh period) of the overlaid cases
 /// that have `poincare.csv`.
 pub(super) fn poincare_section_figure(run: &Run, cases: &[&CaseRow]) -> Result<Option<Figure>> {
+    let words = run.quantities();
+    let (x_drawn, v_drawn) = (words.state_displacement(), words.state_velocity());
+    let x_column = state_column(run, heligear_core::vocab::X)?;
+    let v_column = state_column(run, heligear_core::vocab::X + 5)?;
     let mut series = Vec::new();
     for c in cases {
         let Some(csv) = run.case_table(c, layout::POINCARE_FILE)? else {
@@ -77,11 +92,15 @@ pub(super) fn poincare_section_figure(run: &Run, cases: &[&CaseRow]) -> Result<O
         series.push(Series {
             label: c.label(),
             x: csv
-                .numbers(heligear_core::vocab::STATE_COLUMNS[heligear_core::vocab::X])?
+                .numbers(&x_column)?
                 .iter()
-                .map(|v| v * 1e6)
+                .map(|v| v * x_drawn.factor)
                 .collect(),
-            y: csv.numbers("x_m_s")?.iter().map(|v| v * 1e3).collect(),
+            y: csv
+                .numbers(&v_column)?
+                .iter()
+                .map(|v| v * v_drawn.factor)
+                .collect(),
             style: Style::Points,
         });
     }
@@ -90,8 +109,8 @@ pub(super) fn poincare_section_figure(run: &Run, cases: &[&CaseRow]) -> Result<O
     }
     Ok(Some(Figure {
         title: "Poincaré section: state once per mesh period".into(),
-        x_label: "relative mesh displacement x (µm)".into(),
-        y_label: "its velocity x′ (mm/s)".into(),
+        x_label: x_drawn.label.into(),
+        y_label: v_drawn.label.into(),
         series,
         log_y: false,
         marks: Vec::new(),

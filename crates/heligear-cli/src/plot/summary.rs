@@ -44,33 +44,54 @@ pub(super) fn parameter_label(path: &str) -> String {
     path.to_string()
 }
 
-/// The vertical axis label of summary columns: their common measure, read
-/// from the column names of the layout (`<channel>_<measure>_g`).
-pub(super) fn column_unit_label(columns: &[String]) -> String {
-    let measure_of = |c: &str, measures: &[&str]| {
-        measures.iter().any(|m| {
-            Channel::ALL
-                .iter()
-                .any(|ch| c == format!("{}_{m}_g", ch.name()))
-        })
+/// Whether `column` is the summary column of measure `m` of a channel of
+/// `form` (the layout's names: `torsional_rms_g`, `delta_pp_rms`).
+fn is_measure(form: Form, column: &str, m: Measure) -> bool {
+    form.channels()
+        .iter()
+        .any(|&c| m.column_in(form, c) == column)
+}
+
+/// Whether `column` is a shaft-order or sideband column of `form`.
+fn is_shaft_measure(form: Form, column: &str) -> bool {
+    ShaftMeasure::ALL.iter().any(|&m| {
+        form.channels()
+            .iter()
+            .any(|&c| m.column_in(form, c) == column)
+    })
+}
+
+/// The vertical axis label of summary columns of a run in `form`: their
+/// common measure, read from the column names of the layout
+/// (`<channel>_<measure>_g`, `delta_pp_<measure>`).
+pub(super) fn column_unit_label(form: Form, columns: &[String]) -> String {
+    let words = Quantities::of(form);
+    let all = |f: &dyn Fn(&str) -> bool| columns.iter().all(|c| f(c));
+    let mesh = |c: &str| {
+        [Measure::Mesh1, Measure::Mesh2, Measure::Mesh3]
+            .into_iter()
+            .any(|m| is_measure(form, c, m))
     };
-    let mesh = |c: &str| measure_of(c, &["mesh1", "mesh2", "mesh3"]);
     // The shaft block (per-tooth errors): shaft orders and the sidebands of
     // the mesh frequency, which also name `mesh1` but are not harmonics.
-    let shaft_names = ShaftMeasure::ALL.map(|m| m.name());
-    let shaft = |c: &str| measure_of(c, &shaft_names);
-    if columns.iter().all(|c| c.ends_with("_rms_g")) {
-        "RMS acceleration (g)".into()
-    } else if columns.iter().all(|c| c.ends_with("_peak_g")) {
-        "peak acceleration (g)".into()
-    } else if columns.iter().all(|c| mesh(c)) {
-        "amplitude at the mesh harmonic (g)".into()
-    } else if columns.iter().all(|c| shaft(c)) {
-        "amplitude at the shaft order or sideband (g)".into()
-    } else if columns.iter().all(|c| mesh(c) || shaft(c)) {
-        "spectral amplitude (g)".into()
-    } else if columns.iter().all(|c| c.ends_with("_g")) {
-        "acceleration (g)".into()
+    let shaft = |c: &str| is_shaft_measure(form, c);
+    let measured = if all(&|c| is_measure(form, c, Measure::Rms)) {
+        Some(Measured::Rms)
+    } else if all(&|c| is_measure(form, c, Measure::Peak)) {
+        Some(Measured::Peak)
+    } else if all(&mesh) {
+        Some(Measured::Mesh)
+    } else if all(&shaft) {
+        Some(Measured::Shaft)
+    } else if all(&|c| mesh(c) || shaft(c)) {
+        Some(Measured::Spectral)
+    } else if all(&|c| shaft(c) || Measure::ALL.iter().any(|&m| is_measure(form, c, m))) {
+        Some(Measured::Any)
+    } else {
+        None
+    };
+    if let Some(m) = measured {
+        words.measure(m).into()
     } else if columns.iter().all(|c| c == "min_pair_contact_fraction") {
         "least share of a tooth pair's time in its zone carrying load (–)".into()
     } else if columns
@@ -111,17 +132,10 @@ pub(super) fn summary_figures(
                     || c == "status"
                     || c == "branch"
                 {
-                    let metrics: Vec<&str> = run
-                        .summary
-                        .header
-                        .iter()
-                        .filter(|h| h.ends_with("_g") || h.ends_with("_fraction"))
-                        .map(String::as_str)
-                        .collect();
                     return Err(BadInput(format!(
                         "--column {c}: no such metric column in {} (columns: {})",
                         run.summary.path.display(),
-                        metrics.join(", ")
+                        run.metric_names.join(", ")
                     ))
                     .into());
                 }
@@ -129,22 +143,27 @@ pub(super) fn summary_figures(
             vec![cols]
         }
         None => {
-            let rms: Vec<String> = Channel::ALL
+            // Every channel's RMS, and the torsional mesh-order-1 amplitude.
+            let form = run.form;
+            let rms: Vec<String> = form
+                .channels()
                 .iter()
-                .map(|c| Measure::Rms.column(*c))
+                .map(|&c| Measure::Rms.column_in(form, c))
                 .filter(|c| run.summary.index(c).is_some())
                 .collect();
+            let mesh1 = Measure::Mesh1.column_in(form, Channel::Torsional);
             let mut g = Vec::new();
             if !rms.is_empty() {
                 g.push(rms);
             }
-            if run.summary.index("torsional_mesh1_g").is_some() {
-                g.push(vec!["torsional_mesh1_g".to_string()]);
+            if run.summary.index(&mesh1).is_some() {
+                g.push(vec![mesh1.clone()]);
             }
             if g.is_empty() {
                 bail!(
-                    "{}: none of the usual metric columns (*_rms_g, torsional_mesh1_g)",
-                    run.summary.path.display()
+                    "{}: none of the usual metric columns ({}, {mesh1})",
+                    run.summary.path.display(),
+                    Measure::Rms.column_in(form, Channel::Torsional)
                 );
             }
             g
@@ -177,6 +196,10 @@ pub(super) fn summary_figures(
     }
     // Too many curves to tell apart: points of one colour per column instead.
     let split = order.len() <= 6;
+    // Several channels' RMS: one figure of the RMS accelerations.
+    let all_rms = |cols: &[String]| {
+        cols.len() > 1 && cols.iter().all(|c| is_measure(run.form, c, Measure::Rms))
+    };
     let mut figs = Vec::new();
     for cols in groups {
         let mut series = Vec::new();
@@ -236,13 +259,13 @@ pub(super) fn summary_figures(
         let mut fig = Figure {
             title: if cols.len() == 1 {
                 format!("{} against {param}", cols[0])
-            } else if cols.iter().all(|c| c.ends_with("_rms_g")) {
-                format!("RMS accelerations against {param}")
+            } else if all_rms(&cols) {
+                format!("{} against {param}", run.quantities().rms_title())
             } else {
                 format!("{} against {param}", cols.join(", "))
             },
             x_label: x_label.clone(),
-            y_label: column_unit_label(&cols),
+            y_label: column_unit_label(run.form, &cols),
             series,
             log_y: false,
             marks: Vec::new(),
@@ -250,7 +273,7 @@ pub(super) fn summary_figures(
         fig.log_y = spans_decades(&fig, LOG_SPAN_DECADES);
         let stem = if cols.len() == 1 {
             format!("summary_{}", cols[0])
-        } else if cols.iter().all(|c| c.ends_with("_rms_g")) {
+        } else if all_rms(&cols) {
             "summary_rms".to_string()
         } else {
             format!("summary_{}", cols.join("+"))
