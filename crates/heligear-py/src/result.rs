@@ -9,7 +9,7 @@ use crate::pickle::{
 use crate::run::{run_study, Finished};
 use heligear_core::layout::SummarySchema;
 use heligear_core::measures::ShaftMeasure;
-use heligear_core::{Case, Channel, Metrics, STANDARD_GRAVITY};
+use heligear_core::{Case, Channel, STANDARD_GRAVITY};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -481,15 +481,18 @@ impl PyResult_ {
     }
 
     fn __repr__(&self) -> String {
-        let torsional = Metrics::names()
+        // The torsional RMS: torsional_rms_g, or delta_pp_rms in the
+        // dimensionless form; the metrics are the header's last columns.
+        let first = self.header.len().saturating_sub(self.metrics.len());
+        let torsional = self.header[first..]
             .iter()
-            .position(|n| n == "torsional_rms_g")
-            .map(|i| self.metrics[i]);
+            .position(|n| n == "torsional_rms_g" || n == "delta_pp_rms")
+            .map(|i| (self.header[first + i].as_str(), self.metrics[i]));
+        let (name, value) = torsional.unwrap_or(("torsional_rms_g", f64::NAN));
         format!(
-            "Result(case={}, samples={}, torsional_rms_g={})",
+            "Result(case={}, samples={}, {name}={value})",
             py_str_repr(&self.case),
             self.recorded_mesh_periods * self.steps_per_mesh_period,
-            torsional.unwrap_or(f64::NAN)
         )
     }
 
@@ -599,14 +602,22 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         recorded_mesh_periods.checked_div(n_poincare).unwrap_or(1),
     )?;
     let shaft = shaft_teeth.is_some();
-    let names = Metrics::names_for(shaft);
+    // The summary header of the run (either form, with the branch of a
+    // continuation run) gives the metrics' names.
+    let schema = SummarySchema::from_header(&header);
+    let names = schema
+        .as_ref()
+        .map(|sc| sc.metric_names())
+        .unwrap_or_default();
+    let first = 2 + usize::from(schema.as_ref().is_some_and(|sc| sc.branches));
     let lengths_ok = series
         .iter()
         .chain(&acceleration)
         .all(|a| a.bind(py).shape()[0] == n)
-        && header.len() == 2 + values.len() + metrics.len()
+        && schema.as_ref().is_some_and(|sc| sc.shaft_orders == shaft)
+        && header.len() == first + values.len() + metrics.len()
         && metrics.len() == names.len()
-        && header[2 + values.len()..] == names[..]
+        && header[first + values.len()..] == names[..]
         && amplitudes.len() == Channel::ALL.len()
         && shaft_amplitudes.is_some() == shaft
         && shaft_amplitudes

@@ -54,3 +54,15 @@ def test_a_dimensionless_result_measures_delta_pp_itself() -> None:
     assert list(r.summary)[-len(METRICS) :] == METRICS
     assert r.summary["delta_pp_rms"] == r.amplitudes("torsional")["rms"]
     assert r.summary["delta_pp_mesh1"] == r.amplitudes("torsional")["mesh1"]
+
+
+def test_a_dimensionless_result_reprs_and_pickles() -> None:
+    r = heligear.simulate(short_config())
+    assert repr(r).startswith("Result(case='case-000', samples=") and "delta_pp_rms=" in repr(r)
+    again = pickle.loads(pickle.dumps(r))
+    assert again.summary == r.summary
+    # So does a run of a continuation sweep, whose header has a branch.
+    s = heligear.sweep(short_config(), {"dimensionless.omega": [0.8, 1.2]}, keep_results=True)
+    first = s.results[0]
+    assert first is not None and first.case.endswith("-up")
+    assert pickle.loads(pickle.dumps(first)).summary_row == first.summary_row
