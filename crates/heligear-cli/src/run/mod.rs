@@ -139,6 +139,11 @@ pub fn run_observed(
             )
         })
         .collect();
+    // Signals are watched before the run writes run.json and its tables:
+    // one that comes while the folder is set up stops the run before its
+    // first case, and the folder is left as an interrupted one.
+    let stop = Arc::new(AtomicBool::new(false));
+    let signal = interrupt::watch(stop.clone());
     let mut run_json = run_json::RunJson::new(&dir, &config, &study, &hash, total, args, format);
     run_json.set_memory(&size);
     run_json.write(false, finished.len(), None)?;
@@ -174,8 +179,6 @@ pub fn run_observed(
         );
     }
 
-    let stop = Arc::new(AtomicBool::new(false));
-    let signal = interrupt::watch(stop.clone());
     let io_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let progress = progress::Progress::new(total - finished.len(), args.progress);
     let options = RunOptions {
