@@ -4,19 +4,31 @@
 //! study with the GIL released; Ctrl-C stops it between cases.
 
 use crate::config::PyConfig;
+use crate::convert::to_python;
 use crate::errors::{config_error, warn_study, HeligearError};
 use crate::run::{interruptible, jobs_arg};
 use heligear_core::analysis::calibration::{calibrate, CalibrationError};
 use heligear_core::analysis::claims::{Findings, ScalePoint};
 use heligear_core::measures::Measure;
 use heligear_core::study::sweep::for_each_case;
-use heligear_core::Channel;
+use heligear_core::{Channel, Study};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Mutex;
 
-fn to_python<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
-    pythonize::pythonize(py, v).map_err(|e| HeligearError::new_err(e.to_string()))
+/// The config's study, validated with the GIL released, its warnings issued.
+fn validated_study(
+    py: Python<'_>,
+    config: PyRef<'_, PyConfig>,
+    jobs: Option<usize>,
+) -> PyResult<Study> {
+    let core = config.inner.clone();
+    drop(config);
+    let study = py
+        .detach(|| core.study_with_threads(jobs))
+        .map_err(|e| config_error(py, &e))?;
+    warn_study(py, &study)?;
+    Ok(study)
 }
 
 /// Estimates the pitch-error amplitude from a measured vibration level, as
@@ -66,12 +78,7 @@ pub(crate) fn estimate<'py>(
         ));
     }
     let jobs = jobs_arg(py, jobs)?;
-    let core = config.inner.clone();
-    drop(config);
-    let study = py
-        .detach(|| core.study_with_threads(jobs))
-        .map_err(|e| config_error(py, &e))?;
-    warn_study(py, &study)?;
+    let study = validated_study(py, config, jobs)?;
     let cal = interruptible(py, |stop| {
         calibrate(&study, ch, me, measured_g, jobs, Some(stop))
     })?;
@@ -105,12 +112,7 @@ pub(crate) fn report<'py>(
     jobs: Option<i64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let jobs = jobs_arg(py, jobs)?;
-    let core = config.inner.clone();
-    drop(config);
-    let study = py
-        .detach(|| core.study_with_threads(jobs))
-        .map_err(|e| config_error(py, &e))?;
-    warn_study(py, &study)?;
+    let study = validated_study(py, config, jobs)?;
     if !study.sweep_paths.iter().any(|p| p == "pitch_error.scale") {
         return Err(PyValueError::new_err(format!(
             "{}: sweep: the report runs the paper's pitch-error study and needs a [sweep] over \"pitch_error.scale\" (for example [0, 1, 3, 5, 7, 9, 11])",

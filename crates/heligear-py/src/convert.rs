@@ -238,3 +238,12 @@ pub(crate) fn swept_value<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'p
         _ => Ok(PyString::new(py, &summary_text(text)).into_any()),
     }
 }
+
+/// A serializable core value (a report, an estimate, statistics) as Python
+/// dicts, lists and numbers.
+pub(crate) fn to_python<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    v: &T,
+) -> PyResult<Bound<'py, PyAny>> {
+    pythonize::pythonize(py, v).map_err(|e| crate::errors::HeligearError::new_err(e.to_string()))
+}

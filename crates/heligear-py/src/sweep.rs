@@ -1,7 +1,7 @@
 //! `heligear.Sweep`: the cases of a sweep and their summary.
 
 use crate::config::PyConfig;
-use crate::convert::{mapping_to_table, summary_text, swept_value};
+use crate::convert::{mapping_to_table, summary_text, swept_value, to_python};
 use crate::errors::{config_error, invalid, py_str_repr, short_repr, HeligearError};
 use crate::pickle::{check_format, state_item, STATE_FORMAT};
 use crate::result::{summary_dict, PyResult_};
@@ -648,8 +648,4 @@ fn import<'py>(
             "{method} needs {module} (pip install {install}): {e}"
         ))
     })
-}
-
-fn to_python<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
-    pythonize::pythonize(py, v).map_err(|e| HeligearError::new_err(e.to_string()))
 }
