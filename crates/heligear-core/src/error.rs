@@ -55,6 +55,25 @@ impl ConfigError {
             _ => None,
         }
     }
+
+    /// The same error about another key: `f` of its key (errors without a
+    /// key are returned as they are).
+    pub fn map_key(self, f: impl FnOnce(String) -> String) -> Self {
+        match self {
+            ConfigError::Invalid {
+                source_name,
+                key,
+                value,
+                message,
+            } => ConfigError::Invalid {
+                source_name,
+                key: f(key),
+                value,
+                message,
+            },
+            other => other,
+        }
+    }
 }
 
 /// A simulation that stopped before its end.

@@ -21,7 +21,8 @@ pub(crate) fn check_key(
     // `sweep.operating.speed_rpm` sweeps `operating.speed_rpm`; a whole
     // [sweep] table sweeps each of its paths.
     if let Some(swept) = path.strip_prefix("sweep.") {
-        return check_key(table, source, swept, first(value)).map_err(|e| renamed(e, path));
+        return check_key(table, source, swept, first(value))
+            .map_err(|e| e.map_key(|_| path.to_string()));
     }
     if path == "sweep" {
         if let Value::Table(t) = value {
@@ -30,7 +31,7 @@ pub(crate) fn check_key(
                 for (swept, values) in &axes {
                     let v = values.first().cloned().unwrap_or(Value::Integer(0));
                     check_key(table, source, swept, &v)
-                        .map_err(|e| renamed(e, &format!("sweep.\"{swept}\"")))?;
+                        .map_err(|e| e.map_key(|_| format!("sweep.\"{swept}\"")))?;
                 }
             }
         }
@@ -77,24 +78,6 @@ fn first(value: &Value) -> &Value {
     match value {
         Value::Array(a) if !a.is_empty() => &a[0],
         v => v,
-    }
-}
-
-/// The error about the path as it was given.
-fn renamed(e: ConfigError, path: &str) -> ConfigError {
-    match e {
-        ConfigError::Invalid {
-            source_name,
-            message,
-            value,
-            ..
-        } => ConfigError::Invalid {
-            source_name,
-            key: path.to_string(),
-            value,
-            message,
-        },
-        other => other,
     }
 }
 

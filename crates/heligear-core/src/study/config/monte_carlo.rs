@@ -205,7 +205,15 @@ pub(crate) fn resolve_monte_carlo(
                 "expected a distribution such as { distribution = \"normal\", mean = 100, std = 10 }".into(),
             ));
         };
-        let d: RawDistribution = from_table(dt, source).map_err(|e| prefixed(e, &key))?;
+        let d: RawDistribution = from_table(dt, source).map_err(|e| {
+            e.map_key(|inner| {
+                if inner.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{key}.{inner}")
+                }
+            })
+        })?;
         let need = |name: &str, v: Option<f64>| -> Result<f64, ConfigError> {
             match v {
                 Some(x) if x.is_finite() => Ok(x),
@@ -331,28 +339,6 @@ fn flatten(t: &Table, prefix: &str, out: &mut Vec<(String, Value)>) {
             }
             v => out.push((path, v.clone())),
         }
-    }
-}
-
-/// An error of a distribution's table, named under its key.
-fn prefixed(e: ConfigError, key: &str) -> ConfigError {
-    match e {
-        ConfigError::Invalid {
-            source_name,
-            key: inner,
-            value,
-            message,
-        } => ConfigError::Invalid {
-            source_name,
-            key: if inner.is_empty() {
-                key.to_string()
-            } else {
-                format!("{key}.{inner}")
-            },
-            value,
-            message,
-        },
-        other => other,
     }
 }
 
