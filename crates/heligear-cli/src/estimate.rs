@@ -38,7 +38,7 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
         ))
         .into());
     }
-    let base = &study.cases[0];
+    let base = &study.case(0);
     let measured = match (a.measured_g, a.measured_csv) {
         (Some(g), None) if g.is_nan() => {
             return Err(BadInput(

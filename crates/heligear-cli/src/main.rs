@@ -433,7 +433,7 @@ fn params(args: &ParamsArgs) -> Result<ExitCode> {
     for w in study.warnings() {
         eprintln!("warning: {}: {w}", study.source_name);
     }
-    let report = heligear_core::study::report::parameter_report(&study.cases[0], &study.reports[0]);
+    let report = heligear_core::study::report::parameter_report(&study.case(0), &study.report(0));
     let mut out = std::io::stdout().lock();
     use std::io::Write;
     if args.json {

@@ -11,12 +11,12 @@ pub fn studies() -> (Vec<Case>, Vec<Case>) {
         .unwrap()
         .study()
         .unwrap()
-        .cases;
+        .into_cases();
     let sweep = Config::from_toml_str(&sweep_64(text), "sweep-64.toml")
         .unwrap()
         .study()
         .unwrap()
-        .cases;
+        .into_cases();
     assert_eq!(sweep.len(), 64);
     (base, sweep)
 }

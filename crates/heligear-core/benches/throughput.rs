@@ -60,7 +60,7 @@ fn eight_scales(file: &str, assignments: &[&str]) -> Vec<Case> {
     config
         .set_value("sweep", toml::Value::Table(sweep))
         .unwrap();
-    config.study().unwrap().cases
+    config.study().unwrap().into_cases()
 }
 
 /// `configs/measured-pitch.toml` at 8 scales of its measured deviations.

@@ -14,7 +14,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/baseline.toml");
     let config = Config::from_path(&path)?;
     let study = config.study()?;
-    let params = parameter_report(&study.cases[0], &study.reports[0]);
+    let params = parameter_report(&study.case(0), &study.report(0));
     println!(
         "mesh {:.1} Hz, k_m {:.4e} N/m, highest mode {:.0} Hz",
         params.derived.mesh_frequency_hz,
@@ -29,7 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &Default::default(),
         &RunOptions::default(),
         |outcome| {
-            let scale = study.cases[outcome.key.case].values[0].label().to_string();
+            let scale = study.case(outcome.key.case).values[0].label().to_string();
             let line = match outcome.metrics() {
                 Some(m) => {
                     let t = m.channel(Channel::Torsional);

@@ -16,8 +16,8 @@
 //! let mut config = Config::from_toml_str(text, "baseline.toml").unwrap();
 //! config.set("solver.transient_mesh_periods", "50").unwrap();
 //! let study = config.study().unwrap();
-//! assert_eq!(study.cases.len(), 7); // pitch-error scales 0, 1, 3, ..., 11
-//! let case = &study.cases[6]; // scale 11: e_r = 11 x 6.5 um
+//! assert_eq!(study.case_count(), 7); // pitch-error scales 0, 1, 3, ..., 11
+//! let case = study.case(6); // scale 11: e_r = 11 x 6.5 um
 //! let sim = simulate(&case.pair, &case.solver).unwrap();
 //! let torsional = sim.amplitudes(Channel::Torsional);
 //! // With a large pitch error the mesh frequency dominates the torsional

@@ -183,7 +183,7 @@ fn lanes() -> (Vec<Case>, Vec<InitialState>) {
     config.set("solver.steps_per_mesh_period", "128").unwrap();
     config.set("solver.transient_mesh_periods", "12").unwrap();
     config.set("solver.recorded_mesh_periods", "4").unwrap();
-    let mut cases = config.study().unwrap().cases;
+    let mut cases = config.study().unwrap().into_cases();
     cases[2].pair.pinion_speed_rpm = 2300.0;
     cases[3].pair.half_backlash = 0.0;
     cases[4].pair.mesh_damping *= 0.2;

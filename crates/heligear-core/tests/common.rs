@@ -11,8 +11,8 @@ pub fn baseline_case(overrides: &[(&str, &str)]) -> Case {
     for (k, v) in overrides {
         config.set(k, v).unwrap();
     }
-    let mut study = config.study().unwrap();
-    study.cases.remove(0)
+    let study = config.study().unwrap();
+    study.case(0).into_owned()
 }
 
 pub fn rel(a: f64, b: f64) -> f64 {

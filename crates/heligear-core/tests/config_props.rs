@@ -202,8 +202,8 @@ fn apply(base: &Table, mutations: &[Mutation]) -> Table {
 fn check(config: &Config) -> Result<(), TestCaseError> {
     match config.study() {
         Ok(study) => {
-            prop_assert!(!study.cases.is_empty());
-            for c in &study.cases {
+            prop_assert!(study.case_count() > 0);
+            for c in study.iter_cases() {
                 prop_assert!(c.solver.steps_per_mesh_period >= 4);
                 prop_assert!(c.pair.pinion_speed_rpm.is_finite() && c.pair.pinion_speed_rpm > 0.0);
                 prop_assert!(c.pair.pinion.mass.is_finite() && c.pair.pinion.mass > 0.0);
@@ -340,7 +340,7 @@ fn a_base_value_that_every_sweep_case_overrides_does_not_refuse_the_config() {
     c.set("operating.speed_rpm", "100").unwrap();
     c.set("sweep.operating.speed_rpm", "[1500, 3000]").unwrap();
     let study = c.study().unwrap();
-    assert_eq!(study.cases.len(), 14);
+    assert_eq!(study.case_count(), 14);
 }
 
 #[test]

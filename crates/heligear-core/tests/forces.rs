@@ -76,7 +76,7 @@ fn a_rigid_support_carries_the_mesh_force_component() {
     let case = Config::from_table(table, "sdof-backlash.toml")
         .study()
         .unwrap()
-        .cases
+        .into_cases()
         .remove(0);
     let sim = simulate(&case.pair, &case.solver).unwrap();
     let n = sim.time.len();

@@ -14,8 +14,8 @@ fn geometric(overrides: &[(&str, &str)]) -> Result<(Case, CaseReport), ConfigErr
     for (k, v) in overrides {
         config.set(k, v).unwrap();
     }
-    let mut study = config.study()?;
-    Ok((study.cases.remove(0), study.reports.remove(0)))
+    let study = config.study()?;
+    Ok((study.case(0).into_owned(), study.report(0).into_owned()))
 }
 
 #[test]

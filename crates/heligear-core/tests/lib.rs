@@ -11,5 +11,6 @@ mod limits;
 mod mesh_damping;
 mod modes;
 mod nondimensional;
+mod plans;
 mod tooth_errors;
 mod tooth_inputs;

@@ -82,7 +82,7 @@ fn the_option_is_read_in_every_form_and_defaults_to_the_papers_model() {
     config.set("mesh.damping_in_separation", "false").unwrap();
     let study = config.study().unwrap();
     assert_eq!(
-        study.cases[0].pair.mesh_damping_scope,
+        study.case(0).pair.mesh_damping_scope,
         DampingScope::InContact
     );
 
@@ -98,7 +98,7 @@ fn the_option_is_read_in_every_form_and_defaults_to_the_papers_model() {
     config
         .set("dimensionless.damping_in_separation", "false")
         .unwrap();
-    let case = config.study().unwrap().cases.remove(0);
+    let case = config.study().unwrap().case(0).into_owned();
     assert_eq!(case.pair.mesh_damping_scope, DampingScope::InContact);
     let sim = simulate(&case.pair, &case.solver).unwrap();
     let (apart, _) = split(&sim, case.pair.half_backlash);

@@ -200,7 +200,7 @@ fn the_dimensionless_study_form_is_the_physical_model_in_unit_scales() {
     ] {
         config.set(k, v).unwrap();
     }
-    let case = config.study().unwrap().cases.remove(0);
+    let case = config.study().unwrap().case(0).into_owned();
     let (b, wn, me) = (50e-6, 2.0 * std::f64::consts::PI * 5535.0, 0.6104851);
     let physical = case.pair.scaled(1.0 / b, wn, 1.0 / me);
     assert!(rel(physical.half_backlash, b) < 1e-15);

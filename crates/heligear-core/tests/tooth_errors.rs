@@ -416,7 +416,7 @@ fn a_transmission_error_file_equal_to_the_sinusoid_gives_the_sinusoids_results()
             .with_base_dir(dir.path())
             .study()
             .unwrap();
-        let case = &study.cases[0];
+        let case = &study.case(0);
         let e = &case.pair.excitation.pitch_error;
         assert!((e.amplitude - 6.5e-6).abs() < tol * 6.5e-6, "{kind}: {e:?}");
         let a = simulate(&case.pair, &case.solver).unwrap().metrics();
@@ -466,7 +466,7 @@ fn random_gears_meet_their_class_and_the_seed_fixes_the_gear() {
             .set_value("pitch_error.random", toml::Value::Table(random))
             .unwrap();
         let study = config.study().unwrap();
-        study.cases[0].pair.excitation.tooth_errors.clone().unwrap()
+        study.case(0).pair.excitation.tooth_errors.clone().unwrap()
     };
     for seed in 0..40 {
         let t = draw(seed, "both");

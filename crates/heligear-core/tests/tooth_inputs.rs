@@ -52,14 +52,14 @@ fn single_deviations_that_do_not_close_are_closed_and_said_so_or_refused() {
     let single = values(25, |k| if k == 3 { 2.5 } else { 0.0 });
     let text = lumped(&format!("pinion_single_pitch_um = {single}"));
     let s = study(&text, None).unwrap();
-    let t = s.cases[0].pair.excitation.tooth_errors.clone().unwrap();
+    let t = s.case(0).pair.excitation.tooth_errors.clone().unwrap();
     let closed: Vec<f64> = (1..=25).map(|k| if k == 3 { 2.4 } else { -0.1 }).collect();
     let want = cumulative_from_single(&closed);
     for (got, want) in t.pinion.iter().zip(&want) {
         assert!((got * 1e6 - want).abs() < 1e-12, "{got} {want}");
     }
     assert!(t.pinion[24].abs() < 1e-18);
-    let note = &s.reports[0].provenance;
+    let note = &s.report(0).provenance;
     assert!(
         note.iter()
             .any(|(k, how)| k.contains("closure") && how.contains("summed to 2.5 um")),
@@ -89,9 +89,10 @@ fn deviation_files_are_read_beside_the_config_and_their_faults_named() {
     write("p.csv", &rows(25));
     let text = lumped("pinion_cumulative_pitch_file = \"p.csv\"");
     let s = study(&text, Some(dir.path())).unwrap();
-    let t = s.cases[0].pair.excitation.tooth_errors.clone().unwrap();
+    let t = s.case(0).pair.excitation.tooth_errors.clone().unwrap();
     assert!((t.pinion[9] - 1.0e-6).abs() < 1e-18 && t.gear.iter().all(|&v| v == 0.0));
-    let (_, how) = s.reports[0]
+    let report = s.report(0);
+    let (_, how) = report
         .provenance
         .iter()
         .find(|(k, _)| k == "pitch_error.pinion_cumulative_pitch_file")
@@ -103,7 +104,7 @@ fn deviation_files_are_read_beside_the_config_and_their_faults_named() {
     write("p.csv", &(reversed.join("\n") + "\n"));
     let u = study(&text, Some(dir.path())).unwrap();
     assert_eq!(
-        u.cases[0]
+        u.case(0)
             .pair
             .excitation
             .tooth_errors
@@ -180,11 +181,11 @@ fn a_long_hunting_cycle_runs_with_its_memory_reported() {
     )
     .replace("recorded_mesh_periods = 128", "recorded_mesh_periods = 1");
     let s = study(&text, None).unwrap();
-    let case = &s.cases[0];
+    let case = &s.case(0);
     assert_eq!(case.pair.excitation.period_mesh_periods(), 3293);
     assert_eq!(case.solver.transient_mesh_periods, 3293);
     assert_eq!(case.solver.recorded_mesh_periods, 3293);
-    let note = &s.reports[0].step_note;
+    let note = &s.report(0).step_note;
     assert!(
         note.contains("transient 10 -> 3293 and record 1 -> 3293")
             && note.contains("excitation table"),

@@ -121,7 +121,9 @@ pub(crate) fn report<'py>(
     }
     let points: Mutex<Vec<ScalePoint>> = Mutex::new(Vec::new());
     interruptible(py, |stop| {
-        for_each_case(&study.cases, jobs, Some(stop), |case, r| {
+        let cases: Vec<heligear_core::study::Case> =
+            study.iter_cases().map(|c| c.into_owned()).collect();
+        for_each_case(&cases, jobs, Some(stop), |case, r| {
             if let Ok(sim) = r {
                 points
                     .lock()

@@ -203,7 +203,7 @@ impl PyConfig {
     /// Raises ConfigError with the CLI's message.
     fn validate(&self, py: Python<'_>) -> PyResult<usize> {
         let config = self.inner.clone();
-        py.detach(move || config.study().map(|s| s.cases.len()))
+        py.detach(move || config.study().map(|s| s.case_count()))
             .map_err(|e| config_error(py, &e))
     }
 

@@ -18,7 +18,7 @@ pub(crate) fn base_report(py: Python<'_>, config: &PyConfig) -> PyResult<Paramet
         })
         .map_err(|e| config_error(py, &e))?;
     warn_study(py, &study)?;
-    Ok(parameter_report(&study.cases[0], &study.reports[0]))
+    Ok(parameter_report(&study.case(0), &study.report(0)))
 }
 
 /// The parameters of the config's base case, as `heligear params --json`

@@ -671,7 +671,7 @@ pub(crate) fn simulate(py: Python<'_>, config: PyRef<'_, PyConfig>) -> PyResult<
     drop(config);
     let run = run_study(py, single, Some(1), true, None)?;
     let header = SummarySchema::of(&run.study).header();
-    let case = &run.study.cases[0];
+    let case = &run.study.case(0);
     let Some((_, outcome)) = run.outcomes.into_iter().next() else {
         return Err(HeligearError::new_err("the config has no case"));
     };

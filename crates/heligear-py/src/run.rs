@@ -63,7 +63,7 @@ impl Finished {
             spectra,
             amplitudes,
             shaft_amplitudes,
-            report: parameter_report(&study.cases[case], &study.reports[case]),
+            report: parameter_report(&study.case(case), &study.report(case)),
         }
     }
 }
@@ -202,17 +202,25 @@ fn build_study(
     Ok(study)
 }
 
-/// [`run_study`], with the study built once per process for the same
-/// config when `reuse` (see [`study_of`]).
+/// [`run_study`] of a chunk of a distributed run when `chunk`: only the
+/// cases of `cases` are validated (the client validated the whole study
+/// before it split it), so that a worker makes no case but its chunk's.
 pub(crate) fn run_study_of(
     py: Python<'_>,
     config: CoreConfig,
     jobs: Option<usize>,
     keep: bool,
     cases: Option<Range<usize>>,
-    reuse: bool,
+    chunk: bool,
 ) -> PyResult<Run> {
-    let built = build_study(py, config, jobs, reuse).map_err(|f| failure(py, f))?;
+    let built = match (&cases, chunk) {
+        (Some(r), true) => {
+            let r = r.clone();
+            let made = py.detach(move || config.study_of(r, jobs));
+            Arc::new(made.map_err(|e| config_error(py, &e))?)
+        }
+        _ => build_study(py, config, jobs, false).map_err(|f| failure(py, f))?,
+    };
     let range = cases.clone();
     let result = py.detach(move || -> Result<Arc<Study>, RunFailure> {
         let study = built;
@@ -221,7 +229,11 @@ pub(crate) fn run_study_of(
         }
         // The memory check comes before any allocation of a record.
         let keep_as = if keep { Keep::All } else { Keep::Summary };
-        let need = study.memory_estimate(jobs, keep_as);
+        let need = study.memory_estimate_of(
+            range.clone().unwrap_or(0..study.case_count()),
+            jobs,
+            keep_as,
+        );
         if let Some((available, what)) = heligear_core::memory::available_bytes() {
             if need.bytes > available {
                 return Err(RunFailure::Memory(
@@ -303,7 +315,7 @@ fn failure(py: Python<'_>, f: RunFailure) -> PyErr {
 /// within its cases, of a study without `[continuation]` (whose chains run
 /// whole).
 fn check_cases(study: &Study, range: &Range<usize>) -> Result<(), String> {
-    let n = study.cases.len();
+    let n = study.case_count();
     if study.continuation.is_some() {
         return Err(format!(
             "{}: cases= selects cases of a sweep or a Monte Carlo plan; a [continuation] study runs its chains whole (run it without cases=)",

@@ -99,7 +99,7 @@ pub(crate) fn merge(out: &Path, dirs: &[PathBuf], force: bool) -> Result<ExitCod
     let with_data: Vec<Vec<String>> = shards
         .iter()
         .map(|s| {
-            let range = s.shard.range(study.cases.len());
+            let range = s.shard.range(study.case_count());
             resumed
                 .summary
                 .iter()

@@ -343,7 +343,7 @@ pub(super) fn read_rows(
                 file.display(),
                 range.start,
                 range.end.saturating_sub(1),
-                study.cases.len()
+                study.case_count()
             )));
         }
         if rows.insert(key, line.to_string()).is_some() {
@@ -357,7 +357,7 @@ pub(super) fn read_rows(
         return Err(bad(format!(
             "{}: no row for case {} of shard {shard}; the shard folder is incomplete: rerun it with --force",
             file.display(),
-            k.name(&study.cases[k.case])
+            k.name_in(study)
         )));
     }
     Ok(rows)
@@ -371,7 +371,7 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
     let analysis_header: Vec<String> = layout::ANALYSIS_HEADER.map(String::from).to_vec();
     let mut resumed = Resumed::default();
     for s in shards {
-        let range = s.shard.range(study.cases.len());
+        let range = s.shard.range(study.case_count());
         let total = s.run.get("cases_total").and_then(Value::as_u64);
         if total != Some(range.len() as u64) {
             return Err(bad(format!(
@@ -379,13 +379,13 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
                 s.run_json().display(),
                 total.map_or("missing".to_string(), |t| t.to_string()),
                 s.shard,
-                study.cases.len(),
+                study.case_count(),
                 range.len()
             )));
         }
         let file = s.dir.join(layout::finished_file(layout::SUMMARY));
         for (key, line) in read_rows(&file, &schema.header(), &keys, study, s.shard, &range)? {
-            let case = &study.cases[key.case];
+            let case = &study.case(key.case);
             let r = csv::parse_summary_line(&schema, &line)
                 .map_err(|e| bad(format!("{}: case {}: {e}", file.display(), case.name)))?;
             let agrees = r
@@ -410,7 +410,7 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
         }
         let file = s.dir.join(layout::finished_file(layout::ANALYSIS));
         for (key, line) in read_rows(&file, &analysis_header, &keys, study, s.shard, &range)? {
-            let case = &study.cases[key.case];
+            let case = &study.case(key.case);
             let a = csv::parse_analysis_line(&line)
                 .map_err(|e| bad(format!("{}: case {}: {e}", file.display(), case.name)))?;
             let expected = study.case_fingerprint(key.case);

@@ -59,10 +59,14 @@ impl Campbell {
             }
             return Ok(None);
         }
-        let speeds: Vec<f64> = study
-            .cases
-            .iter()
-            .filter_map(|c| c.value(SPEED_PATH).and_then(|v| v.number))
+        let speeds: Vec<f64> = (0..study.case_count())
+            .filter_map(|i| {
+                study
+                    .case_values(i)
+                    .iter()
+                    .find(|v| v.path == SPEED_PATH)
+                    .and_then(|v| v.number)
+            })
             .filter(|v| v.is_finite())
             .collect();
         let mut table = config.table().clone();
@@ -73,7 +77,7 @@ impl Campbell {
             .with_table(table)
             .study_noting_step_guard()
             .map_err(|e| BadInput(e.to_string()))?;
-        let pair = &base.cases[0].pair;
+        let pair = &base.case(0).pair;
         let (lo, hi) = if speeds.is_empty() {
             (0.0, 2.0 * pair.pinion_speed_rpm)
         } else {

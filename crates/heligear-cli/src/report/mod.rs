@@ -89,7 +89,7 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
         let Some(sim) = outcome.result.as_ref().ok().and_then(|m| m.record.as_ref()) else {
             return;
         };
-        let case = &study.cases[outcome.key.case];
+        let case = &study.case(outcome.key.case);
         points
             .lock()
             .unwrap()
@@ -289,7 +289,7 @@ fn markdown(
 ) -> String {
     let mut s = String::new();
     let names = Channel::ALL.map(|c| c.name());
-    let base = &study.cases[0];
+    let base = &study.case(0);
     let _ = writeln!(
         s,
         "# heligear report: pitch error and the vibration of a helical gear pair\n"
@@ -342,7 +342,7 @@ fn markdown(
             .collect::<Vec<_>>()
             .join(", ")
     );
-    let _ = writeln!(s, "| RK4 | {} |\n", study.reports[0].step_note);
+    let _ = writeln!(s, "| RK4 | {} |\n", study.report(0).step_note);
 
     let _ = writeln!(s, "## The paper's validation table beside heligear\n");
     let _ = writeln!(s, "The paper does not say which amplitude measure its table holds, nor the gear data behind it; heligear gives the RMS and the amplitude at the mesh frequency at scale 1, and each over the paper's model value. The verdicts below judge the ranking of the channels (`validation_ranking`) and their levels (`validation_level`) apart.\n");

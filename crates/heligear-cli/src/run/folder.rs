@@ -432,14 +432,14 @@ pub(crate) fn read_back(
     };
     let mut resumed = Resumed::default();
     for (key, line) in &summary_lines {
-        let case = &study.cases[key.case];
+        let values = study.case_values(key.case);
         match csv::parse_summary_line(&schema, line) {
             Ok(r) => {
                 let agrees = r.branch == key.branch
                     && r.values
                         .iter()
                         .map(String::as_str)
-                        .eq(case.values.iter().map(|v| v.label()));
+                        .eq(values.iter().map(|v| v.label()));
                 let files = !case_files
                     || !r.is_ok()
                     || match format {

@@ -103,8 +103,8 @@ pub fn run_observed(
             ))
             .into())
         }
-        Some(shard) => shard.range(study.cases.len()),
-        None => 0..study.cases.len(),
+        Some(shard) => shard.range(study.case_count()),
+        None => 0..study.case_count(),
     };
     let dir = folder::output_dir(args, &study);
     // The summary path keeps no samples; case files and an observer need

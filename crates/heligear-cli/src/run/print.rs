@@ -117,12 +117,16 @@ pub(crate) fn shard_note(
     cases: &std::ops::Range<usize>,
     dir: &Path,
 ) {
-    let all = study.cases.len();
-    let held = match (study.cases.get(cases.start), cases.end.checked_sub(1)) {
-        (Some(first), Some(_)) if cases.len() == 1 => format!("case {}", first.name),
-        (Some(first), Some(last)) if !cases.is_empty() => {
-            format!("cases {} to {}", first.name, study.cases[last].name)
+    let all = study.case_count();
+    let held = match cases.end.checked_sub(1) {
+        Some(_) if cases.len() == 1 && cases.start < all => {
+            format!("case {}", study.case_name(cases.start))
         }
+        Some(last) if !cases.is_empty() && last < all => format!(
+            "cases {} to {}",
+            study.case_name(cases.start),
+            study.case_name(last)
+        ),
         _ => "no cases (there are fewer cases than shards)".to_string(),
     };
     println!(

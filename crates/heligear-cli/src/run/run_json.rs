@@ -33,7 +33,7 @@ impl RunJson {
         args: &RunArgs,
         format: OutputFormat,
     ) -> Self {
-        let base = &study.cases[0];
+        let base = &study.case(0);
         let config_json = serde_json::to_value(config.table()).unwrap_or(serde_json::Value::Null);
         let value = serde_json::json!({
             "heligear_version": heligear_core::VERSION,
@@ -51,10 +51,10 @@ impl RunJson {
             "format": format.name(),
             "threads": heligear_core::pool::thread_count(args.jobs),
             "wall_time_s": null,
-            "parameters": parameter_report(base, &study.reports[0]),
+            "parameters": parameter_report(base, &study.report(0)),
             "warnings": study.warnings(),
             "units": units(study),
-            "cases": study.cases.iter().zip(&study.reports).map(|(c, r)| serde_json::json!({"name": c.name, "values": c.values, "step_note": r.step_note})).collect::<Vec<_>>(),
+            "cases": (0..study.case_count()).map(|i| serde_json::json!({"name": study.case_name(i), "values": study.case_values(i), "step_note": study.step_note(i)})).collect::<Vec<_>>(),
         });
         RunJson {
             path: dir.join("run.json"),

@@ -5,7 +5,7 @@
 use crate::{BadInput, RunArgs};
 use anyhow::Result;
 use heligear_core::layout;
-use heligear_core::study::footprint::{Keep, MemoryEstimate, PLAN_BYTES_PER_CASE};
+use heligear_core::study::footprint::{Keep, MemoryEstimate};
 use heligear_core::study::outcome::RunKey;
 use heligear_core::study::OutputFormat;
 use heligear_core::Study;
@@ -95,35 +95,20 @@ pub(crate) fn check_size(
 ) -> Result<SizeCheck> {
     let mut steps = 0.0;
     let mut numbers = 0.0;
-    let runs_per_case = RunKey::all(study).len() as f64 / study.cases.len().max(1) as f64;
+    let runs_per_case = RunKey::all(study).len() as f64 / study.case_count().max(1) as f64;
     let keep = if summary_path {
         Keep::Summary
     } else {
         Keep::UntilWritten
     };
-    let memory = if cases.len() == study.cases.len() {
-        study.memory_estimate(args.jobs, keep)
-    } else {
-        let slice = Study {
-            source_name: study.source_name.clone(),
-            sweep_paths: study.sweep_paths.clone(),
-            cases: study.cases[cases.clone()].to_vec(),
-            reports: Vec::new(),
-            output: study.output.clone(),
-            continuation: study.continuation.clone(),
-            monte_carlo: study.monte_carlo.clone(),
-        };
-        let mut m = slice.memory_estimate(args.jobs, keep);
-        m.bytes += (study.cases.len() - cases.len()) as f64 * PLAN_BYTES_PER_CASE;
-        m
-    };
+    let memory = study.memory_estimate_of(cases.clone(), args.jobs, keep);
     let memory_limit = heligear_core::memory::available_bytes().unwrap_or((
         FALLBACK_MEMORY_BYTES,
         "a fixed 16 GB (the available memory is unknown here)",
     ));
     let form = study.form();
-    for c in &study.cases[cases.clone()] {
-        let s = &c.solver;
+    for i in cases.clone() {
+        let s = study.shape(i);
         steps +=
             ((s.transient_mesh_periods + s.recorded_mesh_periods) * s.steps_per_mesh_period) as f64;
         if !args.summary_only {
@@ -135,7 +120,7 @@ pub(crate) fn check_size(
             let sp = (study.output.spectrum_max_order * s.recorded_mesh_periods)
                 .min(s.recorded_mesh_periods * s.steps_per_mesh_period / 2)
                 + 1;
-            let poincare = s.recorded_mesh_periods / c.pair.excitation.period_mesh_periods().max(1);
+            let poincare = s.recorded_mesh_periods / s.period_mesh_periods;
             numbers += runs_per_case
                 * (ts as f64 * layout::timeseries_header(form).len() as f64
                     + sp as f64 * layout::spectrum_header(form).len() as f64

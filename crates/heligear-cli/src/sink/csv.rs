@@ -41,7 +41,7 @@ impl<'a> CsvSink<'a> {
         options: SinkOptions,
     ) -> Result<Self> {
         let schema = SummarySchema::of(study);
-        let name = |k: &RunKey| k.name(&study.cases[k.case]).into_owned();
+        let name = |k: &RunKey| k.name(&study.case(k.case)).into_owned();
         let summary_rows = resumed
             .summary
             .iter()
@@ -111,14 +111,14 @@ impl CsvSink<'_> {
 impl Sink for CsvSink<'_> {
     fn record(&self, outcome: &Outcome) -> Result<()> {
         let key = outcome.key;
-        let name = key.name(&self.study.cases[key.case]);
+        let name = key.name_in(self.study);
         if self.options.case_files {
             if let Ok(m) = &outcome.result {
                 let sim = m
                     .record
                     .as_ref()
                     .expect("a run that writes case files keeps its record");
-                let pair = &self.study.cases[key.case].pair;
+                let pair = &self.study.case(key.case).pair;
                 let teeth = [pair.pinion.teeth, pair.gear.teeth].map(|z| z as usize);
                 write_case(
                     &self.dir,

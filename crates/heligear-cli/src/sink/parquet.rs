@@ -178,7 +178,7 @@ impl<'a> ParquetSink<'a> {
         for (i, path) in self.schema.sweep_paths.iter().enumerate() {
             let numbers: Option<Vec<f64>> = rows
                 .iter()
-                .map(|(k, _)| self.study.cases[k.case].values[i].number)
+                .map(|(k, _)| self.study.case_values(k.case)[i].number)
                 .collect();
             match numbers {
                 Some(v) => {
@@ -234,15 +234,15 @@ impl<'a> ParquetSink<'a> {
 impl Sink for ParquetSink<'_> {
     fn record(&self, outcome: &Outcome) -> Result<()> {
         let key = outcome.key;
-        let case = &self.study.cases[key.case];
-        let name = key.name(case);
+        let name = key.name_in(self.study);
         if let Some(packs) = &self.packs {
             if let Ok(m) = &outcome.result {
                 let sim = m
                     .record
                     .as_ref()
                     .expect("a run that writes case files keeps its record");
-                let teeth = [case.pair.pinion.teeth, case.pair.gear.teeth].map(|z| z as usize);
+                let pair = &self.study.case(key.case).pair;
+                let teeth = [pair.pinion.teeth, pair.gear.teeth].map(|z| z as usize);
                 let output = &self.study.output;
                 let started = std::time::Instant::now();
                 let tables = [

@@ -95,7 +95,8 @@ pub fn calibrate(
     }
     let points: Mutex<Vec<(f64, f64)>> = Mutex::new(Vec::new());
     let failed: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    for_each_case_summary(&study.cases, threads, stop, |case, r| match r {
+    let cases: Vec<crate::study::Case> = study.iter_cases().map(|c| c.into_owned()).collect();
+    for_each_case_summary(&cases, threads, stop, |case, r| match r {
         Ok(summary) => points.lock().unwrap_or_else(|p| p.into_inner()).push((
             case.pair.excitation.pitch_error.amplitude * 1e6,
             summary.metrics().channel(channel).value(measure),
@@ -120,7 +121,8 @@ pub fn calibrate(
             measured: crate::vocab::Sig(measured_g),
             error,
         })?;
-    let iso_1328 = study.reports[0]
+    let iso_1328 = study
+        .report(0)
         .geometry
         .as_ref()
         .and_then(|g| g.pitch_tolerance.as_ref())

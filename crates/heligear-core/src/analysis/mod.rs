@@ -286,8 +286,8 @@ pub fn sweep_analysis(
     let rows: Vec<Row> = metrics
         .iter()
         .map(|(key, m)| Row {
-            values: study.cases[key.case]
-                .values
+            values: study
+                .case_values(key.case)
                 .iter()
                 .map(|v| v.number)
                 .collect(),

@@ -79,10 +79,7 @@ impl MonteCarloSummary {
 pub fn summarize(study: &Study, metrics: &BTreeMap<RunKey, Metrics>) -> Option<MonteCarloSummary> {
     let mc = study.monte_carlo.as_ref()?;
     let form = study.form();
-    let shaft = study
-        .cases
-        .first()
-        .is_some_and(|c| c.pair.shaft_teeth().is_some());
+    let shaft = study.has_shaft_orders();
     let names = Metrics::names_in(form, shaft);
     // Columns of metric values and of inputs, over the finished samples in
     // case order.
@@ -94,8 +91,10 @@ pub fn summarize(study: &Study, metrics: &BTreeMap<RunKey, Metrics>) -> Option<M
         .map(|p| {
             rows.iter()
                 .map(|(i, _)| {
-                    study.cases[*i]
-                        .value(p)
+                    study
+                        .case_values(*i)
+                        .iter()
+                        .find(|v| &v.path == p)
                         .and_then(|v| v.number)
                         .unwrap_or(f64::NAN)
                 })
@@ -131,7 +130,7 @@ pub fn summarize(study: &Study, metrics: &BTreeMap<RunKey, Metrics>) -> Option<M
     Some(MonteCarloSummary {
         samples: mc.samples,
         finished,
-        failed: study.cases.len().saturating_sub(finished),
+        failed: study.case_count().saturating_sub(finished),
         statistics,
         exceedances,
         sensitivity,

@@ -168,14 +168,20 @@ pub fn refine_jumps(
 ) -> RefineSummary {
     let mut summary = RefineSummary::default();
     let paths = &study.sweep_paths;
-    let numbers = |c: &Case| c.values.iter().map(|v| v.number).collect::<Vec<_>>();
+    let numbers = |i: usize| {
+        study
+            .case_values(i)
+            .iter()
+            .map(|v| v.number)
+            .collect::<Vec<_>>()
+    };
     // Each curve (a path and the other swept values) by its first case.
     let mut curves: HashMap<(usize, String), usize> = HashMap::new();
-    for c in &study.cases {
-        let values = numbers(c);
+    for i in 0..study.case_count() {
+        let values = numbers(i);
         for k in (0..values.len()).filter(|&k| values[k].is_some()) {
             let others = super::others_label(paths, &values, k);
-            curves.entry((k, others)).or_insert(c.index);
+            curves.entry((k, others)).or_insert(i);
         }
     }
     // The distinct steps (a continuation's up and down rows of one step
@@ -217,7 +223,7 @@ pub fn refine_jumps(
     // A plain sweep's own runs are the refinement's ends.
     if study.continuation.is_none() {
         for (key, m) in metrics.iter().filter(|(key, _)| key.branch.is_none()) {
-            let values = numbers(&study.cases[key.case]);
+            let values = numbers(key.case);
             for (k, x) in values.iter().enumerate() {
                 let Some(x) = x else { continue };
                 let others = super::others_label(paths, &values, k);
@@ -318,7 +324,7 @@ impl Runner<'_> {
     /// (as a float; as an integer, as the sweep writes it, when the config
     /// takes only an integer there). `None` when the config refuses it.
     fn case(&self, curve: Curve, x: f64) -> Option<Case> {
-        let c = &self.study.cases[curve.case];
+        let c = self.study.case(curve.case);
         let build = |v: toml::Value| -> Option<Case> {
             let mut config = self.base.clone();
             for (i, s) in c.values.iter().enumerate() {
@@ -329,7 +335,13 @@ impl Runner<'_> {
                 };
                 config.set_value(&s.path, value).ok()?;
             }
-            config.study_with_threads(Some(1)).ok()?.cases.pop()
+            Some(
+                config
+                    .study_with_threads(Some(1))
+                    .ok()?
+                    .case(0)
+                    .into_owned(),
+            )
         };
         let integer = matches!(
             parse_value(&c.values[curve.k].text),

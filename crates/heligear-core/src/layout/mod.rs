@@ -408,10 +408,7 @@ impl SummarySchema {
             form: study.form(),
             sweep_paths: study.sweep_paths.clone(),
             branches: study.continuation.is_some(),
-            shaft_orders: study
-                .cases
-                .first()
-                .is_some_and(|c| c.pair.shaft_teeth().is_some()),
+            shaft_orders: study.has_shaft_orders(),
         }
     }
 
@@ -483,12 +480,15 @@ pub struct SummaryRecord {
 impl SummaryRecord {
     /// The record of a finished run of `study`.
     pub fn of(study: &Study, outcome: &Outcome) -> Self {
-        let case = &study.cases[outcome.key.case];
         SummaryRecord {
-            name: outcome.key.name(case).into_owned(),
+            name: outcome.key.name_in(study),
             status: outcome.status().text().into_owned(),
             branch: outcome.key.branch,
-            values: case.values.iter().map(|v| v.label().to_string()).collect(),
+            values: study
+                .case_values(outcome.key.case)
+                .iter()
+                .map(|v| v.label().to_string())
+                .collect(),
             metrics: outcome.metrics().copied(),
         }
     }
@@ -527,7 +527,7 @@ impl AnalysisRecord {
 pub fn keys_by_name(study: &Study) -> std::collections::BTreeMap<String, RunKey> {
     RunKey::all(study)
         .into_iter()
-        .map(|k| (k.name(&study.cases[k.case]).into_owned(), k))
+        .map(|k| (k.name_in(study), k))
         .collect()
 }
 
@@ -607,7 +607,7 @@ mod form_tests {
         assert_eq!(schema.metric_names(), Metrics::names());
         assert_eq!(SummarySchema::from_header(&schema.header()), Some(schema));
         // The same pair scaled to physical units is a physical pair.
-        let pair = &sdof.cases[0].pair;
+        let pair = &sdof.case(0).pair;
         assert_eq!(pair.scaled(1.0 / 50e-6, 1.0, 1.0).form(), Form::Physical);
     }
 }

@@ -176,7 +176,7 @@ pub(crate) struct StageMesh<const L: usize> {
 /// let text = include_str!("../../../../configs/baseline-lumped.toml");
 /// let study = Config::from_toml_str(text, "baseline-lumped.toml").unwrap().study().unwrap();
 /// let models: [GearPairModel; 2] =
-///     std::array::from_fn(|l| GearPairModel::new(&study.cases[l].pair, 256));
+///     std::array::from_fn(|l| GearPairModel::new(&study.case(l).pair, 256));
 /// let kernel: Kernel<2> = Kernel::new(&models);
 /// let mut y: LaneState<2> = kernel.static_equilibrium(&models);
 /// kernel.period(&mut y);

@@ -18,10 +18,10 @@
 //! let mut config = Config::from_toml_str(text, "baseline-lumped.toml").unwrap();
 //! config.set("solver.transient_mesh_periods", "10").unwrap();
 //! config.set("solver.recorded_mesh_periods", "4").unwrap();
-//! let study = config.study().unwrap();
-//! let lanes: Vec<BatchCase> = study.cases.iter().map(|c| BatchCase::new(&c.pair, &c.solver)).collect();
+//! let cases = config.study().unwrap().into_cases();
+//! let lanes: Vec<BatchCase> = cases.iter().map(|c| BatchCase::new(&c.pair, &c.solver)).collect();
 //! let batch = simulate_batch(&lanes).unwrap();
-//! let one = simulate(&study.cases[3].pair, &study.cases[3].solver).unwrap();
+//! let one = simulate(&cases[3].pair, &cases[3].solver).unwrap();
 //! assert_eq!(batch[3].as_ref().unwrap().acceleration, one.acceleration);
 //! ```
 
@@ -193,8 +193,22 @@ impl Simulation {
     /// Poincaré section (buffers are reserved exactly, so this is what is
     /// allocated).
     pub fn record_bytes(solver: &SolverSettings, cycle: usize) -> f64 {
-        let n = (solver.steps_per_mesh_period * solver.recorded_mesh_periods) as f64;
-        let sections = (solver.recorded_mesh_periods / cycle.max(1)) as f64;
+        Self::record_bytes_for(
+            solver.steps_per_mesh_period,
+            solver.recorded_mesh_periods,
+            cycle,
+        )
+    }
+
+    /// [`record_bytes`](Self::record_bytes) of a record of
+    /// `recorded_mesh_periods` at `steps_per_mesh_period`.
+    pub fn record_bytes_for(
+        steps_per_mesh_period: usize,
+        recorded_mesh_periods: usize,
+        cycle: usize,
+    ) -> f64 {
+        let n = (steps_per_mesh_period * recorded_mesh_periods) as f64;
+        let sections = (recorded_mesh_periods / cycle.max(1)) as f64;
         n * (Self::SERIES * 8) as f64 + sections * 80.0
     }
 

@@ -5,7 +5,7 @@
 
 use super::outcome::{Branch, Outcome, RunKey};
 use super::sweep::{Finished, RunOptions};
-use super::{Case, Study};
+use super::Study;
 use crate::measures::simulate_summary_from;
 use crate::solve::{simulate_from, InitialState};
 use rayon::prelude::*;
@@ -19,30 +19,33 @@ pub fn chains(study: &Study) -> Option<Vec<Vec<RunKey>>> {
         .sweep_paths
         .iter()
         .position(|p| p == &cont.parameter)?;
-    let mut groups: Vec<(Vec<&str>, Vec<&Case>)> = Vec::new();
-    for case in &study.cases {
-        let others: Vec<&str> = case
-            .values
+    // Each chain's cases (by the other swept values), with the value of
+    // the parameter in each.
+    type Chain = Vec<(usize, f64)>;
+    let mut groups: Vec<(Vec<String>, Chain)> = Vec::new();
+    for case in 0..study.case_count() {
+        let values = study.case_values(case);
+        let others: Vec<String> = values
             .iter()
             .enumerate()
             .filter(|(i, _)| *i != k)
-            .map(|(_, v)| v.text.as_str())
+            .map(|(_, v)| v.text.clone())
             .collect();
+        let x = values[k].label().parse::<f64>().unwrap_or(f64::NAN);
         match groups.iter_mut().find(|(o, _)| *o == others) {
-            Some((_, g)) => g.push(case),
-            None => groups.push((others, vec![case])),
+            Some((_, g)) => g.push((case, x)),
+            None => groups.push((others, vec![(case, x)])),
         }
     }
-    let value = |c: &Case| c.values[k].label().parse::<f64>().unwrap_or(f64::NAN);
-    let key = |c: &Case, branch: Branch| RunKey {
+    let key = |&(case, _): &(usize, f64), branch: Branch| RunKey {
         branch: Some(branch),
-        case: c.index,
+        case,
     };
     Some(
         groups
             .into_iter()
             .map(|(_, mut g)| {
-                g.sort_by(|a, b| value(a).total_cmp(&value(b)));
+                g.sort_by(|a, b| a.1.total_cmp(&b.1));
                 let mut chain = Vec::new();
                 if cont.direction.goes_up() {
                     chain.extend(g.iter().map(|c| key(c, Branch::Up)));
@@ -102,7 +105,7 @@ where
                     previous = *state;
                     continue;
                 }
-                let case = &study.cases[key.case];
+                let case = study.case(key.case);
                 let start = previous.map_or(InitialState::StaticEquilibrium, InitialState::Given);
                 let outcome = if options.keep_records {
                     Outcome::of_simulation(

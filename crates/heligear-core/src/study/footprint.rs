@@ -34,6 +34,12 @@ pub const BASE_BYTES: f64 = 11e6;
 /// sweep, less the base).
 pub const PLAN_BYTES_PER_CASE: f64 = 9.8e3;
 
+/// The part of [`PLAN_BYTES_PER_CASE`] that a study holding its cases
+/// spends on each case's parameters and report (362 MB measured for
+/// 100,000 cases planned by `heligear params`); a study of more than
+/// [`HOLD_CASES`](super::HOLD_CASES) cases keeps 20 bytes of each instead.
+pub const HELD_CASE_BYTES: f64 = 3.6e3;
+
 /// Bytes per recorded sample of a thread's spectrum transform: realfft's
 /// input (8), its complex output (8), the inner complex FFT's scratch and
 /// twiddles, and the amplitudes formed: 51 to 61 measured on the baseline
@@ -58,6 +64,18 @@ pub enum Keep {
     All,
 }
 
+impl Study {
+    /// Bytes of the plan and the summary rows of every case.
+    pub fn plan_bytes(&self) -> f64 {
+        let per_case = if self.holds_cases() {
+            PLAN_BYTES_PER_CASE
+        } else {
+            PLAN_BYTES_PER_CASE - HELD_CASE_BYTES + 20.0
+        };
+        self.case_count() as f64 * per_case
+    }
+}
+
 /// The memory a study needs at its peak.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MemoryEstimate {
@@ -73,10 +91,29 @@ impl Study {
     /// The memory this study needs at its peak on `threads` workers (one
     /// per core for `None`), keeping records as `keep` says.
     pub fn memory_estimate(&self, threads: Option<usize>, keep: Keep) -> MemoryEstimate {
-        let runs = super::outcome::RunKey::all(self).len();
+        self.memory_estimate_of(0..self.case_count(), threads, keep)
+    }
+
+    /// [`memory_estimate`](Self::memory_estimate) of a run of the cases of
+    /// `cases` alone (a shard's), the plan of every case held as the study
+    /// holds it. A continuation runs whole.
+    pub fn memory_estimate_of(
+        &self,
+        cases: std::ops::Range<usize>,
+        threads: Option<usize>,
+        keep: Keep,
+    ) -> MemoryEstimate {
+        let cases = match &self.continuation {
+            Some(_) => 0..self.case_count(),
+            None => cases.start.min(self.case_count())..cases.end.min(self.case_count()),
+        };
+        let runs = super::outcome::RunKey::all(self)
+            .iter()
+            .filter(|k| cases.contains(&k.case))
+            .count();
         let work = match &self.continuation {
             Some(_) => super::continuation::chains(self).map_or(0, |c| c.len()),
-            None => self.cases.len(),
+            None => cases.len(),
         };
         let threads = crate::pool::thread_count(threads).min(work.max(1));
         let lanes = if self.continuation.is_some() {
@@ -90,19 +127,26 @@ impl Study {
         };
         let mut record = 0.0f64;
         let mut samples = 0.0f64;
-        for c in &self.cases {
-            let s = &c.solver;
-            let cycle = c.pair.excitation.period_mesh_periods().max(1);
+        for i in cases {
+            let s = self.shape(i);
+            let cycle = s.period_mesh_periods;
             let bytes = match keep {
                 Keep::Summary => {
                     (s.steps_per_mesh_period * (5 + 6) * 8) as f64
                         + (s.recorded_mesh_periods / cycle * 80) as f64
                 }
-                Keep::UntilWritten => Simulation::record_bytes(s, cycle),
+                Keep::UntilWritten => Simulation::record_bytes_for(
+                    s.steps_per_mesh_period,
+                    s.recorded_mesh_periods,
+                    cycle,
+                ),
                 Keep::All => {
-                    Simulation::record_bytes(s, cycle)
-                        + (s.steps_per_mesh_period * s.recorded_mesh_periods) as f64
-                            * SPECTRA_BYTES_PER_SAMPLE
+                    Simulation::record_bytes_for(
+                        s.steps_per_mesh_period,
+                        s.recorded_mesh_periods,
+                        cycle,
+                    ) + (s.steps_per_mesh_period * s.recorded_mesh_periods) as f64
+                        * SPECTRA_BYTES_PER_SAMPLE
                 }
             };
             record = record.max(bytes);
@@ -113,10 +157,7 @@ impl Study {
             _ => threads.min(in_flight) as f64 * samples * TRANSFORM_BYTES_PER_SAMPLE,
         };
         MemoryEstimate {
-            bytes: BASE_BYTES
-                + self.cases.len() as f64 * PLAN_BYTES_PER_CASE
-                + in_flight as f64 * record
-                + transform,
+            bytes: BASE_BYTES + self.plan_bytes() + in_flight as f64 * record + transform,
             in_flight,
             threads,
         }

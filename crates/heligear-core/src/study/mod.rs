@@ -8,6 +8,7 @@
 //!   starting from its neighbour's final state;
 //! - [`report`]: the parameter report of a case (`heligear params`).
 
+mod cases;
 pub mod config;
 pub mod continuation;
 pub mod footprint;
@@ -22,6 +23,7 @@ use config::GeometryReport;
 use serde::ser::SerializeTuple;
 use serde::Serialize;
 
+pub use cases::{CaseShape, HOLD_CASES};
 pub use outcome::{Outcome, RunKey, Status};
 pub use shard::Shard;
 
@@ -229,30 +231,18 @@ impl std::fmt::Display for Warning {
     }
 }
 
-impl Study {
-    /// The distinct warnings of the study's cases, in order (a warning
-    /// that several cases share is listed once).
-    pub fn warnings(&self) -> Vec<&Warning> {
-        let mut seen = std::collections::BTreeSet::new();
-        self.reports
-            .iter()
-            .flat_map(|r| &r.warnings)
-            .filter(|w| seen.insert(*w))
-            .collect()
-    }
-}
-
 /// A validated study: the cases of the sweep (one case without a sweep).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// Its cases are reached by index ([`case`](Study::case),
+/// [`case_count`](Study::case_count)); a large study makes each again from
+/// its plan when it is asked for rather than holding them all (see
+/// [`HOLD_CASES`]).
+#[derive(Debug, Clone)]
 pub struct Study {
     /// File or source name.
     pub source_name: String,
     /// Swept paths, in config order.
     pub sweep_paths: Vec<String>,
-    /// Cases, in sweep order (first path varying slowest).
-    pub cases: Vec<Case>,
-    /// The report of each case, in the order of `cases`.
-    pub reports: Vec<CaseReport>,
     /// Output settings.
     pub output: OutputSettings,
     /// Continuation, when the config asks for it.
@@ -260,29 +250,12 @@ pub struct Study {
     /// The Monte Carlo plan whose samples are the cases, when the config
     /// has `[monte_carlo]` (the drawn inputs are the cases' values).
     pub monte_carlo: Option<config::monte_carlo::MonteCarlo>,
+    /// The cases, in sweep order (first path varying slowest), and their
+    /// reports.
+    cases: cases::Cases,
 }
 
 impl Study {
-    /// The form of the study's outputs ([`GearPair::form`]): one for every
-    /// case, since a config gives one form and its sweeps stay in it.
-    pub fn form(&self) -> crate::vocab::Form {
-        self.cases
-            .first()
-            .map_or(crate::vocab::Form::Physical, |c| c.pair.form())
-    }
-
-    /// The fingerprint of the whole study (`run.json`'s `config_hash`): its
-    /// cases, the continuation and the output settings that shape the case
-    /// files (not the folder name, title or format).
-    pub fn fingerprint(&self) -> String {
-        fingerprint(&(
-            &self.cases,
-            &self.continuation,
-            self.output.timeseries_mesh_periods,
-            self.output.spectrum_max_order,
-        ))
-    }
-
     /// The fingerprint of one case's resolved parameters (`params_hash` in
     /// `analysis.csv`): its gear pair and solver settings, with the study's
     /// continuation and the output settings that shape its results. Two
@@ -290,7 +263,7 @@ impl Study {
     /// names and positions; a resumed row is kept only when its fingerprint
     /// is the plan's.
     pub fn case_fingerprint(&self, case: usize) -> String {
-        let c = &self.cases[case];
+        let c = self.case(case);
         fingerprint(&(
             &c.pair,
             &c.solver,
@@ -306,20 +279,7 @@ impl Study {
 /// platforms and thread counts; a check against mistakes, not a seal
 /// against forgery.
 pub fn fingerprint<T: Serialize + ?Sized>(value: &T) -> String {
-    struct Fnv(u64);
-    impl std::io::Write for Fnv {
-        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-            for b in buf {
-                self.0 ^= *b as u64;
-                self.0 = self.0.wrapping_mul(0x100000001b3);
-            }
-            Ok(buf.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
-    let mut h = Fnv(0xcbf29ce484222325);
+    let mut h = cases::Fnv::new();
     let _ = serde_json::to_writer(&mut h, value);
-    format!("{:016x}", h.0)
+    h.finish()
 }

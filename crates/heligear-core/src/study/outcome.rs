@@ -57,14 +57,23 @@ impl RunKey {
         }
     }
 
+    /// The run's name in `study`, without making its case.
+    pub fn name_in(&self, study: &Study) -> String {
+        let name = study.case_name(self.case);
+        match self.branch {
+            None => name,
+            Some(b) => format!("{name}-{}", b.name()),
+        }
+    }
+
     /// Every run of a study, in summary order: one per case, or one per
     /// case and branch of a continuation.
     pub fn all(study: &Study) -> Vec<RunKey> {
-        let cases = 0..study.cases.len();
+        let cases = 0..study.case_count();
         match &study.continuation {
             None => cases.map(|case| RunKey { branch: None, case }).collect(),
             Some(c) => {
-                let mut keys = Vec::with_capacity(2 * study.cases.len());
+                let mut keys = Vec::with_capacity(2 * study.case_count());
                 for (go, branch) in [
                     (c.direction.goes_up(), Branch::Up),
                     (c.direction.goes_down(), Branch::Down),

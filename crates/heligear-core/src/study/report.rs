@@ -286,7 +286,7 @@ mod tests {
         table.remove("sweep");
         edit(&mut table);
         let study = Config::from_table(table, "c.toml").study().unwrap();
-        parameter_report(&study.cases[0], &study.reports[0])
+        parameter_report(&study.case(0), &study.report(0))
     }
 
     #[test]

@@ -62,39 +62,46 @@ where
     if study.continuation.is_some() {
         return continuation::run_chains(study, finished, options, done);
     }
-    let todo: Vec<&Case> = study
+    let key = |case: usize| RunKey { branch: None, case };
+    let todo: Vec<usize> = options
         .cases
-        .iter()
-        .filter(|c| options.cases.as_ref().is_none_or(|r| r.contains(&c.index)))
-        .filter(|c| {
-            !finished.contains_key(&RunKey {
-                branch: None,
-                case: c.index,
-            })
-        })
+        .clone()
+        .unwrap_or(0..study.case_count())
+        .filter(|&i| !finished.contains_key(&key(i)))
         .collect();
-    let key = |c: &Case| RunKey {
-        branch: None,
-        case: c.index,
-    };
-    if options.keep_records {
-        run_batches(
-            &todo,
-            options.threads,
-            options.stop,
-            simulate_batch,
-            |c, r| done(Outcome::of_simulation(key(c), r, true)),
-        )
+    let pool = crate::pool::build(options.threads, todo.len())?;
+    // A study that holds its cases runs them as one list; one that does not
+    // makes them a chunk at a time, in parallel, and runs each chunk before
+    // making the next (the batches differ, each lane's bits do not).
+    let chunk = if study.holds_cases() {
+        todo.len().max(1)
     } else {
-        run_batches(
-            &todo,
-            options.threads,
-            options.stop,
-            summarize_batch,
-            |c, r| done(Outcome::of_summary(key(c), r)),
-        )
+        MADE_CHUNK
+    };
+    let stopped = || options.stop.is_some_and(|s| s.load(Ordering::SeqCst));
+    for part in todo.chunks(chunk) {
+        if stopped() {
+            break;
+        }
+        let made: Vec<std::borrow::Cow<'_, Case>> =
+            pool.install(|| part.par_iter().map(|&i| study.case(i)).collect());
+        let cases: Vec<&Case> = made.iter().map(|c| c.as_ref()).collect();
+        if options.keep_records {
+            run_batches_in(&pool, &cases, options.stop, simulate_batch, |c, r| {
+                done(Outcome::of_simulation(key(c.index), r, true))
+            });
+        } else {
+            run_batches_in(&pool, &cases, options.stop, summarize_batch, |c, r| {
+                done(Outcome::of_summary(key(c.index), r))
+            });
+        }
     }
+    Ok(())
 }
+
+/// Cases made at a time by a study that does not hold them: 512 batches of
+/// 8 lanes, enough to keep every thread busy to the chunk's end.
+const MADE_CHUNK: usize = 4096;
 
 /// Runs every case on a pool of `threads` threads (rayon's default when
 /// `None`), calling `done` from the worker as each case finishes. Each case
@@ -165,6 +172,22 @@ where
     F: Fn(&Case, Result<T, SimulationError>) + Sync,
 {
     let pool = crate::pool::build(threads, cases.len())?;
+    run_batches_in(&pool, cases, stop, run, done);
+    Ok(())
+}
+
+/// [`run_batches`] on `pool`.
+fn run_batches_in<T, B, F>(
+    pool: &rayon::ThreadPool,
+    cases: &[&Case],
+    stop: Option<&AtomicBool>,
+    run: B,
+    done: F,
+) where
+    T: Send,
+    B: Fn(&[BatchCase<'_>]) -> Result<Vec<Result<T, SimulationError>>, IncompatibleBatch> + Sync,
+    F: Fn(&Case, Result<T, SimulationError>) + Sync,
+{
     let batch_cases: Vec<BatchCase<'_>> = cases
         .iter()
         .map(|c| BatchCase::new(&c.pair, &c.solver).with_stop(stop))
@@ -188,5 +211,4 @@ where
             }
         })
     });
-    Ok(())
 }

@@ -127,17 +127,17 @@ pub(super) fn sweep_of_run(
     let mut entries = Vec::with_capacity(run.outcomes.len());
     let mut results = keep_results.then(|| Vec::with_capacity(run.outcomes.len()));
     for (key, outcome) in run.outcomes {
-        let case = &run.study.cases[key.case];
         let (status, result) = match outcome.result {
             Ok(f) => (
                 "ok".to_string(),
                 match f {
                     Some(f) => {
                         let m = outcome.metrics.clone().unwrap_or_default();
-                        let name = key.name(case).into_owned();
+                        let name = key.name_in(&run.study);
+                        let case = run.study.case(key.case);
                         Some(Py::new(
                             py,
-                            PyResult_::build(py, case, name, &header, outcome.row.clone(), m, *f)?,
+                            PyResult_::build(py, &case, name, &header, outcome.row.clone(), m, *f)?,
                         )?)
                     }
                     None => None,
@@ -217,13 +217,12 @@ impl PySweep {
             results,
         };
         for e in entries {
-            let case = &study.cases[e.key.case];
-            s.cases.push(e.key.name(case).into_owned());
+            let values = study.case_values(e.key.case);
+            s.cases.push(e.key.name_in(study));
             s.branches.push(e.key.branch.map(|b| b.name().to_string()));
-            s.numbers
-                .push(case.values.iter().map(|v| v.number).collect());
+            s.numbers.push(values.iter().map(|v| v.number).collect());
             s.values.push(
-                case.values
+                values
                     .iter()
                     .map(|v| (v.path.clone(), v.text.clone()))
                     .collect(),

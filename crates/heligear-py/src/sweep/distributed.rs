@@ -43,14 +43,12 @@ pub(crate) fn _plan(
     let study = study_of(py, core.clone(), None, true)?;
     Ok((
         PyConfig { inner: core },
-        study.cases.len(),
+        study.case_count(),
         study.continuation.is_some(),
         heligear_core::solve::lanes(),
-        study
-            .cases
-            .iter()
-            .map(|c| {
-                let s = &c.solver;
+        (0..study.case_count())
+            .map(|i| {
+                let s = study.shape(i);
                 (s.steps_per_mesh_period * (s.transient_mesh_periods + s.recorded_mesh_periods))
                     as u64
             })
@@ -132,8 +130,8 @@ pub(crate) fn _sweep_from_columns(
                 study.source_name
             )));
         };
-        let case = &study.cases[key.case];
-        for (k, v) in case.values.iter().enumerate() {
+        let values = study.case_values(key.case);
+        for (k, v) in values.iter().enumerate() {
             let given = &swept[k][i];
             let same = match (v.number, given.extract::<f64>()) {
                 (Some(x), Ok(y)) => x == y,
@@ -170,7 +168,7 @@ pub(crate) fn _sweep_from_columns(
             name: name.clone(),
             status: status[i].clone(),
             branch: key.branch,
-            values: case.values.iter().map(|v| v.label().to_string()).collect(),
+            values: values.iter().map(|v| v.label().to_string()).collect(),
             metrics,
         };
         let entry = Entry {
@@ -193,7 +191,7 @@ pub(crate) fn _sweep_from_columns(
             .iter()
             .filter(|k| !by_key.contains_key(k))
             .take(5)
-            .map(|k| k.name(&study.cases[k.case]).into_owned())
+            .map(|k| k.name_in(&study))
             .collect();
         return Err(PyValueError::new_err(format!(
             "{}: {} of the study's {} runs are missing (first: {})",

@@ -1,15 +1,18 @@
 //! The sweep: dotted paths, the `[sweep]` and `[continuation]` tables, and
 //! the expansion of a config into the validated cases of a study.
 
-use super::check::{short, value_text};
+use super::check::short;
 use super::files::Files;
-use super::monte_carlo::{resolve_monte_carlo, GEAR_SEED_PATH};
+use super::monte_carlo::resolve_monte_carlo;
+use super::plan::{Plan, StepVerdict};
 use super::raw::{deserialize, from_table};
-use super::resolve::{resolve_any, resolve_output};
+use super::resolve::resolve_output;
 use crate::error::ConfigError;
-use crate::study::{Case, CaseReport, Continuation, Direction, Study, SweptValue};
+use crate::study::cases::{tail, CasesBuilder};
+use crate::study::{Case, CaseReport, Continuation, Direction, Study, HOLD_CASES};
 use rayon::prelude::*;
 use serde::Deserialize;
+use std::sync::Arc;
 use toml::{Table, Value};
 
 /// Most cases a sweep may expand to without being refused.
@@ -18,15 +21,44 @@ pub const MAX_SWEEP_CASES: usize = 1_000_000;
 /// Cases from which a sweep is validated in parallel.
 const PARALLEL_VALIDATION: usize = 256;
 
+/// Whether a study holds its cases once validated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum Hold {
+    /// When there are at most [`HOLD_CASES`].
+    #[default]
+    Auto,
+    /// Never: every case is made again when it is asked for.
+    None,
+}
+
+/// How a config is validated into a study.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Validation {
+    /// Threads of a large sweep's validation.
+    pub(crate) threads: Option<usize>,
+    /// Whether the study holds its cases.
+    pub(crate) hold: Hold,
+    /// The cases to validate (every case when `None`).
+    pub(crate) known: Option<std::ops::Range<usize>>,
+    /// The step guard's verdict, recorded in every case instead of refusing.
+    pub(crate) steps: Option<StepVerdict>,
+}
+
 /// Validates the table of a config into a study: every case of the sweep
-/// resolved, on at most `threads` threads for a large sweep. Nothing is
-/// returned unless every case validates.
+/// (or of `how.known`) resolved, on at most `how.threads` threads for a
+/// large sweep. Nothing is returned unless every case validates.
 pub(crate) fn study(
     source_name: &str,
     table: &Table,
-    threads: Option<usize>,
     base_dir: Option<&std::path::Path>,
+    how: Validation,
 ) -> Result<Study, ConfigError> {
+    let Validation {
+        threads,
+        hold,
+        known,
+        steps,
+    } = how;
     let files = Files::new(base_dir);
     let mut base = table.clone();
     let sweep = base.remove("sweep");
@@ -116,129 +148,84 @@ pub(crate) fn study(
             Some(mc)
         }
     };
-    // A fault of the base values is named once, about the file, when the
-    // first case that fails has the same fault as the base without its
-    // sweep (below). The base is not refused on its own: a swept value
-    // can make valid what the base's value would not (a step count too
-    // few at the base speed but enough at every swept one).
-    let width = format!("{}", count.saturating_sub(1)).len().max(3);
-    let make_case = |index: usize| -> Result<(Case, CaseReport), ConfigError> {
-        let mut table = base.clone();
-        let mut values = Vec::with_capacity(axes.len());
-        let mut rem = index;
-        let mut picks = vec![0usize; axes.len()];
-        for (k, (_, vals)) in axes.iter().enumerate().rev() {
-            picks[k] = rem % vals.len();
-            rem /= vals.len();
+    if let Some(r) = &known {
+        if r.start >= r.end || r.end > count {
+            return Err(invalid(
+                "cases",
+                format!("{}..{}", r.start, r.end),
+                format!("expected a non-empty range of the study's {count} cases"),
+            ));
         }
-        for (k, (path, vals)) in axes.iter().enumerate() {
-            let v = vals[picks[k]].clone();
-            values.push(SweptValue::new(path, &v));
-            set_path(&mut table, path, v.clone())
-                .map_err(|m| invalid(&format!("sweep.\"{path}\""), value_text(&v), m))?;
-        }
-        if let Some(mc) = &monte_carlo {
-            let key = |path: &str| {
-                if path == GEAR_SEED_PATH {
-                    "monte_carlo.random_gears".to_string()
-                } else {
-                    format!("monte_carlo.vary.\"{path}\"")
-                }
-            };
-            if let Some(gears) = mc.random_gears_table() {
-                set_path(&mut table, "pitch_error.random", gears)
-                    .map_err(|m| invalid(&key(GEAR_SEED_PATH), String::new(), m))?;
-            }
-            for (path, v) in mc.sample(index) {
-                values.push(SweptValue::new(&path, &v));
-                set_path(&mut table, &path, v.clone())
-                    .map_err(|m| invalid(&key(&path), value_text(&v), m))?;
-            }
-        }
-        let case_source = if values.is_empty() {
-            source_name.to_string()
-        } else {
-            let desc: Vec<String> = values
-                .iter()
-                .map(|v| format!("{} = {}", v.path, v.text))
-                .collect();
-            let what = if monte_carlo.is_some() {
-                "sample"
-            } else {
-                "sweep case"
-            };
-            format!("{source_name} ({what} {index}: {})", desc.join(", "))
-        };
-        let case_raw = if values.is_empty() {
-            raw.clone()
-        } else {
-            deserialize(&table, &case_source)?
-        };
-        let r = resolve_any(&case_raw, &case_source, &files).map_err(|e| {
-            // A fault of the base values is reported as the file's, not
-            // as the first sweep case's: the sweep is not what is wrong.
-            if values.is_empty() {
-                return e;
-            }
-            match resolve_any(&raw, source_name, &files) {
-                Err(base) if same_fault(&base, &e) => base,
-                _ => e,
-            }
-        })?;
-        Ok((
-            Case {
-                index,
-                name: format!("case-{index:0width$}"),
-                values,
-                pair: r.pair,
-                solver: r.solver,
-            },
-            CaseReport {
-                step_note: r.step_note,
-                geometry: r.geometry,
-                provenance: r.provenance,
-                warnings: r.warnings,
-            },
-        ))
+    }
+    let sweep_paths = match &monte_carlo {
+        Some(mc) => mc.paths(),
+        None => axes.iter().map(|(p, _)| p.clone()).collect(),
     };
+    let plan = Plan::new(
+        source_name,
+        base,
+        raw,
+        axes,
+        monte_carlo.clone(),
+        files,
+        count,
+    );
+    let plan = Arc::new(match steps {
+        Some(v) => plan.with_step_verdict(v),
+        None => plan,
+    });
+    let known = known.unwrap_or(0..count);
+    let hold = match hold {
+        Hold::Auto => count <= HOLD_CASES,
+        Hold::None => false,
+    };
+    let mut built = CasesBuilder::new(
+        plan.clone(),
+        known.clone(),
+        hold,
+        tail(
+            &continuation,
+            output.timeseries_mesh_periods,
+            output.spectrum_max_order,
+        ),
+    );
     // Large sweeps are validated and derived in parallel, a block at a
     // time, on a pool of this call's own; the first failing case in sweep
     // order is the one reported, as in a serial pass, and no work is done
-    // past its block.
-    let mut cases = Vec::with_capacity(count);
-    let mut reports = Vec::with_capacity(count);
-    let pool = if count >= PARALLEL_VALIDATION && crate::pool::thread_count(threads) > 1 {
-        crate::pool::build(threads, count).ok()
+    // past its block. Only the block is alive at once, besides what the
+    // study keeps.
+    let pool = if known.len() >= PARALLEL_VALIDATION && crate::pool::thread_count(threads) > 1 {
+        crate::pool::build(threads, known.len()).ok()
     } else {
         None
     };
     let block = 1024;
-    for start in (0..count).step_by(block) {
-        let range = start..(start + block).min(count);
+    let make = |i: usize| plan.make(i);
+    for start in known.clone().step_by(block) {
+        let range = start..(start + block).min(known.end);
         let made: Vec<Result<(Case, CaseReport), ConfigError>> = match &pool {
-            Some(pool) => pool.install(|| range.into_par_iter().map(make_case).collect()),
-            None => range.map(make_case).collect(),
+            Some(pool) => pool.install(|| range.into_par_iter().map(make).collect()),
+            None => range.map(make).collect(),
         };
         for made in made {
             let (case, report) = made?;
-            cases.push(case);
-            reports.push(report);
+            // One summary schema per study: every case has per-tooth
+            // errors or none.
+            if let Some((_, teeth)) = built.first() {
+                if case.pair.shaft_teeth().is_some() != teeth {
+                    return Err(invalid(
+                        "sweep",
+                        format!("case {}", case.index),
+                        "the sweep turns per-tooth pitch deviations on for some cases and off for others; run them as two studies".into(),
+                    ));
+                }
+            }
+            built.push(case, report);
         }
     }
-    // One summary schema per study: every case has per-tooth errors or none.
-    if let Some(k) = cases
-        .iter()
-        .position(|c| c.pair.shaft_teeth().is_some() != cases[0].pair.shaft_teeth().is_some())
-    {
-        return Err(invalid(
-            "sweep",
-            format!("case {k}"),
-            "the sweep turns per-tooth pitch deviations on for some cases and off for others; run them as two studies".into(),
-        ));
-    }
     // A limit names a summary column of the study's form.
-    if let (Some(mc), Some(first)) = (&monte_carlo, cases.first()) {
-        let names = crate::Metrics::names_in(first.pair.form(), first.pair.shaft_teeth().is_some());
+    if let (Some(mc), Some((form, teeth))) = (&monte_carlo, built.first()) {
+        let names = crate::Metrics::names_in(form, teeth);
         if let Some((name, v)) = mc.limits.iter().find(|(n, _)| !names.contains(n)) {
             return Err(invalid(
                 &format!("monte_carlo.limits.{name}"),
@@ -252,15 +239,11 @@ pub(crate) fn study(
     }
     Ok(Study {
         source_name: source_name.to_string(),
-        sweep_paths: match &monte_carlo {
-            Some(mc) => mc.paths(),
-            None => axes.into_iter().map(|(p, _)| p).collect(),
-        },
-        cases,
-        reports,
+        sweep_paths,
         output,
         continuation,
         monte_carlo,
+        cases: built.finish(),
     })
 }
 

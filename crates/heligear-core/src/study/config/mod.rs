@@ -18,6 +18,7 @@ mod expand;
 mod files;
 mod keys;
 pub mod monte_carlo;
+pub(crate) mod plan;
 pub(crate) mod raw;
 pub mod resolve;
 
@@ -247,29 +248,66 @@ impl Config {
             .and_then(|v| v.as_integer());
         let mut relaxed = self.clone();
         relaxed.set_value(KEY, toml::Value::String("auto".into()))?;
+        let verdict = plan::StepVerdict {
+            given: given.and_then(|n| usize::try_from(n).ok()),
+            note: format!("a run refuses this step count: {verdict}"),
+        };
         // Where no step count would do (the frequency is out of reach), the
         // refusal stands as it was given.
-        let mut study = match relaxed.study() {
-            Err(e) if e.key() == Some(KEY) => return Err(refused),
-            other => other?,
-        };
-        for (case, report) in study.cases.iter_mut().zip(&mut study.reports) {
-            if let Some(n) = given.and_then(|n| usize::try_from(n).ok()) {
-                case.solver.steps_per_mesh_period = n;
-            }
-            report.step_note = format!("a run refuses this step count: {verdict}");
+        match relaxed.validate(expand::Validation {
+            steps: Some(verdict),
+            ..expand::Validation::default()
+        }) {
+            Err(e) if e.key() == Some(KEY) => Err(refused),
+            other => other,
         }
-        Ok(study)
     }
 
     /// [`study`](Self::study) validating large sweeps on at most `threads`
     /// threads (all cores when `None`); the result does not depend on it.
     pub fn study_with_threads(&self, threads: Option<usize>) -> Result<Study, ConfigError> {
+        self.validate(expand::Validation {
+            threads,
+            ..expand::Validation::default()
+        })
+    }
+
+    /// [`study_with_threads`](Self::study_with_threads), holding none of the
+    /// cases whatever their number: each is made again from the config when
+    /// it is asked for (what a study of more than
+    /// [`HOLD_CASES`](crate::study::HOLD_CASES) cases does). Every case is
+    /// the same as the held study's, and so is every result.
+    pub fn study_unheld(&self, threads: Option<usize>) -> Result<Study, ConfigError> {
+        self.validate(expand::Validation {
+            threads,
+            hold: expand::Hold::None,
+            ..expand::Validation::default()
+        })
+    }
+
+    /// The study validating only the cases of `cases` (which it holds when
+    /// they are few enough), for a worker that runs just those: the plan is
+    /// checked whole (its sweep or draws, its count), but a fault of a case
+    /// outside `cases` is not found. Its fingerprint is taken from every
+    /// case when it is first asked for.
+    pub fn study_of(
+        &self,
+        cases: std::ops::Range<usize>,
+        threads: Option<usize>,
+    ) -> Result<Study, ConfigError> {
+        self.validate(expand::Validation {
+            threads,
+            known: Some(cases),
+            ..expand::Validation::default()
+        })
+    }
+
+    fn validate(&self, how: expand::Validation) -> Result<Study, ConfigError> {
         expand::study(
             &self.source_name,
             &self.table,
-            threads,
             self.base_dir.as_deref(),
+            how,
         )
     }
 }

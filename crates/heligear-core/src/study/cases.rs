@@ -1,0 +1,397 @@
+//! The cases of a study: held, or made again when they are asked for.
+//!
+//! A study of at most [`HOLD_CASES`] cases holds every case and report it
+//! validated. A larger one holds none: validation streams through its cases
+//! a block at a time and keeps, per case, only its shape (steps and
+//! periods, [`CaseShape`]) and which of the study's distinct step notes it
+//! has, 20 bytes a case; every other use makes the case again from the
+//! study's plan, which gives the same case every time. The study's
+//! fingerprint and distinct warnings are taken in the same pass.
+
+use super::config::plan::Plan;
+use super::{Case, CaseReport, Study, SweptValue, Warning};
+use crate::vocab::Form;
+use std::borrow::Cow;
+use std::collections::{BTreeSet, HashMap};
+use std::ops::Range;
+use std::sync::{Arc, OnceLock};
+
+/// Most cases a study holds once validated; a larger study makes its cases
+/// again as they are asked for (about 3.6 kB a case held, so at most about
+/// 36 MB).
+pub const HOLD_CASES: usize = 10_000;
+
+/// What sizes a case's run and its files: its step grid and record length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CaseShape {
+    /// RK4 steps per mesh period.
+    pub steps_per_mesh_period: usize,
+    /// Mesh periods integrated before recording.
+    pub transient_mesh_periods: usize,
+    /// Mesh periods recorded.
+    pub recorded_mesh_periods: usize,
+    /// Mesh periods of one period of the excitation (1 without per-tooth
+    /// errors).
+    pub period_mesh_periods: usize,
+}
+
+impl CaseShape {
+    /// The shape of `case`.
+    pub fn of(case: &Case) -> CaseShape {
+        CaseShape {
+            steps_per_mesh_period: case.solver.steps_per_mesh_period,
+            transient_mesh_periods: case.solver.transient_mesh_periods,
+            recorded_mesh_periods: case.solver.recorded_mesh_periods,
+            period_mesh_periods: case.pair.excitation.period_mesh_periods().max(1),
+        }
+    }
+
+    fn pack(self) -> [u32; 4] {
+        let c = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        [
+            c(self.steps_per_mesh_period),
+            c(self.transient_mesh_periods),
+            c(self.recorded_mesh_periods),
+            c(self.period_mesh_periods),
+        ]
+    }
+
+    fn unpack(p: [u32; 4]) -> CaseShape {
+        CaseShape {
+            steps_per_mesh_period: p[0] as usize,
+            transient_mesh_periods: p[1] as usize,
+            recorded_mesh_periods: p[2] as usize,
+            period_mesh_periods: p[3] as usize,
+        }
+    }
+}
+
+/// The cases of a study: its plan, what validation kept of the cases it
+/// checked (`known`), and the cases themselves when they are held.
+#[derive(Debug, Clone)]
+pub(crate) struct Cases {
+    plan: Arc<Plan>,
+    known: Range<usize>,
+    held: Option<(Vec<Case>, Vec<CaseReport>)>,
+    shapes: Vec<[u32; 4]>,
+    notes: Vec<String>,
+    note_of: Vec<u32>,
+    warnings: Vec<Warning>,
+    form: Form,
+    shaft_teeth: bool,
+    fingerprint: OnceLock<String>,
+}
+
+/// [`Cases`] as validation fills them in, in case order.
+pub(crate) struct CasesBuilder {
+    cases: Cases,
+    note_ids: HashMap<String, u32>,
+    seen: BTreeSet<Warning>,
+    hash: Option<Fnv>,
+    tail: Vec<u8>,
+}
+
+impl CasesBuilder {
+    /// Cases `known` of `plan`, held when `hold`; the study's fingerprint
+    /// is taken along when `known` is every case, ending with `tail` (the
+    /// JSON array of the other fingerprinted settings).
+    pub(crate) fn new(plan: Arc<Plan>, known: Range<usize>, hold: bool, tail: Vec<u8>) -> Self {
+        let all = known == (0..plan.count());
+        let n = known.len();
+        CasesBuilder {
+            cases: Cases {
+                plan,
+                held: hold.then(|| (Vec::with_capacity(n), Vec::with_capacity(n))),
+                known,
+                shapes: Vec::with_capacity(n),
+                notes: Vec::new(),
+                note_of: Vec::with_capacity(n),
+                warnings: Vec::new(),
+                form: Form::Physical,
+                shaft_teeth: false,
+                fingerprint: OnceLock::new(),
+            },
+            note_ids: HashMap::new(),
+            seen: BTreeSet::new(),
+            hash: all.then(|| {
+                let mut h = Fnv::new();
+                h.write(b"[[");
+                h
+            }),
+            tail,
+        }
+    }
+
+    /// The form and per-tooth schema of the first case, which every case
+    /// shares.
+    pub(crate) fn first(&self) -> Option<(Form, bool)> {
+        (!self.cases.shapes.is_empty()).then_some((self.cases.form, self.cases.shaft_teeth))
+    }
+
+    /// Takes the next case in order.
+    pub(crate) fn push(&mut self, case: Case, report: CaseReport) {
+        let c = &mut self.cases;
+        if c.shapes.is_empty() {
+            c.form = case.pair.form();
+            c.shaft_teeth = case.pair.shaft_teeth().is_some();
+        }
+        if let Some(h) = &mut self.hash {
+            if !c.shapes.is_empty() {
+                h.write(b",");
+            }
+            let _ = serde_json::to_writer(&mut *h, &case);
+        }
+        c.shapes.push(CaseShape::of(&case).pack());
+        let id = match self.note_ids.get(&report.step_note) {
+            Some(&id) => id,
+            None => {
+                let id = c.notes.len() as u32;
+                c.notes.push(report.step_note.clone());
+                self.note_ids.insert(report.step_note.clone(), id);
+                id
+            }
+        };
+        c.note_of.push(id);
+        for w in &report.warnings {
+            if self.seen.insert(w.clone()) {
+                c.warnings.push(w.clone());
+            }
+        }
+        if let Some((cases, reports)) = &mut c.held {
+            cases.push(case);
+            reports.push(report);
+        }
+    }
+
+    /// The cases, with the fingerprint when every case was taken.
+    pub(crate) fn finish(self) -> Cases {
+        if let Some(mut h) = self.hash {
+            h.write(b"],");
+            h.write(self.tail.get(1..).unwrap_or_default());
+            let _ = self.cases.fingerprint.set(h.finish());
+        }
+        self.cases
+    }
+}
+
+impl Cases {
+    fn held(&self, i: usize) -> Option<(&Case, &CaseReport)> {
+        let (cases, reports) = self.held.as_ref()?;
+        let k = i.checked_sub(self.known.start)?;
+        Some((cases.get(k)?, reports.get(k)?))
+    }
+
+    fn known(&self, i: usize) -> Option<usize> {
+        i.checked_sub(self.known.start)
+            .filter(|_| self.known.contains(&i))
+    }
+
+    fn make(&self, i: usize) -> (Case, CaseReport) {
+        self.plan
+            .make(i)
+            .unwrap_or_else(|e| panic!("case {i} of the study was not validated: {e}"))
+    }
+}
+
+impl Study {
+    /// Number of cases.
+    pub fn case_count(&self) -> usize {
+        self.cases.plan.count()
+    }
+
+    /// Case `index`, borrowed when the study holds it and made again from
+    /// the plan when it does not (the same case either way).
+    ///
+    /// # Panics
+    ///
+    /// When `index` is past the last case, or it names a case that was not
+    /// validated (a study [of a range](crate::study::config::Config::study_of)
+    /// validates only that range) and fails validation.
+    pub fn case(&self, index: usize) -> Cow<'_, Case> {
+        assert!(index < self.case_count(), "no case {index} in the study");
+        match self.cases.held(index) {
+            Some((c, _)) => Cow::Borrowed(c),
+            None => Cow::Owned(self.cases.make(index).0),
+        }
+    }
+
+    /// The validation report of case `index` (as [`case`](Self::case)).
+    pub fn report(&self, index: usize) -> Cow<'_, CaseReport> {
+        assert!(index < self.case_count(), "no case {index} in the study");
+        match self.cases.held(index) {
+            Some((_, r)) => Cow::Borrowed(r),
+            None => Cow::Owned(self.cases.make(index).1),
+        }
+    }
+
+    /// The cases of `range` in order, each as [`case`](Self::case) gives it.
+    pub fn cases_in(&self, range: Range<usize>) -> impl Iterator<Item = Cow<'_, Case>> + '_ {
+        range.map(move |i| self.case(i))
+    }
+
+    /// Every case in order, each as [`case`](Self::case) gives it.
+    pub fn iter_cases(&self) -> impl Iterator<Item = Cow<'_, Case>> + '_ {
+        self.cases_in(0..self.case_count())
+    }
+
+    /// Every case, owned (moved out when the study holds them).
+    pub fn into_cases(self) -> Vec<Case> {
+        match self.cases.held {
+            Some((cases, _)) if self.cases.known == (0..self.cases.plan.count()) => cases,
+            _ => (0..self.cases.plan.count())
+                .map(|i| self.cases.make(i).0)
+                .collect(),
+        }
+    }
+
+    /// The name of case `index` (`case-003`), without making it.
+    pub fn case_name(&self, index: usize) -> String {
+        match self.cases.held(index) {
+            Some((c, _)) => c.name.clone(),
+            None => self.cases.plan.name(index),
+        }
+    }
+
+    /// The swept (or drawn) values of case `index`, without making it.
+    pub fn case_values(&self, index: usize) -> Cow<'_, [SweptValue]> {
+        match self.cases.held(index) {
+            Some((c, _)) => Cow::Borrowed(&c.values),
+            None => Cow::Owned(self.cases.plan.values(index)),
+        }
+    }
+
+    /// The shape of case `index` (its steps and record), without making it
+    /// when validation checked it.
+    pub fn shape(&self, index: usize) -> CaseShape {
+        match self.cases.known(index) {
+            Some(k) => CaseShape::unpack(self.cases.shapes[k]),
+            None => CaseShape::of(&self.case(index)),
+        }
+    }
+
+    /// The step note of case `index` (what the step guard chose or found).
+    pub fn step_note(&self, index: usize) -> Cow<'_, str> {
+        match self.cases.known(index) {
+            Some(k) => Cow::Borrowed(&self.cases.notes[self.cases.note_of[k] as usize]),
+            None => Cow::Owned(self.report(index).step_note.clone()),
+        }
+    }
+
+    /// Whether the study holds its cases (at most [`HOLD_CASES`] of them),
+    /// rather than making each again when it is asked for.
+    pub fn holds_cases(&self) -> bool {
+        self.cases.held.is_some()
+    }
+
+    /// The distinct warnings of the study's cases, in order (a warning
+    /// that several cases share is listed once).
+    pub fn warnings(&self) -> Vec<&Warning> {
+        self.cases.warnings.iter().collect()
+    }
+
+    /// The form of the study's outputs ([`GearPair::form`](crate::params::GearPair::form)):
+    /// one for every case, since a config gives one form and its sweeps
+    /// stay in it.
+    pub fn form(&self) -> Form {
+        self.cases.form
+    }
+
+    /// Whether the cases have per-tooth pitch deviations (every case or
+    /// none), and so the shaft-order columns.
+    pub fn has_shaft_orders(&self) -> bool {
+        self.cases.shaft_teeth
+    }
+
+    /// The fingerprint of the whole study (`run.json`'s `config_hash`): its
+    /// cases, the continuation and the output settings that shape the case
+    /// files (not the folder name, title or format). Taken while the study
+    /// is validated; a study of a range takes it, once, when asked.
+    pub fn fingerprint(&self) -> String {
+        self.cases
+            .fingerprint
+            .get_or_init(|| {
+                let mut h = Fnv::new();
+                h.write(b"[[");
+                for i in 0..self.case_count() {
+                    if i > 0 {
+                        h.write(b",");
+                    }
+                    match self.cases.plan.make(i) {
+                        Ok((c, _)) => {
+                            let _ = serde_json::to_writer(&mut h, &c);
+                        }
+                        Err(e) => h.write(e.to_string().as_bytes()),
+                    }
+                }
+                h.write(b"],");
+                h.write(self.fingerprint_tail().get(1..).unwrap_or_default());
+                h.finish()
+            })
+            .clone()
+    }
+
+    /// The JSON array of the settings the fingerprints take beside the
+    /// cases: the continuation and the output settings that shape the case
+    /// files.
+    pub(crate) fn fingerprint_tail(&self) -> Vec<u8> {
+        tail(
+            &self.continuation,
+            self.output.timeseries_mesh_periods,
+            self.output.spectrum_max_order,
+        )
+    }
+}
+
+/// The JSON array `[continuation, timeseries periods, spectrum orders]`.
+pub(crate) fn tail(
+    continuation: &Option<super::Continuation>,
+    timeseries_mesh_periods: usize,
+    spectrum_max_order: usize,
+) -> Vec<u8> {
+    serde_json::to_vec(&(continuation, timeseries_mesh_periods, spectrum_max_order))
+        .unwrap_or_default()
+}
+
+impl PartialEq for Study {
+    fn eq(&self, other: &Study) -> bool {
+        self.source_name == other.source_name
+            && self.sweep_paths == other.sweep_paths
+            && self.output == other.output
+            && self.continuation == other.continuation
+            && self.monte_carlo == other.monte_carlo
+            && self.case_count() == other.case_count()
+            && (0..self.case_count())
+                .all(|i| self.case(i) == other.case(i) && self.report(i) == other.report(i))
+    }
+}
+
+/// FNV-1a, 64 bit, written to as JSON is serialised into it.
+pub(crate) struct Fnv(u64);
+
+impl Fnv {
+    pub(crate) fn new() -> Fnv {
+        Fnv(0xcbf29ce484222325)
+    }
+
+    fn write(&mut self, buf: &[u8]) {
+        for b in buf {
+            self.0 ^= *b as u64;
+            self.0 = self.0.wrapping_mul(0x100000001b3);
+        }
+    }
+
+    /// The hash as 16 hex digits.
+    pub(crate) fn finish(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+impl std::io::Write for Fnv {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        Fnv::write(self, buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
