@@ -89,6 +89,72 @@ fn a_10000_case_summary_only_parquet_sweep_stays_within_its_bound() {
     );
 }
 
+#[test]
+fn a_sweep_of_more_cases_than_a_study_holds_is_estimated_and_bounded() {
+    // 10,100 cases: more than HOLD_CASES, so the study makes each case when
+    // it runs it and keeps 20 bytes of it besides its summary row (80 MB
+    // measured in the test build, against 114 MB for 10,000 held cases).
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("unheld");
+    let scales: Vec<String> = (0..101).map(|i| format!("{}", i as f64 * 0.1)).collect();
+    let speeds: Vec<String> = (0..100).map(|i| format!("{}", 1000 + 10 * i)).collect();
+    let args = strings(&[
+        "sweep",
+        "configs/baseline.toml",
+        "--format",
+        "parquet",
+        "--summary-only",
+        "--set",
+        &format!("sweep.pitch_error.scale=[{}]", scales.join(",")),
+        "--set",
+        &format!("sweep.operating.speed_rpm=[{}]", speeds.join(",")),
+        "--set",
+        "solver.transient_mesh_periods=0",
+        "--set",
+        "solver.recorded_mesh_periods=1",
+        "--out",
+        &path_str(&out),
+    ]);
+    let (code, peak, err) = peak_memory(&args, &tmp.path().join("stderr.txt"));
+    assert_eq!(code, 0, "{err}");
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 10_101);
+    assert!(summary
+        .lines()
+        .last()
+        .unwrap()
+        .starts_with("case-10099,ok,"));
+    assert_estimate_within_10_percent(&out, "10,100 unheld summary-only cases");
+    assert!(
+        peak <= BOUND_BYTES,
+        "peak resident set {:.1} MB",
+        peak as f64 / 1e6
+    );
+}
+
+#[test]
+fn planning_50000_samples_keeps_20_bytes_a_sample() {
+    // Validation streams through the samples a block at a time: the plan
+    // of 50,000 samples peaks at the process's own 11 MB, one block and
+    // 20 bytes a sample (16 MB measured for 100,000 in a release build),
+    // where holding every case took 3.6 kB a sample (180 MB here).
+    let tmp = tempfile::tempdir().unwrap();
+    let args = strings(&[
+        "params",
+        "configs/monte-carlo.toml",
+        "--set",
+        "monte_carlo.samples=50000",
+    ]);
+    let (code, peak, err) = peak_memory(&args, &tmp.path().join("stderr.txt"));
+    assert_eq!(code, 0, "{err}");
+    eprintln!("planning 50,000 samples: peak {:.1} MB", peak as f64 / 1e6);
+    assert!(
+        peak <= 48 << 20,
+        "planning 50,000 samples peaked at {:.1} MB, above 48 MB",
+        peak as f64 / 1e6
+    );
+}
+
 /// The run's estimate of its peak memory against its measured peak, both
 /// in its run.json. The peak is the process's own high-water mark
 /// (`VmHWM`): `wait4`'s `ru_maxrss` would count the test process, from
