@@ -426,9 +426,11 @@ fn params(args: &ParamsArgs) -> Result<ExitCode> {
     let mut table = config.table().clone();
     table.remove("sweep");
     table.remove("continuation");
+    table.remove("monte_carlo");
     config = config.with_table(table);
-    // The base case is what params shows, so its values must validate on
-    // their own (as heligear.params does in Python).
+    // The base case is what params shows (a Monte Carlo study's nominal
+    // values, nothing drawn), so its values must validate on their own (as
+    // heligear.params does in Python).
     let study = config.study_noting_step_guard().map_err(BadInput::from)?;
     for w in study.warnings() {
         eprintln!("warning: {}: {w}", study.source_name);

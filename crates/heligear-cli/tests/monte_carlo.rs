@@ -453,3 +453,25 @@ fn report_on_a_monte_carlo_config_reports_the_tolerance_study() {
     );
     assert!(dir.join("plots/tornado.svg").is_file());
 }
+
+#[test]
+fn params_of_a_monte_carlo_study_shows_its_nominal_pair() {
+    // The base case is the config's own values, nothing drawn: the same
+    // report as the config without [monte_carlo].
+    let tmp = tempfile::tempdir().unwrap();
+    let nominal = plan_config(tmp.path(), "");
+    let a = heligear(&["params", "configs/monte-carlo.toml", "--json"]);
+    let b = heligear(&["params", nominal.to_str().unwrap(), "--json"]);
+    assert!(a.status.success() && b.status.success());
+    let parse = |o: &Output| -> serde_json::Value {
+        let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v.as_object_mut().unwrap().remove("config_source");
+        v
+    };
+    assert_eq!(parse(&a), parse(&b));
+    // Sample 0 draws its own backlash; the nominal one is 100 um (2 b_n).
+    let half: f64 = parse(&a)["resolved"]["half_backlash"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{}", String::from_utf8_lossy(&a.stdout)));
+    assert!((half - 50e-6).abs() < 1e-12, "{half}");
+}

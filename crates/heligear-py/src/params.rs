@@ -9,7 +9,13 @@ use pyo3::prelude::*;
 /// (sweep included) validates first, then the base case is resolved alone.
 pub(crate) fn base_report(py: Python<'_>, config: &PyConfig) -> PyResult<ParameterReport> {
     let whole = config.inner.clone();
-    let single = config.single_case();
+    // A Monte Carlo study's base case is its nominal values, nothing drawn.
+    let single = {
+        let base = config.single_case();
+        let mut t = base.table().clone();
+        t.remove("monte_carlo");
+        base.with_table(t)
+    };
     let study = py
         .detach(move || {
             whole

@@ -11,7 +11,7 @@ use super::check::value_text;
 use super::expand::{same_fault, set_path};
 use super::files::Files;
 use super::monte_carlo::{MonteCarlo, GEAR_SEED_PATH};
-use super::raw::{deserialize, RawAny};
+use super::raw::{deserialize, deserialize_quick, RawAny};
 use super::resolve::resolve_any;
 use crate::error::ConfigError;
 use crate::study::{Case, CaseReport, SweptValue};
@@ -112,8 +112,8 @@ impl Plan {
             .collect()
     }
 
-    /// Case `index`, validated and resolved, with its report.
-    pub(crate) fn make(&self, index: usize) -> Result<(Case, CaseReport), ConfigError> {
+    /// The config table of case `index`, with its values.
+    fn table(&self, index: usize) -> Result<(Table, Vec<SweptValue>), ConfigError> {
         let source_name = self.source_name.as_str();
         let invalid = |key: &str, value: String, message: String| ConfigError::Invalid {
             source_name: source_name.to_string(),
@@ -147,6 +147,13 @@ impl Plan {
             };
             set_path(&mut table, &path, v.clone()).map_err(|m| invalid(&key, value_text(&v), m))?;
         }
+        Ok((table, values))
+    }
+
+    /// Case `index`, validated and resolved, with its report.
+    pub(crate) fn make(&self, index: usize) -> Result<(Case, CaseReport), ConfigError> {
+        let source_name = self.source_name.as_str();
+        let (table, values) = self.table(index)?;
         let case_source = if values.is_empty() {
             source_name.to_string()
         } else {
@@ -164,7 +171,12 @@ impl Plan {
         let case_raw = if values.is_empty() {
             self.raw.clone()
         } else {
-            deserialize(&table, &case_source)?
+            // The table is given away to the quick path; a refused case's
+            // table is made again for the message.
+            match deserialize_quick(table) {
+                Some(raw) => raw,
+                None => deserialize(&self.table(index)?.0, &case_source)?,
+            }
         };
         let r = resolve_any(&case_raw, &case_source, &self.files).map_err(|e| {
             // A fault of the base values is reported as the file's, not

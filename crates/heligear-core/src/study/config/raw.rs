@@ -332,6 +332,22 @@ impl RawAny {
     }
 }
 
+/// [`deserialize`] of a table given away, without tracking where in it a
+/// fault lies: `None` where `deserialize` would refuse it (the same
+/// deserialisation; the path only names the key in the message). A sweep's
+/// cases take this path, and only a refused case pays for the message.
+pub(crate) fn deserialize_quick(table: Table) -> Option<RawAny> {
+    if table.contains_key("dimensionless") {
+        RawDimensionlessConfig::deserialize(Value::Table(table))
+            .ok()
+            .map(|r| RawAny::Dimensionless(Box::new(r)))
+    } else {
+        RawConfig::deserialize(Value::Table(table))
+            .ok()
+            .map(|r| RawAny::Physical(Box::new(r)))
+    }
+}
+
 pub(crate) fn deserialize(table: &Table, source: &str) -> Result<RawAny, ConfigError> {
     if table.contains_key("dimensionless") {
         Ok(RawAny::Dimensionless(Box::new(from_table(table, source)?)))
