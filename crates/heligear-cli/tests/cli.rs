@@ -71,9 +71,10 @@ fn every_config_runs_into_a_folder_with_the_expected_columns_and_rows() {
         assert_eq!(run["finished"], true);
         let swept = run["sweep_paths"].as_array().unwrap().len();
         // case, status, (branch,) swept paths, 5 channels x 5 measures, 2
-        // fractions; with per-tooth errors 5 channels x 8 shaft measures
-        // and the pairs' contact share. The dimensionless form has one
-        // channel, delta''.
+        // fractions, 29 dynamics (3 dynamic factors, 6 of the DTE, 4
+        // supports x 5); with per-tooth errors 5 channels x 8 shaft
+        // measures and the pairs' contact share. The dimensionless form
+        // has one channel, delta'', and 8 dynamics (2 factors, the DTE).
         let dimensionless = fs::read_to_string(&path)
             .unwrap()
             .lines()
@@ -83,7 +84,12 @@ fn every_config_runs_into_a_folder_with_the_expected_columns_and_rows() {
         let channels = if dimensionless { 1 } else { 5 };
         assert_eq!(
             header.len(),
-            2 + branch + swept + 5 * channels + 2 + if shaft { 41 } else { 0 },
+            2 + branch
+                + swept
+                + 5 * channels
+                + 2
+                + if dimensionless { 8 } else { 29 }
+                + if shaft { 41 } else { 0 },
             "{}",
             path.display()
         );
@@ -456,9 +462,25 @@ fn geometric_and_lumped_baselines_give_identical_summaries() {
             out.to_str().unwrap(),
         ]);
         assert!(r.status.success(), "{}", stderr(&r));
-        bytes.push(fs::read(out.join("summary.csv")).unwrap());
+        bytes.push(fs::read_to_string(out.join("summary.csv")).unwrap());
     }
-    assert_eq!(bytes[0], bytes[1]);
+    // Every column but the ISO 6336-1 K_v, which needs the geometric form
+    // (the lumped form leaves it empty).
+    let (g, l) = (&bytes[0], &bytes[1]);
+    let header: Vec<&str> = g.lines().next().unwrap().split(',').collect();
+    assert_eq!(l.lines().next(), g.lines().next());
+    let iso = header.iter().position(|c| *c == "kv_iso6336").unwrap();
+    for (a, b) in g.lines().zip(l.lines()).skip(1) {
+        let (a, b): (Vec<&str>, Vec<&str>) = (a.split(',').collect(), b.split(',').collect());
+        assert!(a[iso].parse::<f64>().unwrap() > 1.0, "{}", a[iso]);
+        assert_eq!(b[iso], "");
+        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+            if k != iso {
+                assert_eq!(x, y, "{}", header[k]);
+            }
+        }
+    }
+    assert_eq!(g.lines().count(), l.lines().count());
 }
 
 #[test]
@@ -634,7 +656,15 @@ fn a_dimensionless_run_names_its_columns_without_units_and_has_its_one_channel()
             "delta_pp_mesh2",
             "delta_pp_mesh3",
             "separation_fraction",
-            "backside_fraction"
+            "backside_fraction",
+            "kv_peak",
+            "kv_rms",
+            "dte_rms",
+            "dte_pp",
+            "dte_mesh1",
+            "dte_mesh2",
+            "dte_mesh3",
+            "static_te"
         ]
     );
     let case = out.join("cases").join(&rows[0][0]);
@@ -647,7 +677,9 @@ fn a_dimensionless_run_names_its_columns_without_units_and_has_its_one_channel()
             "mesh_force",
             "contact_force",
             "delta",
-            "delta_dynamic"
+            "delta_dynamic",
+            "x",
+            "dx_dtau"
         ]
     );
     let (sp, bins) = read_csv(&case.join("spectrum.csv"));
@@ -701,6 +733,16 @@ fn the_physical_forms_columns_are_unchanged() {
         }
     }
     summary.extend(["separation_fraction", "backside_fraction"].map(String::from));
+    summary.extend(["kv_peak", "kv_rms", "kv_iso6336"].map(String::from));
+    for m in ["rms", "pp", "mesh1", "mesh2", "mesh3"] {
+        summary.push(format!("dte_{m}_um"));
+    }
+    summary.push("static_te_um".into());
+    for c in &channels[..4] {
+        for m in ["rms", "peak", "mesh1", "mesh2", "mesh3"] {
+            summary.push(format!("{c}_bearing_{m}_n"));
+        }
+    }
     let (header, rows) = read_csv(&out.join("summary.csv"));
     assert_eq!(header, summary);
     let case = out.join("cases").join(&rows[0][0]);
@@ -724,7 +766,17 @@ fn the_physical_forms_columns_are_unchanged() {
             "pinion_y_bearing_force_n",
             "gear_y_bearing_force_n",
             "pinion_z_bearing_force_n",
-            "gear_z_bearing_force_n"
+            "gear_z_bearing_force_n",
+            "y_p_m",
+            "y_g_m",
+            "z_p_m",
+            "z_g_m",
+            "x_m",
+            "y_p_m_s",
+            "y_g_m_s",
+            "z_p_m_s",
+            "z_g_m_s",
+            "x_m_s"
         ]
     );
     let (sp, _) = read_csv(&case.join("spectrum.csv"));

@@ -110,7 +110,7 @@ fn a_full_disk_stops_with_the_path_keeps_the_finished_cases_and_resumes_when_the
     for (size, fragments) in [
         ("256k", vec![".partial.csv", "the sweep stopped after"]),
         (
-            "512k",
+            "768k",
             vec![
                 "summary.csv",
                 "all 400 cases ran",

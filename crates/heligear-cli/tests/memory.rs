@@ -6,9 +6,9 @@
 //! continuation and the 10,000-case sweep.
 //!
 //! The bound, 200 MB, is the study itself (each case's parameters, its
-//! report and its summary row, planned before the first case runs: 114 MB
+//! report and its summary row, planned before the first case runs: 130 MB
 //! measured for these 10,000 cases in the debug build the tests run, about
-//! 11 kB per case) with room for the allocator's slack. No case's record is
+//! 12 kB per case) with room for the allocator's slack. No case's record is
 //! kept, so it does not depend on the number of steps, and the cases here
 //! integrate one mesh period.
 #![cfg(all(target_os = "linux", target_env = "gnu"))]

@@ -435,6 +435,8 @@ fn a_dimensionless_runs_datasets_have_its_columns_marked_dimensionless() {
         assert_eq!(s.units[&format!("delta_pp_{m}")], "dimensionless");
     }
     assert_eq!(s.units["separation_fraction"], "1");
+    assert_eq!(s.units["kv_peak"], "1");
+    assert_eq!(s.units["dte_rms"], "dimensionless");
     let case = csv.join("cases").join("case-000-up");
     for (table, units) in [
         (
@@ -446,6 +448,8 @@ fn a_dimensionless_runs_datasets_have_its_columns_marked_dimensionless() {
                 ("contact_force", "dimensionless"),
                 ("delta", "dimensionless"),
                 ("delta_dynamic", "dimensionless"),
+                ("x", "dimensionless"),
+                ("dx_dtau", "dimensionless"),
             ][..],
         ),
         (

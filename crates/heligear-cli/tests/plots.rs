@@ -50,6 +50,16 @@ fn metric_names() -> Vec<String> {
     }
     m.push("separation_fraction".into());
     m.push("backside_fraction".into());
+    m.extend(["kv_peak", "kv_rms", "kv_iso6336"].map(String::from));
+    for k in ["rms", "pp", "mesh1", "mesh2", "mesh3"] {
+        m.push(format!("dte_{k}_um"));
+    }
+    m.push("static_te_um".into());
+    for c in &CHANNELS[..4] {
+        for k in ["rms", "peak", "mesh1", "mesh2", "mesh3"] {
+            m.push(format!("{c}_bearing_{k}_n"));
+        }
+    }
     m
 }
 

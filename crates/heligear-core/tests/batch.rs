@@ -58,12 +58,14 @@ fn reference(
         transmission_error: Vec::new(),
         pinion_angular_acceleration: Vec::new(),
         gear_angular_acceleration: Vec::new(),
+        state: Default::default(),
         separation_fraction: 0.0,
         backside_fraction: 0.0,
         pair_contact_fractions: Vec::new(),
         poincare: Vec::new(),
         final_state: [0.0; 10],
-        supports: heligear_core::solve::SupportLaw::default(),
+        supports: heligear_core::solve::SupportLaw::of(model.coefficients()),
+        static_normal_force: pair.static_normal_force(),
     };
     let error_acc: Vec<f64> = (0..spp)
         .map(|p| model.table().error_acceleration(p))
@@ -88,6 +90,9 @@ fn reference(
             let (ap, ag) = model.angular_accelerations(mesh.force);
             sim.pinion_angular_acceleration.push(ap);
             sim.gear_angular_acceleration.push(ag);
+            for (i, s) in sim.state.iter_mut().enumerate() {
+                s.push(y[i]);
+            }
             if mesh.deflection.abs() <= b {
                 apart += 1;
             } else if mesh.deflection < -b {
@@ -117,6 +122,9 @@ fn bits(v: &[f64]) -> Vec<u64> {
 
 fn assert_same(a: &Simulation, b: &Simulation, what: &str) {
     assert_eq!(bits(&a.time), bits(&b.time), "{what}: time");
+    for i in 0..10 {
+        assert_eq!(bits(&a.state[i]), bits(&b.state[i]), "{what}: state {i}");
+    }
     for c in 0..5 {
         assert_eq!(
             bits(&a.acceleration[c]),

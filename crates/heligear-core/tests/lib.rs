@@ -4,6 +4,7 @@
 mod batch;
 mod common;
 mod convergence;
+mod dynamics;
 mod forces;
 mod frequency_response;
 mod geometric_baseline;

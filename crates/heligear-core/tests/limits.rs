@@ -105,8 +105,9 @@ fn a_record_beyond_memory_is_an_error_before_any_step_not_an_abort() {
     match simulate(&pair, &solver) {
         Err(SimulationError::OutOfMemory { samples, bytes }) => {
             assert_eq!(samples, 256 << 40);
-            // 12 series of doubles a sample, and a Poincaré state a period.
-            let want = 96.0 * 2f64.powi(48) + 80.0 * 2f64.powi(40);
+            // 22 series of doubles a sample (12 and the state), and a
+            // Poincaré state a period.
+            let want = 176.0 * 2f64.powi(48) + 80.0 * 2f64.powi(40);
             assert!((bytes / want - 1.0).abs() < 1e-12, "{bytes}");
         }
         other => panic!("expected OutOfMemory, got {:?}", other.map(|_| ())),

@@ -271,13 +271,20 @@ fn per_pair_batches_of_every_width_give_the_same_bits() {
                 g.final_state.map(f64::to_bits),
                 o.final_state.map(f64::to_bits)
             );
-            assert_eq!(g.metrics().values(), o.metrics().values(), "width {width}");
+            assert_eq!(
+                bits(&g.metrics().values()),
+                bits(&o.metrics().values()),
+                "width {width}"
+            );
             assert_eq!(g.pair_contact_fractions, o.pair_contact_fractions);
         }
     }
     // The summary path measures what the full record measures.
     let full = simulate(&cases[2].pair, &cases[2].solver).unwrap();
-    assert_eq!(full.metrics().values(), one[2].metrics().values());
+    assert_eq!(
+        bits(&full.metrics().values()),
+        bits(&one[2].metrics().values())
+    );
 }
 
 #[test]
@@ -422,6 +429,11 @@ fn a_transmission_error_file_equal_to_the_sinusoid_gives_the_sinusoids_results()
         let a = simulate(&case.pair, &case.solver).unwrap().metrics();
         let b = simulate(&paper.pair, &paper.solver).unwrap().metrics();
         for (x, y) in a.values().iter().zip(b.values()) {
+            // The metrics without a value (no ISO K_v without the
+            // geometric form, no dynamic factor of an unloaded pair).
+            if x.is_nan() && y.is_nan() {
+                continue;
+            }
             assert!(
                 (x - y).abs() <= tol * y.abs().max(1e-6),
                 "{kind}: {x:e} against {y:e}"
@@ -504,3 +516,7 @@ fn random_gears_meet_their_class_and_the_seed_fixes_the_gear() {
 /// The first three cumulative deviations (m) of the pinion drawn with seed 7,
 /// class 6, on the geometric baseline.
 const PINNED_SEED_7: [&str; 3] = ["3.018685e-6", "1.806221e-6", "4.040598e-6"];
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}

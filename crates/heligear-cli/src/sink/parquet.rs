@@ -195,7 +195,9 @@ impl<'a> ParquetSink<'a> {
             let unit = [("unit".to_string(), c.unit.to_string())];
             fields.push(Field::new(&c.name, DataType::Float64, true).with_metadata(unit));
             columns.push(Arc::new(Float64Array::from_iter(
-                rows.iter().map(|(_, r)| r.metrics.map(|m| m.values()[j])),
+                // A metric without a value (an empty CSV field) is null.
+                rows.iter()
+                    .map(|(_, r)| r.metrics.map(|m| m.values()[j]).filter(|v| !v.is_nan())),
             )));
         }
         let batch = RecordBatch::try_new(Arc::new(Schema::new(fields)), columns)?;

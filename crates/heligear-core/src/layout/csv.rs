@@ -90,7 +90,13 @@ pub fn summary_line(schema: &SummarySchema, r: &SummaryRecord) -> String {
             debug_assert_eq!(m.form, schema.form, "metrics of another form");
             let mut b = zmij::Buffer::new();
             for v in m.values() {
-                push_number(&mut line, &mut b, v);
+                // A metric without a value (Metrics::may_be_absent) is
+                // an empty field.
+                if v.is_nan() {
+                    line.push(',');
+                } else {
+                    push_number(&mut line, &mut b, v);
+                }
             }
         }
         None => line.push_str(&",".repeat(schema.metric_names().len())),
@@ -155,8 +161,8 @@ fn finite(column: &str, text: &str) -> Result<f64, RowError> {
 }
 
 /// Reads a summary line (with its newline) back. The fields must be what
-/// their status allows: every metric a finite number for `ok`, none for a
-/// failed run.
+/// their status allows: every metric a finite number for `ok` (or empty,
+/// read as `NaN`, where [`Metrics::may_be_absent`]), none for a failed run.
 pub fn parse_summary_line(schema: &SummarySchema, line: &str) -> Result<SummaryRecord, RowError> {
     let header = schema.header();
     let f = line_fields(line, header.len())?;
@@ -180,7 +186,13 @@ pub fn parse_summary_line(schema: &SummarySchema, line: &str) -> Result<SummaryR
         let v = f[i..]
             .iter()
             .zip(&header[i..])
-            .map(|(t, c)| finite(c, t))
+            .map(|(t, c)| {
+                if t.is_empty() && Metrics::may_be_absent(c) {
+                    Ok(f64::NAN)
+                } else {
+                    finite(c, t)
+                }
+            })
             .collect::<Result<Vec<f64>, _>>()?;
         Some(Metrics::from_values_in(schema.form, &v).expect("one value per metric column"))
     } else {
@@ -356,7 +368,8 @@ mod tests {
             branches: true,
             shaft_orders: false,
         };
-        let metrics = Metrics::from_values(&(0..27).map(|k| k as f64 * 0.37).collect::<Vec<_>>());
+        let n = Metrics::columns().len();
+        let metrics = Metrics::from_values(&(0..n).map(|k| k as f64 * 0.37).collect::<Vec<_>>());
         let ok = SummaryRecord {
             name: "case-002-down".into(),
             status: "ok".into(),
@@ -398,7 +411,8 @@ mod tests {
             branches: true,
             shaft_orders: false,
         };
-        let values: Vec<f64> = (0..7).map(|k| k as f64 * 0.37).collect();
+        let n = Metrics::columns_in(Form::Dimensionless, false).len();
+        let values: Vec<f64> = (0..n).map(|k| k as f64 * 0.37).collect();
         let ok = SummaryRecord {
             name: "case-002-down".into(),
             status: "ok".into(),

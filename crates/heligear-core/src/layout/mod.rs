@@ -172,6 +172,10 @@ pub enum Series {
     /// [`BEARING_FORCE_COLUMNS`] (physical form only: the dimensionless
     /// form's supports are rigid).
     BearingForce(usize),
+    /// Entry `0..10` of the state at the sample, named as in
+    /// [`state_columns`]: `y_p_m` .. `x_m`, `y_p_m_s` .. `x_m_s`; in the
+    /// dimensionless form `x` and `dx_dtau` alone.
+    State(usize),
 }
 
 impl Series {
@@ -199,6 +203,11 @@ impl Series {
                 Series::DynamicTransmissionError,
             ]),
         }
+        s.extend(
+            state_columns(form)
+                .into_iter()
+                .map(|(i, _)| Series::State(i)),
+        );
         s
     }
 
@@ -222,6 +231,7 @@ impl Series {
                 ColumnSpec::new("dynamic_transmission_error_um", "um")
             }
             Series::BearingForce(i) => ColumnSpec::new(BEARING_FORCE_COLUMNS[i], "N"),
+            Series::State(i) => state_columns(Form::Physical).swap_remove(i).1,
         };
         let dimensionless = |name: &str| ColumnSpec::new(name, DIMENSIONLESS);
         match (form, self) {
@@ -234,6 +244,10 @@ impl Series {
             (Form::Dimensionless, Series::DynamicTransmissionError) => {
                 dimensionless("delta_dynamic")
             }
+            (Form::Dimensionless, Series::State(i)) => state_columns(form)
+                .into_iter()
+                .find(|(j, _)| *j == i)
+                .map_or(physical, |(_, c)| c),
             (Form::Dimensionless, _) => physical,
         }
     }

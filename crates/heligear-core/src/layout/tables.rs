@@ -119,6 +119,7 @@ pub fn timeseries(sim: &Simulation, output: &OutputSettings) -> Table {
                 })
             }
             Series::BearingForce(i) => Values::Real(sim.bearing_force(i, range.clone())),
+            Series::State(i) => window(&sim.state[i]),
         })
         .collect();
     table(timeseries_columns(form), values)

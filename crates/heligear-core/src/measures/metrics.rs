@@ -10,6 +10,7 @@
 //! are the torsional channel's alone (`delta_pp_rms`, ...; its transverse
 //! and axial coordinates are held still).
 
+use super::dynamics::Dynamics;
 use super::Amplitudes;
 use crate::vocab::{Channel, Form};
 use serde::Serialize;
@@ -41,6 +42,8 @@ pub struct Metrics {
     pub separation_fraction: f64,
     /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
     pub backside_fraction: f64,
+    /// Dynamic factors, dynamic transmission error and bearing forces.
+    pub dynamics: Dynamics,
     /// With per-tooth errors, the smallest share of a tooth pair's time in
     /// the zone of action that it carries load.
     pub min_pair_contact_fraction: Option<f64>,
@@ -225,10 +228,10 @@ impl ChannelMetrics {
     }
 }
 
-/// Metric columns of `form` without the shaft block: five per channel and
-/// the two contact shares.
+/// Metric columns of `form` without the shaft block: five per channel,
+/// the two contact shares and the [`Dynamics`] columns.
 fn base_columns(form: Form) -> usize {
-    5 * form.channels().len() + 2
+    5 * form.channels().len() + 2 + Dynamics::count(form)
 }
 
 /// Metric columns of `form` with it: eight more per channel and the pair
@@ -238,13 +241,15 @@ fn shaft_columns(form: Form) -> usize {
 }
 
 impl Metrics {
-    /// Metrics in `form` from the amplitudes of the five channels (m/s^2)
-    /// and the contact shares (the pair shares with per-tooth errors).
+    /// Metrics in `form` from the amplitudes of the five channels (m/s^2),
+    /// the contact shares (the pair shares with per-tooth errors) and the
+    /// response metrics.
     pub fn new(
         form: Form,
         amplitudes: &[Amplitudes; 5],
         separation_fraction: f64,
         backside_fraction: f64,
+        dynamics: Dynamics,
         min_pair_contact_fraction: Option<f64>,
     ) -> Self {
         let g = form.acceleration_divisor();
@@ -258,8 +263,16 @@ impl Metrics {
             }),
             separation_fraction,
             backside_fraction,
+            dynamics,
             min_pair_contact_fraction,
         }
+    }
+
+    /// These metrics with the ISO 6336-1 method B `K_v` of their case
+    /// (`None` where it cannot be computed).
+    pub fn with_iso_dynamic_factor(mut self, kv: Option<f64>) -> Self {
+        self.dynamics.kv_iso6336 = kv;
+        self
     }
 
     /// Whether these metrics hold the shaft block (per-tooth errors).
@@ -274,7 +287,8 @@ impl Metrics {
 
     /// The columns, in order: for each channel `C`: `C_rms_g, C_peak_g,
     /// C_mesh1_g, C_mesh2_g, C_mesh3_g`; then `separation_fraction,
-    /// backside_fraction`.
+    /// backside_fraction`; then the [`Dynamics`] columns (`kv_peak`, ...,
+    /// `gear_z_bearing_mesh3_n`).
     pub fn columns() -> Vec<MetricColumn> {
         Self::columns_for(false)
     }
@@ -291,7 +305,8 @@ impl Metrics {
     /// physical form; for the dimensionless one the same measures of its
     /// one channel, `delta''`, without the division by g: `delta_pp_rms,
     /// delta_pp_peak, delta_pp_mesh1, delta_pp_mesh2, delta_pp_mesh3,
-    /// separation_fraction, backside_fraction`.
+    /// separation_fraction, backside_fraction`, and its [`Dynamics`]
+    /// columns (`kv_peak, kv_rms, dte_rms, ...`).
     pub fn columns_in(form: Form, shaft: bool) -> Vec<MetricColumn> {
         let mut out = Vec::with_capacity(shaft_columns(form));
         let unit = form.acceleration_unit();
@@ -309,6 +324,7 @@ impl Metrics {
                 unit: "1",
             });
         }
+        out.extend(Dynamics::columns_in(form));
         if shaft {
             for &c in form.channels() {
                 for m in ShaftMeasure::ALL {
@@ -354,6 +370,7 @@ impl Metrics {
         }
         v.push(self.separation_fraction);
         v.push(self.backside_fraction);
+        self.dynamics.push_values(self.form, &mut v);
         if let Some(pairs) = self.min_pair_contact_fraction {
             for c in channels() {
                 v.extend(ShaftMeasure::ALL.map(|m| c.shaft_value(m)));
@@ -396,13 +413,21 @@ impl Metrics {
                 shaft_g: shaft.then(|| std::array::from_fn(|j| v[base + 8 * k + j])),
             };
         }
+        let shares = 5 * form.channels().len();
         Some(Metrics {
             form,
             channels,
-            separation_fraction: v[base - 2],
-            backside_fraction: v[base - 1],
+            separation_fraction: v[shares],
+            backside_fraction: v[shares + 1],
+            dynamics: Dynamics::from_values(form, &v[shares + 2..base]),
             min_pair_contact_fraction: shaft.then(|| v[all - 1]),
         })
+    }
+
+    /// Whether a column may hold no value (`NaN`, an empty CSV field):
+    /// the dynamic factors ([`Dynamics::may_be_absent`]).
+    pub fn may_be_absent(column: &str) -> bool {
+        Dynamics::may_be_absent(column)
     }
 
     /// The value of a column (of these metrics' form) by name.
@@ -420,9 +445,14 @@ mod tests {
 
     #[test]
     fn values_read_back_into_the_same_metrics() {
-        let m = Metrics::from_values(&(0..27).map(f64::from).collect::<Vec<_>>()).unwrap();
-        assert_eq!(m.values(), (0..27).map(f64::from).collect::<Vec<_>>());
-        assert_eq!(Metrics::columns().len(), 27);
+        let n = 27 + Dynamics::count(Form::Physical);
+        assert_eq!(n, 56);
+        let v: Vec<f64> = (0..n as u32).map(f64::from).collect();
+        let m = Metrics::from_values(&v).unwrap();
+        assert_eq!(m.values(), v);
+        assert_eq!(Metrics::columns().len(), n);
+        assert_eq!(m.get("kv_peak"), Some(27.0));
+        assert_eq!(m.get("gear_z_bearing_mesh3_n"), Some(55.0));
         assert_eq!(m.get("torsional_mesh1_g"), Some(22.0));
         assert_eq!(m.channel(Channel::GearY).peak_g, 6.0);
         assert!(Metrics::from_values(&[0.0; 26]).is_none());
@@ -440,13 +470,21 @@ mod tests {
                 "delta_pp_mesh2",
                 "delta_pp_mesh3",
                 "separation_fraction",
-                "backside_fraction"
+                "backside_fraction",
+                "kv_peak",
+                "kv_rms",
+                "dte_rms",
+                "dte_pp",
+                "dte_mesh1",
+                "dte_mesh2",
+                "dte_mesh3",
+                "static_te"
             ]
         );
         assert!(Metrics::columns_in(d, false)[..5]
             .iter()
             .all(|c| c.unit == "dimensionless"));
-        assert_eq!(Metrics::columns_in(d, true).len(), 7 + 8 + 1);
+        assert_eq!(Metrics::columns_in(d, true).len(), 15 + 8 + 1);
         // delta'' as it is: an RMS of 2 is 2, not 2 / 9.80665.
         let a = |rms: f64| Amplitudes {
             mean: 0.0,
@@ -456,31 +494,41 @@ mod tests {
             shaft_orders: None,
         };
         let amplitudes = [a(0.0), a(0.0), a(0.0), a(0.0), a(2.0)];
-        let m = Metrics::new(d, &amplitudes, 0.25, 0.0, None);
-        assert_eq!(m.values(), [2.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.0]);
+        let m = Metrics::new(d, &amplitudes, 0.25, 0.0, Dynamics::zero(), None);
+        assert_eq!(m.values()[..7], [2.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.0]);
+        assert_eq!(m.values().len(), 15);
         assert_eq!(m.get("delta_pp_rms"), Some(2.0));
         assert_eq!(m.get("torsional_rms_g"), None);
         assert_eq!(Metrics::from_values_in(d, &m.values()), Some(m));
-        assert!(Metrics::from_values_in(d, &[0.0; 27]).is_none());
-        let physical = Metrics::new(Form::Physical, &amplitudes, 0.25, 0.0, None);
+        assert!(Metrics::from_values_in(d, &[0.0; 56]).is_none());
+        let physical = Metrics::new(
+            Form::Physical,
+            &amplitudes,
+            0.25,
+            0.0,
+            Dynamics::zero(),
+            None,
+        );
         assert_eq!(physical.get("torsional_rms_g"), Some(2.0 / 9.80665));
-        assert_eq!(physical.values().len(), 27);
+        assert_eq!(physical.values().len(), 56);
     }
 
     #[test]
     fn shaft_block_reads_back_and_names_its_columns() {
         let n = Metrics::columns_for(true).len();
-        assert_eq!(n, 68);
+        let base = Metrics::columns().len();
+        assert_eq!(n, base + 41);
         let v: Vec<f64> = (0..n).map(|k| k as f64).collect();
         let m = Metrics::from_values(&v).unwrap();
         assert!(m.has_shaft_orders());
         assert_eq!(m.values(), v);
-        assert_eq!(m.get("gear_y_pinion1_g"), Some(27.0 + 8.0));
-        assert_eq!(m.get("min_pair_contact_fraction"), Some(67.0));
+        let base = base as f64;
+        assert_eq!(m.get("gear_y_pinion1_g"), Some(base + 8.0));
+        assert_eq!(m.get("min_pair_contact_fraction"), Some(n as f64 - 1.0));
         assert_eq!(
             m.channel(Channel::Torsional)
                 .shaft_value(ShaftMeasure::Mesh1PlusGear1),
-            27.0 + 4.0 * 8.0 + 7.0
+            base + 4.0 * 8.0 + 7.0
         );
     }
 }

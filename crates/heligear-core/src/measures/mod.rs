@@ -10,8 +10,11 @@
 //! - [`spectrum`]: single-sided amplitude spectra;
 //! - [`regime`]: period-n and impact classification;
 //! - [`metrics`]: the typed numbers of a summary row;
+//! - [`dynamics`]: the dynamic factor, the dynamic transmission error and
+//!   the bearing forces among them;
 //! - [`summary`]: the summary path, which keeps no samples.
 
+pub mod dynamics;
 pub mod metrics;
 pub mod orders;
 pub mod regime;
@@ -25,6 +28,7 @@ use orders::RecordPlan;
 use serde::Serialize;
 use spectrum::{amplitude_spectrum_bins, Spectrum};
 
+pub use dynamics::{BearingMetrics, Dynamics};
 pub use metrics::{ChannelMetrics, Measure, Metrics, ShaftMeasure};
 pub use regime::{classify_impact, classify_period, Impact, Periodicity, Regime};
 pub use summary::{
@@ -102,6 +106,27 @@ impl Simulation {
         plan.amplitudes(&stats, bases.as_ref())[0]
     }
 
+    /// The dynamic factors, the DTE and the bearing forces of the record:
+    /// its response signals replayed through the online measures the
+    /// summary path runs during the integration, so both give the same bits.
+    pub fn dynamics(&self) -> Dynamics {
+        let n = self.transmission_error.len();
+        let mut r = dynamics::ResponseStats::<1>::new(&self.plan());
+        for k in 0..n {
+            let f = self.mesh_force[k];
+            let b = |i: usize| [self.supports.force(i, f, self.acceleration[i][k])];
+            r.push(&[
+                [self.transmission_error[k]],
+                [self.contact_force[k]],
+                b(0),
+                b(1),
+                b(2),
+                b(3),
+            ]);
+        }
+        r.dynamics(&[self.form], &[self.static_normal_force])[0]
+    }
+
     /// The metrics of the summary row of this simulation.
     pub fn metrics(&self) -> Metrics {
         Metrics::new(
@@ -109,6 +134,7 @@ impl Simulation {
             &self.all_amplitudes(),
             self.separation_fraction,
             self.backside_fraction,
+            self.dynamics(),
             self.shaft_teeth
                 .map(|_| min_pair_contact(&self.pair_contact_fractions)),
         )

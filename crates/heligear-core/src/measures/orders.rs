@@ -43,6 +43,16 @@ impl RecordPlan {
         }
     }
 
+    /// The plan of signals measured at mesh orders only: folded over one
+    /// mesh period whatever the excitation's period, no shaft orders.
+    pub(crate) fn mesh_only(&self) -> RecordPlan {
+        RecordPlan {
+            period: 1,
+            teeth: None,
+            ..*self
+        }
+    }
+
     /// Online measures of `C` channels of `L` lanes for this plan.
     pub(crate) fn stats<const C: usize, const L: usize>(&self) -> RecordStats<C, L> {
         let (a, b) = self.folds();

@@ -153,6 +153,12 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
         &self.fold2
     }
 
+    /// The smallest and the largest sample of channel `c`, lane `l`
+    /// (`+inf`, `-inf` for an empty record).
+    pub(crate) fn extremes(&self, c: usize, l: usize) -> (f64, f64) {
+        (self.min[c][l], self.max[c][l])
+    }
+
     /// Mean, RMS and peak of channel `c`, lane `l` (`NaN` for an empty
     /// record); the spectral amplitudes are left at zero for the caller.
     pub(crate) fn moments(&self, c: usize, l: usize) -> Amplitudes {

@@ -8,6 +8,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
+use super::dynamics::{Dynamics, ResponseStats};
 use super::orders::{Bases, RecordPlan};
 use super::stats::RecordStats;
 use super::{Amplitudes, Metrics, Regime};
@@ -16,11 +17,11 @@ use crate::model::GearPairModel;
 use crate::params::GearPair;
 use crate::solve::kernel::{Lane, LaneState, StageMesh};
 use crate::solve::lanes::{Recorder, RecorderFamily};
-use crate::solve::Contact;
 use crate::solve::{
     lanes, one_lane, run_batch, BatchCase, IncompatibleBatch, InitialState, SolverSettings,
 };
-use crate::vocab::Channel;
+use crate::solve::{Contact, SupportLaw};
+use crate::vocab::{Channel, Form, X};
 use serde::Serialize;
 
 /// Amplitude measures of one finished case, without its time series.
@@ -47,6 +48,9 @@ pub struct Summary {
     pub separation_fraction: f64,
     /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
     pub backside_fraction: f64,
+    /// Dynamic factors, DTE and bearing forces, in the units of the
+    /// summary columns.
+    pub dynamics: Dynamics,
     /// With per-tooth errors, each tooth pair's share of its time in the
     /// zone that it carries load ([`Contact`]); empty otherwise.
     pub pair_contact_fractions: Vec<f64>,
@@ -70,6 +74,7 @@ impl Summary {
             &self.amplitudes,
             self.separation_fraction,
             self.backside_fraction,
+            self.dynamics,
             self.shaft_teeth
                 .map(|_| super::min_pair_contact(&self.pair_contact_fractions)),
         )
@@ -130,7 +135,9 @@ impl RecorderFamily for Summaries {
 
 /// Keeps the online measures of the five acceleration channels
 /// ([`RecordStats`]: sums, extremes and one period of the fold per channel
-/// and lane), the contact counts and the Poincaré section; no sample is kept.
+/// and lane) and of the response signals ([`ResponseStats`]: transmission
+/// error, contact force, support forces), the contact counts and the
+/// Poincaré section; no sample is kept.
 ///
 /// The measures are those of [`Simulation::amplitudes`](crate::solve::Simulation::amplitudes)
 /// bit for bit: that replays the stored record through the same
@@ -146,11 +153,20 @@ pub(crate) struct SummaryRecorder<const L: usize> {
     poincare: [Vec<[f64; 10]>; L],
     /// The amplitudes of every lane, once computed.
     amplitudes: Option<Vec<[Amplitudes; 5]>>,
+    responses: ResponseStats<L>,
+    /// Each support's share of the mesh force (`+-cos(beta_b)`,
+    /// `+-sin(beta_b)`) and mass, per lane: [`SupportLaw::force`] as
+    /// `f_n share - m a`, the same bits (a negation is exact).
+    support_share: [Lane<L>; 4],
+    support_mass: [Lane<L>; 4],
+    /// The response metrics of every lane, once computed.
+    dynamics: Option<[Dynamics; L]>,
 }
 
 impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
     type Output = Summary;
-    const READS_STATE: bool = false;
+    /// The transmission error needs `x` at the step's start.
+    const READS_STATE: bool = true;
 
     fn new(
         models: &[GearPairModel; L],
@@ -176,6 +192,14 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
                 Vec::with_capacity(solver.recorded_mesh_periods / period.max(1))
             }),
             amplitudes: None,
+            responses: ResponseStats::new(&plan),
+            support_share: std::array::from_fn(|i| {
+                std::array::from_fn(|l| SupportLaw::of(models[l].coefficients()).share(i))
+            }),
+            support_mass: std::array::from_fn(|i| {
+                std::array::from_fn(|l| SupportLaw::of(models[l].coefficients()).mass[i])
+            }),
+            dynamics: None,
         })
     }
 
@@ -190,12 +214,26 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         &mut self,
         _models: &[GearPairModel; L],
         _step: u64,
-        _y: &LaneState<L>,
+        y: &LaneState<L>,
         acceleration: &[Lane<L>; 5],
-        _mesh: &StageMesh<L>,
-        _error: &Lane<L>,
+        mesh: &StageMesh<L>,
+        error: &Lane<L>,
     ) {
         self.stats.push(acceleration);
+        let te: Lane<L> = std::array::from_fn(|l| y[X][l] - error[l]);
+        let (share, mass) = (&self.support_share, &self.support_mass);
+        let support = |i: usize| -> Lane<L> {
+            std::array::from_fn(|l| mesh.force[l] * share[i][l] - mass[i][l] * acceleration[i][l])
+        };
+        let signals = [
+            te,
+            mesh.contact_force,
+            support(0),
+            support(1),
+            support(2),
+            support(3),
+        ];
+        self.responses.push(&signals);
     }
 
     fn finish(
@@ -214,6 +252,12 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         let amplitudes: [Amplitudes; 5] = self
             .amplitudes
             .get_or_insert_with(|| plan.amplitudes(stats, bases))[l];
+        let responses = &self.responses;
+        let dynamics = self.dynamics.get_or_insert_with(|| {
+            let forms: [Form; L] = std::array::from_fn(|k| models[k].pair().form());
+            let forces: [f64; L] = std::array::from_fn(|k| models[k].pair().static_normal_force());
+            responses.dynamics(&forms, &forces)
+        })[l];
         Summary {
             form: models[l].pair().form(),
             mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
@@ -224,6 +268,7 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
             amplitudes,
             separation_fraction: contact.separation_fraction,
             backside_fraction: contact.backside_fraction,
+            dynamics,
             pair_contact_fractions: contact.pair_contact_fractions,
             final_state,
             poincare: std::mem::take(&mut self.poincare[l]),

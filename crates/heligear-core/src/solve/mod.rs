@@ -126,6 +126,9 @@ pub struct Simulation {
     pub pinion_angular_acceleration: Vec<f64>,
     /// Gear angular acceleration, rad/s^2.
     pub gear_angular_acceleration: Vec<f64>,
+    /// The state at each sample (the step's start), in state order
+    /// `[y_p, y_g, z_p, z_g, x, their velocities]`, m and m/s.
+    pub state: [Vec<f64>; 10],
     /// Share of recorded samples with the teeth apart (`|delta_n| <= b_n`).
     pub separation_fraction: f64,
     /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
@@ -141,6 +144,9 @@ pub struct Simulation {
     /// What turns the record into support forces
     /// ([`Simulation::bearing_force`]).
     pub supports: SupportLaw,
+    /// The static normal mesh force `T_p / (r_bp cos(beta_b))`, N: what the
+    /// dynamic factors divide the contact force by.
+    pub static_normal_force: f64,
 }
 
 /// The four supports' force law as a record needs it: `cos(beta_b)`,
@@ -158,7 +164,7 @@ pub struct SupportLaw {
 
 impl SupportLaw {
     /// The law of a model's coefficients.
-    pub(crate) fn of(c: &crate::model::force::Coefficients) -> Self {
+    pub fn of(c: &crate::model::force::Coefficients) -> Self {
         SupportLaw {
             cos_b: c.cos_b,
             sin_b: c.sin_b,
@@ -174,19 +180,26 @@ impl SupportLaw {
     /// `m q'' = F_i - (k q + c q')`, with `F_i` the mesh force's component
     /// (`F_n cos(beta_b)` on y, `F_n sin(beta_b)` on z, opposite on the two
     /// bodies), gives it as `F_i - m q''`; a rigid support carries `F_i`.
+    #[inline(always)]
     pub fn force(&self, i: usize, f_n: f64, a: f64) -> f64 {
-        let fy = f_n * self.cos_b;
-        let fz = f_n * self.sin_b;
-        let applied = [fy, -fy, -fz, fz][i];
-        applied - self.mass[i] * a
+        f_n * self.share(i) - self.mass[i] * a
+    }
+
+    /// The share of the normal mesh force `F_n` that support `i` takes:
+    /// `cos(beta_b)`, `-cos(beta_b)`, `-sin(beta_b)`, `sin(beta_b)` (the
+    /// product rounds as the negated product does, so the summary path
+    /// can hold the shares per lane and give the same bits).
+    #[inline(always)]
+    pub fn share(&self, i: usize) -> f64 {
+        [self.cos_b, -self.cos_b, -self.sin_b, self.sin_b][i]
     }
 }
 
 impl Simulation {
     /// Series of doubles a record keeps per sample: time, five
     /// accelerations, mesh force, contact force, deflection, transmission
-    /// error, two angular accelerations.
-    pub const SERIES: usize = 12;
+    /// error, two angular accelerations, the ten entries of the state.
+    pub const SERIES: usize = 22;
 
     /// Bytes of the record of one run with these solver settings, whose
     /// excitation repeats every `cycle` mesh periods: its series and its
@@ -215,12 +228,14 @@ impl Simulation {
             transmission_error: Vec::new(),
             pinion_angular_acceleration: Vec::new(),
             gear_angular_acceleration: Vec::new(),
+            state: Default::default(),
             separation_fraction: 0.0,
             backside_fraction: 0.0,
             pair_contact_fractions: Vec::new(),
             poincare: Vec::new(),
             final_state: [0.0; 10],
             supports: SupportLaw::default(),
+            static_normal_force: 0.0,
         }
     }
 

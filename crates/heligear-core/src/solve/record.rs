@@ -76,12 +76,25 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
                 transmission_error: series(l)?,
                 pinion_angular_acceleration: series(l)?,
                 gear_angular_acceleration: series(l)?,
+                state: [
+                    series(l)?,
+                    series(l)?,
+                    series(l)?,
+                    series(l)?,
+                    series(l)?,
+                    series(l)?,
+                    series(l)?,
+                    series(l)?,
+                    series(l)?,
+                    series(l)?,
+                ],
                 separation_fraction: 0.0,
                 backside_fraction: 0.0,
                 pair_contact_fractions: Vec::new(),
                 poincare,
                 final_state: [0.0; 10],
                 supports: super::SupportLaw::of(models[l].coefficients()),
+                static_normal_force: models[l].pair().static_normal_force(),
             };
         }
         Ok(FullRecorder { sims, used })
@@ -118,6 +131,9 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
             let (ap, ag) = model.angular_accelerations(force);
             sim.pinion_angular_acceleration.push(ap);
             sim.gear_angular_acceleration.push(ag);
+            for (i, s) in sim.state.iter_mut().enumerate() {
+                s.push(y[i][l]);
+            }
         }
     }
 

@@ -5,13 +5,16 @@
 //! - the process itself, its tables and thread stacks: [`BASE_BYTES`];
 //! - the plan: each case's parameters, report and summary row,
 //!   [`PLAN_BYTES_PER_CASE`];
-//! - a run that keeps its record: [`Simulation::record_bytes`], 96 bytes a
+//! - a run that keeps its record: [`Simulation::record_bytes`], 176 bytes a
 //!   sample (its buffers are reserved exactly);
 //! - a thread that analyses records: the real FFT of a whole record, its
 //!   input, output and scratch buffers and plan, kept for the next record
 //!   of that length: [`TRANSFORM_BYTES_PER_SAMPLE`];
+//! - the case files being written: the time-series window, as copied
+//!   columns and as text, [`TIMESERIES_BYTES_PER_VALUE`] a value;
 //! - a run on the summary path: one mesh period of the folded record per
-//!   channel, the mesh-order bases and the Poincaré section.
+//!   channel and response signal, the mesh-order bases and the Poincaré
+//!   section.
 //!
 //! A plain sweep runs batches of [`lanes`](crate::solve::lanes) cases per
 //! thread, so up to `threads * lanes` records are alive at once; a
@@ -30,9 +33,10 @@ use crate::solve::Simulation;
 pub const BASE_BYTES: f64 = 11e6;
 
 /// Bytes of the plan per case: its resolved parameters, its report and its
-/// summary row (106 to 114 MB measured for a 10,000-case summary-only
-/// sweep, less the base).
-pub const PLAN_BYTES_PER_CASE: f64 = 9.8e3;
+/// summary row (130 MB measured for a 10,000-case summary-only sweep with
+/// the 29 columns of the dynamic factors, DTE and bearing forces, less the
+/// base; 106 to 114 MB before them).
+pub const PLAN_BYTES_PER_CASE: f64 = 11.9e3;
 
 /// Bytes per recorded sample of a thread's spectrum transform: realfft's
 /// input (8), its complex output (8), the inner complex FFT's scratch and
@@ -41,6 +45,12 @@ pub const PLAN_BYTES_PER_CASE: f64 = 9.8e3;
 /// the peak less the record's bytes a sample (88 then: the contact force
 /// was added later).
 pub const TRANSFORM_BYTES_PER_SAMPLE: f64 = 54.0;
+
+/// Bytes per value of the time-series window a run writes (its columns
+/// copied out of the record and as text): 23.4 to 23.5 measured on the
+/// baseline for windows of 16 to 64 of its 128 mesh periods, from the
+/// peaks' growth with the window.
+pub const TIMESERIES_BYTES_PER_VALUE: f64 = 23.5;
 
 /// Bytes per recorded sample of a run's five whole spectra, when they are
 /// kept with the record: per channel `N/2 + 1` frequencies and amplitudes.
@@ -95,7 +105,9 @@ impl Study {
             let cycle = c.pair.excitation.period_mesh_periods().max(1);
             let bytes = match keep {
                 Keep::Summary => {
-                    (s.steps_per_mesh_period * (5 + 6) * 8) as f64
+                    // The folds of the five channels and of the six
+                    // response signals (measures::dynamics), and six more.
+                    (s.steps_per_mesh_period * (5 + 6 + 6) * 8) as f64
                         + (s.recorded_mesh_periods / cycle * 80) as f64
                 }
                 Keep::UntilWritten => Simulation::record_bytes(s, cycle),
@@ -112,11 +124,35 @@ impl Study {
             Keep::Summary => 0.0,
             _ => threads.min(in_flight) as f64 * samples * TRANSFORM_BYTES_PER_SAMPLE,
         };
+        // The time series of the case being written.
+        let written = match keep {
+            Keep::UntilWritten => {
+                let window = self
+                    .cases
+                    .iter()
+                    .map(|c| {
+                        let s = &c.solver;
+                        (self
+                            .output
+                            .timeseries_mesh_periods
+                            .min(s.recorded_mesh_periods)
+                            * s.steps_per_mesh_period) as f64
+                    })
+                    .fold(0.0, f64::max);
+                // Every series of the record and the five formed from
+                // them (the DTE, the four support forces): the physical
+                // form's columns, more than the dimensionless form's.
+                let columns = (Simulation::SERIES + 5) as f64;
+                window * columns * TIMESERIES_BYTES_PER_VALUE
+            }
+            _ => 0.0,
+        };
         MemoryEstimate {
             bytes: BASE_BYTES
                 + self.cases.len() as f64 * PLAN_BYTES_PER_CASE
                 + in_flight as f64 * record
-                + transform,
+                + transform
+                + written,
             in_flight,
             threads,
         }

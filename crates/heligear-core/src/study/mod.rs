@@ -230,6 +230,17 @@ impl std::fmt::Display for Warning {
 }
 
 impl Study {
+    /// The ISO 6336-1 method B `K_v` of each case at its speed
+    /// ([`report::iso_dynamic_factor`]), in case order; `None` for a case
+    /// whose config cannot give it (no geometric form).
+    pub fn iso_dynamic_factors(&self) -> Vec<Option<f64>> {
+        self.cases
+            .iter()
+            .zip(&self.reports)
+            .map(|(c, r)| report::iso_dynamic_factor(c, r).ok().map(|k| k.factor.k_v))
+            .collect()
+    }
+
     /// The distinct warnings of the study's cases, in order (a warning
     /// that several cases share is listed once).
     pub fn warnings(&self) -> Vec<&Warning> {

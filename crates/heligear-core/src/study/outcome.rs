@@ -142,6 +142,15 @@ impl Outcome {
         self.result.as_ref().ok().map(|m| &m.final_state)
     }
 
+    /// The outcome with the ISO 6336-1 method B `K_v` of its case in its
+    /// metrics ([`Study::iso_dynamic_factors`](super::Study::iso_dynamic_factors)).
+    pub fn with_iso_dynamic_factor(mut self, kv: Option<f64>) -> Outcome {
+        if let Ok(m) = &mut self.result {
+            m.metrics = m.metrics.with_iso_dynamic_factor(kv);
+        }
+        self
+    }
+
     /// The outcome of a full simulation (its record kept when `keep`).
     pub fn of_simulation(
         key: RunKey,

@@ -59,6 +59,13 @@ pub fn run<F>(
 where
     F: Fn(Outcome) + Sync,
 {
+    // Every outcome carries the ISO 6336-1 K_v of its case beside the
+    // dynamic factors it measured.
+    let iso = study.iso_dynamic_factors();
+    let done = |o: Outcome| {
+        let kv = iso.get(o.key.case).copied().flatten();
+        done(o.with_iso_dynamic_factor(kv))
+    };
     if study.continuation.is_some() {
         return continuation::run_chains(study, finished, options, done);
     }
