@@ -282,6 +282,9 @@ fn waterfall_and_campbell_of_a_speed_sweep_folder() {
         let plots = dir.join("plots");
         check_campbell(&plots, &cfg, 1500.0, 4500.0);
 
+        // The lumped form: no ISO 6336-1 K_v.
+        check_kv(&dir, &plots.join("kv.svg"), false);
+
         let panels = manifest(&plots.join("waterfall.svg"));
         assert_eq!(panels.len(), 1, "the torsional channel by default");
         let bar = of_class(&panels[0], "heligear-colorbar");
@@ -315,6 +318,61 @@ fn waterfall_and_campbell_of_a_speed_sweep_folder() {
     }
 }
 
+/// `kv.svg`: kv_peak and kv_rms of the summary at each of three speeds
+/// (of the first branch), and with `iso` (a config with the geometric
+/// form) the ISO 6336-1 K_v line beside them.
+fn check_kv(dir: &Path, svg: &Path, iso: bool) {
+    let panels = manifest(svg);
+    assert_eq!(panels.len(), 1);
+    let series = of_class(&panels[0], "heligear-series");
+    let labels: Vec<&str> = series.iter().map(|s| get(s, "data-label")).collect();
+    assert_eq!(labels.len(), 2 + usize::from(iso), "{labels:?}");
+    assert!(labels[0].starts_with("kv_peak"), "{labels:?}");
+    assert!(labels[1].starts_with("kv_rms"), "{labels:?}");
+    if iso {
+        assert!(labels[2].starts_with("kv_iso6336"), "{labels:?}");
+    }
+    for s in &series {
+        assert_eq!(num(s, "data-points"), 3.0, "{s:?}");
+    }
+    // The summary's values are what is drawn: every kv_peak >= kv_rms >= 1
+    // up to the rounding of a force that hardly varies, and ISO's K_v > 1.
+    let text = fs::read_to_string(dir.join("summary.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let v = |n: &str| f[col(n)].parse::<f64>().unwrap();
+        assert!(
+            v("kv_peak") >= v("kv_rms") && v("kv_rms") >= 1.0 - 1e-9,
+            "{line}"
+        );
+        if iso {
+            assert!(v("kv_iso6336") > 1.0, "{line}");
+        } else {
+            assert_eq!(f[col("kv_iso6336")], "", "{line}");
+        }
+    }
+}
+
+#[test]
+fn kv_against_speed_of_a_geometric_speed_sweep_has_the_iso_curve() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    sweep(
+        &config("baseline.toml"),
+        &dir,
+        &[
+            "--set",
+            "sweep.operating.speed_rpm=[1500, 3000, 4500]",
+            "--summary-only",
+        ],
+    );
+    ok(&["plot", dir.to_str().unwrap()]);
+    check_kv(&dir, &dir.join("plots/kv.svg"), true);
+}
+
 #[test]
 fn a_folder_without_a_speed_sweep_has_no_waterfall() {
     let tmp = tempfile::tempdir().unwrap();
@@ -325,6 +383,7 @@ fn a_folder_without_a_speed_sweep_has_no_waterfall() {
     let listed = String::from_utf8_lossy(&out.stdout);
     assert!(!listed.contains("waterfall"), "{listed}");
     assert!(!dir.join("plots/waterfall.svg").exists());
+    assert!(!dir.join("plots/kv.svg").exists());
     assert!(dir.join("plots/spectra.svg").exists());
     let (_, _, speed) = params(&cfg);
     check_campbell(&dir.join("plots"), &cfg, 0.0, 2.0 * speed);

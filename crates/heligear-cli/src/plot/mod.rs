@@ -32,7 +32,10 @@
 //!   `<g class="heligear-colorbar" data-min="DB" data-max="DB" data-unit="dB re 1 g"/>`
 //!   (the colour scale's ends) and `<g class="heligear-cells"
 //!   data-count="N" data-columns="C" data-rows="R"/>` (the cells drawn:
-//!   one column per speed, R the most bins of a column).
+//!   one column per speed, R the most bins of a column);
+//! - `kv.svg` (a speed sweep of the physical form): `kv_peak` and `kv_rms`
+//!   against pinion speed, one point per speed, with `kv_iso6336` as a
+//!   line beside them where the run has it (the geometric form).
 //!
 //! The spectra of a run with per-tooth errors (a summary with the shaft
 //! columns) mark the pinion and gear shaft orders 1 and 2 and the sidebands
@@ -50,12 +53,14 @@
 //!   figures;
 //! - `campbell`: the Campbell diagram and `campbell.csv` (the natural
 //!   frequencies do not depend on speed in this model: horizontal lines);
-//! - `waterfall`: the order map of a speed sweep.
+//! - `waterfall`: the order map of a speed sweep;
+//! - `kv`: the dynamic factor against speed.
 
 mod campbell;
 mod case;
 mod draw;
 mod figure;
+mod kv;
 mod monte_carlo;
 mod quantities;
 mod run;
@@ -88,6 +93,7 @@ use case::*;
 use draw::*;
 use figure::*;
 pub use figure::{render, render_panels, shaft_order_marks, Figure, Format, Mark, Series, Style};
+use kv::*;
 use monte_carlo::*;
 use quantities::*;
 use run::*;
@@ -264,6 +270,9 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
             dir.display()
         ))
         .into());
+    }
+    if let Some(fig) = kv_figure(&run)? {
+        written.push(render(&fig, &out.join("kv"), format)?);
     }
     if let Some(svg) = waterfall_svg(&run, options)? {
         let path = with_extension(&out.join("waterfall"), format);
