@@ -36,7 +36,12 @@ __version__: Final[str]
 CHANNELS: Final[tuple[str, ...]]
 """Acceleration channels: pinion_y, gear_y, pinion_z, gear_z, torsional."""
 METRICS: Final[tuple[str, ...]]
-"""Metric columns of a summary row, in order (the 27 of every case)."""
+"""Metric columns of a summary row, in order (the 56 of every case: 25
+acceleration measures, separation_fraction, backside_fraction, then kv_peak,
+kv_rms, kv_iso6336 (NaN without the geometric form), dte_rms_um, dte_pp_um,
+dte_mesh1_um..dte_mesh3_um, static_te_um, and per support pinion_y, gear_y,
+pinion_z, gear_z: S_bearing_rms_n, S_bearing_peak_n,
+S_bearing_mesh1_n..S_bearing_mesh3_n)."""
 SHAFT_METRICS: Final[tuple[str, ...]]
 """The 41 metric columns that follow METRICS with per-tooth pitch deviations:
 per channel C the shaft orders and sidebands C_pinion1_g, C_pinion2_g, C_gear1_g,
