@@ -197,7 +197,8 @@ mod tests {
             units(timeseries_columns(Form::Physical)),
             [
                 "s", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "N", "N", "m", "m", "rad/s^2",
-                "rad/s^2", "um", "N", "N", "N", "N"
+                "rad/s^2", "um", "N", "N", "N", "N", "m", "m", "m", "m", "m", "m/s", "m/s", "m/s",
+                "m/s", "m/s"
             ]
         );
         assert_eq!(
@@ -222,7 +223,9 @@ mod tests {
                 "mesh_force",
                 "contact_force",
                 "delta",
-                "delta_dynamic"
+                "delta_dynamic",
+                "x",
+                "dx_dtau"
             ]
         );
         assert_eq!(
