@@ -6,9 +6,9 @@
 //! continuation and the 10,000-case sweep.
 //!
 //! The bound, 200 MB, is the study itself (each case's parameters, its
-//! report and its summary row, planned before the first case runs: 114 MB
+//! report and its summary row, planned before the first case runs: 130 MB
 //! measured for these 10,000 cases in the debug build the tests run, about
-//! 11 kB per case) with room for the allocator's slack. No case's record is
+//! 12 kB per case) with room for the allocator's slack. No case's record is
 //! kept, so it does not depend on the number of steps, and the cases here
 //! integrate one mesh period.
 #![cfg(all(target_os = "linux", target_env = "gnu"))]
@@ -92,8 +92,8 @@ fn a_10000_case_summary_only_parquet_sweep_stays_within_its_bound() {
 #[test]
 fn a_sweep_of_more_cases_than_a_study_holds_is_estimated_and_bounded() {
     // 10,100 cases: more than HOLD_CASES, so the study makes each case when
-    // it runs it and keeps 20 bytes of it besides its summary row (80 MB
-    // measured in the test build, against 114 MB for 10,000 held cases).
+    // it runs it and keeps 28 bytes of it besides its summary row (103 MB
+    // measured in the test build, against 135 MB for 10,000 held cases).
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("unheld");
     let scales: Vec<String> = (0..101).map(|i| format!("{}", i as f64 * 0.1)).collect();
@@ -133,10 +133,10 @@ fn a_sweep_of_more_cases_than_a_study_holds_is_estimated_and_bounded() {
 }
 
 #[test]
-fn planning_50000_samples_keeps_20_bytes_a_sample() {
+fn planning_50000_samples_stays_within_48_mb() {
     // Validation streams through the samples a block at a time: the plan
     // of 50,000 samples peaks at the process's own 11 MB, one block and
-    // 20 bytes a sample (16 MB measured for 100,000 in a release build),
+    // 28 bytes a sample (16 MB measured for 100,000 in a release build),
     // where holding every case took 3.6 kB a sample (180 MB here).
     let tmp = tempfile::tempdir().unwrap();
     let args = strings(&[

@@ -3,8 +3,8 @@
 //! A study of at most [`HOLD_CASES`] cases holds every case and report it
 //! validated. A larger one holds none: validation streams through its cases
 //! a block at a time and keeps, per case, only its shape (steps and
-//! periods, [`CaseShape`]) and which of the study's distinct step notes it
-//! has, 20 bytes a case; every other use makes the case again from the
+//! periods, [`CaseShape`]), its ISO 6336-1 `K_v` and which of the study's
+//! distinct step notes it has, 28 bytes a case; every other use makes the case again from the
 //! study's plan, which gives the same case every time. The study's
 //! fingerprint and distinct warnings are taken in the same pass.
 
@@ -74,6 +74,7 @@ pub(crate) struct Cases {
     known: Range<usize>,
     held: Option<(Vec<Case>, Vec<CaseReport>)>,
     shapes: Vec<[u32; 4]>,
+    iso_kv: Vec<f64>,
     notes: Vec<String>,
     note_of: Vec<u32>,
     warnings: Vec<Warning>,
@@ -104,6 +105,7 @@ impl CasesBuilder {
                 held: hold.then(|| (Vec::with_capacity(n), Vec::with_capacity(n))),
                 known,
                 shapes: Vec::with_capacity(n),
+                iso_kv: Vec::with_capacity(n),
                 notes: Vec::new(),
                 note_of: Vec::with_capacity(n),
                 warnings: Vec::new(),
@@ -142,6 +144,7 @@ impl CasesBuilder {
             let _ = serde_json::to_writer(&mut *h, &case);
         }
         c.shapes.push(CaseShape::of(&case).pack());
+        c.iso_kv.push(iso_kv(&case, &report).unwrap_or(f64::NAN));
         let id = match self.note_ids.get(&report.step_note) {
             Some(&id) => id,
             None => {
@@ -269,6 +272,24 @@ impl Study {
         }
     }
 
+    /// The ISO 6336-1 method B `K_v` of case `index` at its speed
+    /// ([`iso_dynamic_factor`](super::report::iso_dynamic_factor)); `None`
+    /// for a case whose config cannot give it (no geometric form).
+    pub fn iso_dynamic_factor(&self, index: usize) -> Option<f64> {
+        match self.cases.known(index) {
+            Some(k) => Some(self.cases.iso_kv[k]).filter(|v| !v.is_nan()),
+            None => iso_kv(&self.case(index), &self.report(index)),
+        }
+    }
+
+    /// [`iso_dynamic_factor`](Self::iso_dynamic_factor) of every case, in
+    /// case order.
+    pub fn iso_dynamic_factors(&self) -> Vec<Option<f64>> {
+        (0..self.case_count())
+            .map(|i| self.iso_dynamic_factor(i))
+            .collect()
+    }
+
     /// The step note of case `index` (what the step guard chose or found).
     pub fn step_note(&self, index: usize) -> Cow<'_, str> {
         match self.cases.known(index) {
@@ -340,6 +361,12 @@ impl Study {
             self.output.spectrum_max_order,
         )
     }
+}
+
+fn iso_kv(case: &Case, report: &CaseReport) -> Option<f64> {
+    super::report::iso_dynamic_factor(case, report)
+        .ok()
+        .map(|k| k.factor.k_v)
 }
 
 /// The JSON array `[continuation, timeseries periods, spectrum orders]`.

@@ -5,13 +5,16 @@
 //! - the process itself, its tables and thread stacks: [`BASE_BYTES`];
 //! - the plan: each case's parameters, report and summary row,
 //!   [`PLAN_BYTES_PER_CASE`];
-//! - a run that keeps its record: [`Simulation::record_bytes`], 96 bytes a
+//! - a run that keeps its record: [`Simulation::record_bytes`], 176 bytes a
 //!   sample (its buffers are reserved exactly);
 //! - a thread that analyses records: the real FFT of a whole record, its
 //!   input, output and scratch buffers and plan, kept for the next record
 //!   of that length: [`TRANSFORM_BYTES_PER_SAMPLE`];
+//! - the case files being written: the time-series window, as copied
+//!   columns and as text, [`TIMESERIES_BYTES_PER_VALUE`] a value;
 //! - a run on the summary path: one mesh period of the folded record per
-//!   channel, the mesh-order bases and the Poincaré section.
+//!   channel and response signal, the mesh-order bases and the Poincaré
+//!   section.
 //!
 //! A plain sweep runs batches of [`lanes`](crate::solve::lanes) cases per
 //! thread, so up to `threads * lanes` records are alive at once; a
@@ -30,14 +33,15 @@ use crate::solve::Simulation;
 pub const BASE_BYTES: f64 = 11e6;
 
 /// Bytes of the plan per case: its resolved parameters, its report and its
-/// summary row (106 to 114 MB measured for a 10,000-case summary-only
-/// sweep, less the base).
-pub const PLAN_BYTES_PER_CASE: f64 = 9.8e3;
+/// summary row (130 MB measured for a 10,000-case summary-only sweep with
+/// the 29 columns of the dynamic factors, DTE and bearing forces, less the
+/// base; 106 to 114 MB before them).
+pub const PLAN_BYTES_PER_CASE: f64 = 11.9e3;
 
 /// The part of [`PLAN_BYTES_PER_CASE`] that a study holding its cases
 /// spends on each case's parameters and report (362 MB measured for
 /// 100,000 cases planned by `heligear params`); a study of more than
-/// [`HOLD_CASES`](super::HOLD_CASES) cases keeps 20 bytes of each instead.
+/// [`HOLD_CASES`](super::HOLD_CASES) cases keeps 28 bytes of each instead.
 pub const HELD_CASE_BYTES: f64 = 3.6e3;
 
 /// Bytes per recorded sample of a thread's spectrum transform: realfft's
@@ -47,6 +51,12 @@ pub const HELD_CASE_BYTES: f64 = 3.6e3;
 /// the peak less the record's bytes a sample (88 then: the contact force
 /// was added later).
 pub const TRANSFORM_BYTES_PER_SAMPLE: f64 = 54.0;
+
+/// Bytes per value of the time-series window a run writes (its columns
+/// copied out of the record and as text): 23.4 to 23.5 measured on the
+/// baseline for windows of 16 to 64 of its 128 mesh periods, from the
+/// peaks' growth with the window.
+pub const TIMESERIES_BYTES_PER_VALUE: f64 = 23.5;
 
 /// Bytes per recorded sample of a run's five whole spectra, when they are
 /// kept with the record: per channel `N/2 + 1` frequencies and amplitudes.
@@ -70,7 +80,7 @@ impl Study {
         let per_case = if self.holds_cases() {
             PLAN_BYTES_PER_CASE
         } else {
-            PLAN_BYTES_PER_CASE - HELD_CASE_BYTES + 20.0
+            PLAN_BYTES_PER_CASE - HELD_CASE_BYTES + 28.0
         };
         self.case_count() as f64 * per_case
     }
@@ -127,12 +137,16 @@ impl Study {
         };
         let mut record = 0.0f64;
         let mut samples = 0.0f64;
+        // The longest time-series window a case writes, in samples.
+        let mut window = 0.0f64;
         for i in cases {
             let s = self.shape(i);
             let cycle = s.period_mesh_periods;
             let bytes = match keep {
                 Keep::Summary => {
-                    (s.steps_per_mesh_period * (5 + 6) * 8) as f64
+                    // The folds of the five channels and of the six
+                    // response signals (measures::dynamics), and six more.
+                    (s.steps_per_mesh_period * (5 + 6 + 6) * 8) as f64
                         + (s.recorded_mesh_periods / cycle * 80) as f64
                 }
                 Keep::UntilWritten => Simulation::record_bytes_for(
@@ -151,13 +165,31 @@ impl Study {
             };
             record = record.max(bytes);
             samples = samples.max((s.steps_per_mesh_period * s.recorded_mesh_periods) as f64);
+            window = window.max(
+                (self
+                    .output
+                    .timeseries_mesh_periods
+                    .min(s.recorded_mesh_periods)
+                    * s.steps_per_mesh_period) as f64,
+            );
         }
         let transform = match keep {
             Keep::Summary => 0.0,
             _ => threads.min(in_flight) as f64 * samples * TRANSFORM_BYTES_PER_SAMPLE,
         };
+        // The time series of the case being written.
+        let written = match keep {
+            Keep::UntilWritten => {
+                // Every series of the record and the five formed from
+                // them (the DTE, the four support forces): the physical
+                // form's columns, more than the dimensionless form's.
+                let columns = (Simulation::SERIES + 5) as f64;
+                window * columns * TIMESERIES_BYTES_PER_VALUE
+            }
+            _ => 0.0,
+        };
         MemoryEstimate {
-            bytes: BASE_BYTES + self.plan_bytes() + in_flight as f64 * record + transform,
+            bytes: BASE_BYTES + self.plan_bytes() + in_flight as f64 * record + transform + written,
             in_flight,
             threads,
         }

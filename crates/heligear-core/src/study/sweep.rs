@@ -59,6 +59,12 @@ pub fn run<F>(
 where
     F: Fn(Outcome) + Sync,
 {
+    // Every outcome carries the ISO 6336-1 K_v of its case beside the
+    // dynamic factors it measured.
+    let done = |o: Outcome| {
+        let kv = study.iso_dynamic_factor(o.key.case);
+        done(o.with_iso_dynamic_factor(kv))
+    };
     if study.continuation.is_some() {
         return continuation::run_chains(study, finished, options, done);
     }
