@@ -15,8 +15,10 @@ def test_import_exposes_the_api() -> None:
     for name in heligear.__all__:
         assert hasattr(heligear, name), name
     assert heligear.CHANNELS == ("pinion_y", "gear_y", "pinion_z", "gear_z", "torsional")
-    assert len(heligear.METRICS) == 27
-    assert heligear.METRICS[-2:] == ("separation_fraction", "backside_fraction")
+    assert len(heligear.METRICS) == 56
+    assert heligear.METRICS[25:27] == ("separation_fraction", "backside_fraction")
+    assert heligear.METRICS[27:30] == ("kv_peak", "kv_rms", "kv_iso6336")
+    assert heligear.METRICS[-1] == "gear_z_bearing_mesh3_n"
     assert heligear.__version__.count(".") == 2
 
 

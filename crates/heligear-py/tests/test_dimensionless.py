@@ -22,6 +22,14 @@ METRICS = [
     "delta_pp_mesh3",
     "separation_fraction",
     "backside_fraction",
+    "kv_peak",
+    "kv_rms",
+    "dte_rms",
+    "dte_pp",
+    "dte_mesh1",
+    "dte_mesh2",
+    "dte_mesh3",
+    "static_te",
 ]
 
 

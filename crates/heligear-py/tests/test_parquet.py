@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -144,8 +145,13 @@ def test_read_run_gives_the_same_frame_from_csv_and_parquet(runs: tuple[Path, Pa
     t = heligear.read_run(csv_dir, name, backend="arrow")
     assert p.columns == list(b.columns) == t.column_names
     num = [c for c in b.columns if b[c].dtype.kind == "f"]
+
+    def nan_as_none(values: list[Any]) -> list[Any]:
+        # A metric without a value is null in arrow and polars, NaN in pandas.
+        return [None if v is None or v != v else v for v in values]
+
     for col in num:
-        assert p[col].to_list() == b[col].tolist() == t.column(col).to_pylist(), col
+        assert nan_as_none(p[col].to_list()) == nan_as_none(b[col].tolist()) == nan_as_none(t.column(col).to_pylist()), col
 
 
 def test_read_run_refuses_what_a_folder_lacks(cli: Cli, tmp_path: Path) -> None:

@@ -66,7 +66,7 @@ def per_tooth() -> heligear.Result:
 
 
 def test_the_shaft_metrics_follow_the_base_metrics() -> None:
-    assert len(heligear.METRICS) == 27
+    assert len(heligear.METRICS) == 56
     assert len(heligear.SHAFT_METRICS) == 41
     assert heligear.SHAFT_METRICS[:8] == tuple(
         f"pinion_y_{m}_g"

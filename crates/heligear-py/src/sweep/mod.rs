@@ -367,7 +367,20 @@ impl PySweep {
     /// heligear[arrow]`).
     fn to_arrow<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pyarrow = import(py, "pyarrow", "Sweep.to_arrow", "heligear[arrow]")?;
-        pyarrow.getattr("table")?.call1((self.columns_dict(py)?,))
+        let d = self.columns_dict(py)?;
+        // A metric without a value (NaN here, an empty field in
+        // summary.csv) is null, as in summary.parquet.
+        let nulls = PyDict::new(py);
+        nulls.set_item("from_pandas", true)?;
+        let array = pyarrow.getattr("array")?;
+        for name in &self.header[self.first_value()..] {
+            if !self.sweep_paths.contains(name) {
+                if let Some(v) = d.get_item(name)? {
+                    d.set_item(name, array.call((v,), Some(&nulls))?)?;
+                }
+            }
+        }
+        pyarrow.getattr("table")?.call1((d,))
     }
 
     /// `sweep[i]`: row i as a dict (negative i counts from the end);
