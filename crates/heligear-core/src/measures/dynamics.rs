@@ -2,7 +2,7 @@
 //! force, the dynamic transmission error, and the dynamic bearing forces.
 //!
 //! Both paths measure the same six response signals through the same online
-//! measures ([`RecordStats`], folded over one mesh period), one sample at a
+//! measures (`RecordStats`, folded over one mesh period), one sample at a
 //! time: the transmission error `x - e` (its mean is the static
 //! transmission error under load, its fluctuation the DTE), the contact
 //! force, and the force of each of the four supports, `k q + c q'`
