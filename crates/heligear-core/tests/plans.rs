@@ -110,6 +110,10 @@ fn a_study_of_more_than_the_hold_limit_holds_no_case() {
     assert_eq!(big.case_values(17), small.case_values(17));
     assert_eq!(big.case(17).pair, small.case(17).pair);
     assert_eq!(big.case_name(HOLD_CASES), format!("case-{HOLD_CASES}"));
+    // A chunk of it is few enough cases to hold: a worker makes each once.
+    let chunk = c.study_of(HOLD_CASES - 7..HOLD_CASES + 1, Some(1)).unwrap();
+    assert!(chunk.holds_cases());
+    assert_eq!(chunk.case(HOLD_CASES), big.case(HOLD_CASES));
 }
 
 #[test]

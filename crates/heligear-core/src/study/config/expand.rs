@@ -24,7 +24,7 @@ const PARALLEL_VALIDATION: usize = 256;
 /// Whether a study holds its cases once validated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub(crate) enum Hold {
-    /// When there are at most [`HOLD_CASES`].
+    /// When the validated cases (all, or a chunk's) are at most [`HOLD_CASES`].
     #[default]
     Auto,
     /// Never: every case is made again when it is asked for.
@@ -176,7 +176,7 @@ pub(crate) fn study(
     });
     let known = known.unwrap_or(0..count);
     let hold = match hold {
-        Hold::Auto => count <= HOLD_CASES,
+        Hold::Auto => known.len() <= HOLD_CASES,
         Hold::None => false,
     };
     let mut built = CasesBuilder::new(
