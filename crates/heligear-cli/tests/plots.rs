@@ -688,7 +688,87 @@ fn a_two_parameter_sweep_is_a_family_of_curves_one_colour_each_named_in_the_lege
         assert_eq!(*points, 3);
     }
     // Five RMS columns of eight curves each would be 40 legend entries:
-    // points of one colour per column instead.
+    // a figure per column instead, each a family named in its legend.
+    assert!(!dir.join("plots/summary_rms.svg").exists());
+    for channel in CHANNELS {
+        let rms = read_svg(dir.join(format!("plots/summary_{channel}_rms_g.svg")));
+        assert_eq!(rms.panels[0].series.len(), 8, "{channel}");
+        assert!(rms.texts.iter().any(|t| t == "operating.speed_rpm = 2400"));
+    }
+}
+
+#[test]
+fn a_family_of_more_curves_than_colours_is_coloured_by_the_second_parameter_with_a_colour_bar() {
+    // 3 error scales x 12 speeds, against the scale: twelve curves, more
+    // than the palette's ten.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/baseline.toml");
+    let speeds: Vec<String> = (0..12).map(|k| (1000 + 200 * k).to_string()).collect();
+    let out = heligear(&[
+        "sweep",
+        config.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--summary-only",
+        "--set",
+        "solver.transient_mesh_periods=20",
+        "--set",
+        "solver.recorded_mesh_periods=16",
+        "--set",
+        "sweep.pitch_error.scale=[0, 1, 3]",
+        "--set",
+        &format!("sweep.operating.speed_rpm=[{}]", speeds.join(", ")),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    plot_ok(&dir, &["--parameter", "pitch_error.scale"]);
+    assert!(!dir.join("plots/summary_rms.svg").exists());
+    for column in ["torsional_mesh1_g", "torsional_rms_g", "pinion_y_rms_g"] {
+        let path = dir.join(format!("plots/summary_{column}.svg"));
+        let svg = read_svg(path.clone());
+        let series = &svg.panels[0].series;
+        assert_eq!(series.len(), 12, "{column}: {series:?}");
+        for (k, (label, points)) in series.iter().enumerate() {
+            assert_eq!(label, &format!("operating.speed_rpm = {}", speeds[k]));
+            assert_eq!(*points, 3);
+        }
+        // No legend: the colour bar names the second parameter and spans
+        // its values.
+        assert!(
+            !svg.texts
+                .iter()
+                .any(|t| t.starts_with("operating.speed_rpm =")),
+            "{column}: a legend"
+        );
+        assert!(svg.texts.iter().any(|t| t == "operating.speed (rpm)"));
+        let text = fs::read_to_string(&path).unwrap();
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let bar = doc
+            .descendants()
+            .find(|n| n.attribute("class") == Some("heligear-colorbar"))
+            .unwrap_or_else(|| panic!("{column}: no colour bar"));
+        assert_eq!(bar.attribute("data-min"), Some("1000"));
+        assert_eq!(bar.attribute("data-max"), Some("3200"));
+        assert_eq!(bar.attribute("data-unit"), Some("operating.speed (rpm)"));
+        // Each curve a colour of its own, from the darkest end of the
+        // scale (the lowest speed) to the lightest.
+        let strokes: std::collections::BTreeSet<String> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline"))
+            .filter_map(|n| n.attribute("stroke"))
+            .map(|c| c.to_ascii_uppercase())
+            .collect();
+        for end in ["#440154", "#FDE725"] {
+            assert!(strokes.contains(end), "{column}: no {end} in {strokes:?}");
+        }
+        assert!(strokes.len() >= 12, "{column}: {strokes:?}");
+    }
+    // Against the speed the family is three curves, named in the legend.
+    plot_ok(&dir, &["--parameter", "operating.speed_rpm"]);
     let rms = read_svg(dir.join("plots/summary_rms.svg"));
-    assert_eq!(rms.panels[0].series.len(), 5);
+    assert_eq!(rms.panels[0].series.len(), 15);
 }

@@ -36,6 +36,20 @@ pub(super) struct Prepared {
 /// `(palette index, hollow)` per series.
 pub(super) type Looks = [(usize, bool)];
 
+/// How the series of a figure are coloured, when not one palette colour
+/// each in order.
+pub(super) enum Colours {
+    /// A palette index and hollowness per series ([`Looks`]).
+    Palette(Vec<(usize, bool)>),
+    /// Each series coloured on a scale by a value of its own (`values`),
+    /// hollow where `hollow` says; a colour bar replaces the legend.
+    Scale {
+        scale: ColourScale,
+        values: Vec<f64>,
+        hollow: Vec<bool>,
+    },
+}
+
 pub(super) struct PreparedFigure<'a> {
     pub(super) fig: &'a Figure,
     pub(super) series: Vec<Prepared>,

@@ -152,15 +152,15 @@ pub fn render(fig: &Figure, path_without_ext: &Path, format: Format) -> Result<P
     render_with(fig, None, path_without_ext, format)
 }
 
-/// [`render`] with some series sharing a colour.
+/// [`render`] with the series coloured as `colours` says.
 pub(super) fn render_with(
     fig: &Figure,
-    looks: Option<&Looks>,
+    colours: Option<&Colours>,
     path_without_ext: &Path,
     format: Format,
 ) -> Result<PathBuf> {
     let path = with_extension(path_without_ext, format);
-    let svg = svg_figure(fig, looks).with_context(|| format!("drawing {}", path.display()))?;
+    let svg = svg_figure(fig, colours).with_context(|| format!("drawing {}", path.display()))?;
     write_output(&svg, &path, format)?;
     Ok(path)
 }

@@ -19,7 +19,7 @@
 //! with per-tooth errors), so tests and scripts can check what a figure
 //! shows without looking at pixels.
 //!
-//! Two figures add to their panel's manifest:
+//! Some figures add to their panel's manifest:
 //!
 //! - `campbell.svg`: one series per mode line (`mode N: F Hz, direction`,
 //!   lowest first, as [`heligear_core::modal::modes`]), then one per mesh
@@ -33,6 +33,11 @@
 //!   (the colour scale's ends) and `<g class="heligear-cells"
 //!   data-count="N" data-columns="C" data-rows="R"/>` (the cells drawn:
 //!   one column per speed, R the most bins of a column);
+//! - `summary_<column>.svg` of a family of more curves than the palette
+//!   has colours (a sweep of two parameters, the second a number): the
+//!   curves' series as usual and, in place of the legend, the colour bar
+//!   of the second parameter,
+//!   `<g class="heligear-colorbar" data-min=".." data-max=".." data-unit="path (unit)"/>`;
 //! - `kv.svg` (a speed sweep of the physical form): `kv_peak` and `kv_rms`
 //!   against pinion speed, one point per speed, with `kv_iso6336` as a
 //!   line beside them where the run has it (the geometric form).
@@ -54,10 +59,13 @@
 //! - `campbell`: the Campbell diagram and `campbell.csv` (the natural
 //!   frequencies do not depend on speed in this model: horizontal lines);
 //! - `waterfall`: the order map of a speed sweep;
+//! - `colour`: the viridis scale and its colour bar (the waterfall's cells,
+//!   a large family of summary curves);
 //! - `kv`: the dynamic factor against speed.
 
 mod campbell;
 mod case;
+mod colour;
 mod draw;
 mod figure;
 mod kv;
@@ -90,6 +98,7 @@ use std::sync::{Arc, OnceLock};
 pub use campbell::plot_config;
 use campbell::*;
 use case::*;
+use colour::*;
 use draw::*;
 use figure::*;
 pub use figure::{render, render_panels, shaft_order_marks, Figure, Format, Mark, Series, Style};
@@ -245,8 +254,8 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
         None => run.sweep_paths.first().cloned(),
     };
     if let Some(param) = &parameter {
-        for (name, fig, looks) in summary_figures(&run, param, options)? {
-            written.push(render_with(&fig, Some(&looks), &out.join(name), format)?);
+        for (name, fig, colours) in summary_figures(&run, param, options)? {
+            written.push(render_with(&fig, Some(&colours), &out.join(name), format)?);
         }
         if let Some(fig) = bifurcation_figure(&run, param)? {
             written.push(render(&fig, &out.join("bifurcation"), format)?);

@@ -106,15 +106,16 @@ pub(super) fn column_unit_label(form: Form, columns: &[String]) -> String {
     }
 }
 
-/// The summary figures: `(file stem, figure, looks)`. The curves of one
+/// The summary figures: `(file stem, figure, colours)`. The curves of one
 /// column share a colour; the second and later curves of a column (the down
-/// branch, say) are drawn thin with hollow dots.
-#[allow(clippy::type_complexity)]
+/// branch, say) are drawn thin with hollow dots. A family of more curves
+/// than the palette has colours is drawn one figure per column, each curve
+/// coloured by its value of the second swept parameter, with a colour bar.
 pub(super) fn summary_figures(
     run: &Run,
     param: &str,
     options: &PlotOptions,
-) -> Result<Vec<(String, Figure, Vec<(usize, bool)>)>> {
+) -> Result<Vec<(String, Figure, Colours)>> {
     let groups: Vec<Vec<String>> = match &options.column {
         Some(spec) => {
             let cols: Vec<String> = spec
@@ -180,6 +181,7 @@ pub(super) fn summary_figures(
         .collect();
     let mut curves: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
+    let first_branch = run.cases.first().and_then(|c| c.branch.clone());
     for c in &run.cases {
         let mut key: Vec<String> = others
             .iter()
@@ -194,6 +196,38 @@ pub(super) fn summary_figures(
         }
         curves.entry(key).or_default().push(c.row);
     }
+    // The second swept parameter, when it alone (with the branch) tells the
+    // curves apart and every value of it is a number: a family of more
+    // curves than the palette has colours is coloured by it on a scale.
+    let second = match others[..] {
+        [i] if run
+            .cases
+            .iter()
+            .all(|c| parse_number(&c.values[i].1).is_finite()) =>
+        {
+            Some(i)
+        }
+        _ => None,
+    };
+    // A curve's value of the second parameter, and whether it is a later
+    // branch (drawn hollow).
+    let curve_look = |key: &str| -> (f64, bool) {
+        let c = &run.cases[curves[key][0]];
+        let value = second.map_or(f64::NAN, |i| parse_number(&c.values[i].1));
+        (value, c.branch.is_some() && c.branch != first_branch)
+    };
+    // A family of curves too large for the colours of a figure of several
+    // columns, which one column can colour (by the palette or on the
+    // scale): a figure per column.
+    let one_each = order.len() > 6 && (order.len() <= PALETTE.len() || second.is_some());
+    let groups: Vec<Vec<String>> = if one_each {
+        groups
+            .into_iter()
+            .flat_map(|g| g.into_iter().map(|c| vec![c]))
+            .collect()
+    } else {
+        groups
+    };
     // Several channels' RMS: one figure of the RMS accelerations.
     let all_rms = |cols: &[String]| {
         cols.len() > 1 && cols.iter().all(|c| is_measure(run.form, c, Measure::Rms))
@@ -203,11 +237,17 @@ pub(super) fn summary_figures(
         // A family of curves, one per value of the other swept parameters,
         // as long as each can have a colour of its own and the legend
         // names it: up to the palette's ten for one column, six for several
-        // (each column a colour, its curves filled and hollow). Beyond
-        // that, points of one colour per column.
-        let split = order.len() <= if cols.len() == 1 { PALETTE.len() } else { 6 };
+        // (each column a colour, its curves filled and hollow). A larger
+        // family of one column is coloured by the second parameter, with a
+        // colour bar, when that is a number. Beyond that, points of one
+        // colour per column.
+        let palette = order.len() <= if cols.len() == 1 { PALETTE.len() } else { 6 };
+        let scaled = !palette && cols.len() == 1 && second.is_some();
+        let split = palette || scaled;
         let mut series = Vec::new();
         let mut looks = Vec::new();
+        let mut values = Vec::new();
+        let mut hollow = Vec::new();
         for (ci, col) in cols.iter().enumerate() {
             let y = run.summary.numbers(col)?;
             if !y.iter().any(|v| v.is_finite()) {
@@ -251,6 +291,11 @@ pub(super) fn summary_figures(
                 } else {
                     (ci, !first)
                 });
+                if scaled {
+                    let (v, h) = curve_look(&key);
+                    values.push(v);
+                    hollow.push(h);
+                }
                 first = false;
                 series.push(Series {
                     label,
@@ -264,6 +309,17 @@ pub(super) fn summary_figures(
                 });
             }
         }
+        let colours = match second
+            .filter(|_| scaled)
+            .and_then(|i| ColourScale::spanning(parameter_label(&run.sweep_paths[i]), &values))
+        {
+            Some(scale) => Colours::Scale {
+                scale,
+                values,
+                hollow,
+            },
+            None => Colours::Palette(looks),
+        };
         let mut fig = Figure {
             title: if cols.len() == 1 {
                 format!("{} against {param}", cols[0])
@@ -286,7 +342,7 @@ pub(super) fn summary_figures(
         } else {
             format!("summary_{}", cols.join("+"))
         };
-        figs.push((stem, fig, looks));
+        figs.push((stem, fig, colours));
     }
     Ok(figs)
 }

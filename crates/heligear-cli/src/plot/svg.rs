@@ -3,21 +3,46 @@
 
 use super::*;
 
-pub(super) fn svg_figure(fig: &Figure, looks: Option<&Looks>) -> Result<String> {
+pub(super) fn svg_figure(fig: &Figure, colours: Option<&Colours>) -> Result<String> {
     register_font()?;
-    let p = prepare(fig, looks)?;
+    let looks = match colours {
+        Some(Colours::Palette(looks)) => Some(looks.as_slice()),
+        _ => None,
+    };
+    let mut p = prepare(fig, looks)?;
+    let scale = match colours {
+        Some(Colours::Scale {
+            scale,
+            values,
+            hollow,
+        }) => {
+            for (s, (&v, &h)) in p.series.iter_mut().zip(values.iter().zip(hollow)) {
+                s.color = scale.colour_of(v);
+                s.hollow = h;
+            }
+            Some(scale)
+        }
+        _ => None,
+    };
     let mut buf = String::new();
+    let mut extra = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let labels = legend_labels(&p);
-        let lw = legend_width(&root, &labels);
-        let (chart_area, legend_area) = root.split_horizontally(WIDTH - lw);
-        draw_axes(&chart_area, &p, 18)?;
-        draw_legend(&legend_area, &labels, 50)?;
+        if let Some(scale) = scale {
+            let (chart_area, bar_area) = root.split_horizontally(WIDTH - COLORBAR_WIDTH);
+            draw_axes(&chart_area, &p, 18)?;
+            extra = scale.draw(&bar_area)?;
+        } else {
+            let labels = legend_labels(&p);
+            let lw = legend_width(&root, &labels);
+            let (chart_area, legend_area) = root.split_horizontally(WIDTH - lw);
+            draw_axes(&chart_area, &p, 18)?;
+            draw_legend(&legend_area, &labels, 50)?;
+        }
         root.present().map_err(draw_err)?;
     }
-    Ok(insert_manifest(buf, &fig.title, &[&p]))
+    Ok(insert_manifest_with(buf, &fig.title, &[&p], &[extra]))
 }
 
 pub(super) fn svg_panels(title: &str, figs: &[Figure]) -> Result<String> {

@@ -18,38 +18,8 @@ use super::*;
 pub(super) const DB_SPAN: f64 = 80.0;
 /// Height of a waterfall panel, px.
 const WATERFALL_PANEL_HEIGHT: u32 = 420;
-/// Width of the colour bar's area, px.
-const COLORBAR_WIDTH: u32 = 120;
 /// The unit of the colour scale.
 pub(super) const DB_UNIT: &str = "dB re 1 g";
-
-/// Viridis, sampled at nine evenly spaced stops.
-const VIRIDIS: [(u8, u8, u8); 9] = [
-    (68, 1, 84),
-    (71, 44, 122),
-    (59, 81, 139),
-    (44, 113, 142),
-    (33, 144, 141),
-    (39, 173, 129),
-    (92, 200, 99),
-    (170, 220, 50),
-    (253, 231, 37),
-];
-
-/// The colour of `t` in 0..=1 (clamped) on [`VIRIDIS`].
-fn colour(t: f64) -> RGBColor {
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let x = t * (VIRIDIS.len() - 1) as f64;
-    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
-    let f = x - i as f64;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    let mix = |p: u8, q: u8| (p as f64 + (q as f64 - p as f64) * f).round() as u8;
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
-}
 
 /// One column: a speed and its spectrum's bins (mesh order, amplitude per
 /// channel drawn).
@@ -270,45 +240,14 @@ pub(super) fn waterfall_svg(run: &Run, options: &PlotOptions) -> Result<Option<S
                     }))
                     .map_err(draw_err)?;
             }
-            // The colour bar.
-            let mut bar = ChartBuilder::on(&bar_area)
-                .margin_top(30)
-                .margin_bottom(52)
-                .margin_right(6)
-                .y_label_area_size(70)
-                .build_cartesian_2d(0.0..1.0, lo..hi)
-                .map_err(draw_err)?;
-            let step = nice_step(hi - lo, 6);
-            let fmt = move |v: &f64| tick_label(*v, step);
-            bar.configure_mesh()
-                .disable_x_mesh()
-                .disable_y_mesh()
-                .x_labels(0)
-                .y_labels(7)
-                .y_label_formatter(&fmt)
-                .y_desc(DB_UNIT)
-                .label_style(text_style(11))
-                .axis_desc_style(text_style(12))
-                .axis_style(RGBColor(60, 60, 60))
-                .draw()
-                .map_err(draw_err)?;
-            const STEPS: usize = 64;
-            let bar_dy = {
-                let (_, py) = bar.plotting_area().get_pixel_range();
-                2.0 * (hi - lo) / (py.end - py.start).max(1) as f64
+            let bar = ColourScale {
+                label: DB_UNIT.to_string(),
+                lo,
+                hi,
             };
-            bar.draw_series((0..STEPS).map(|i| {
-                let a = lo + (hi - lo) * i as f64 / STEPS as f64;
-                let b = (lo + (hi - lo) * (i + 1) as f64 / STEPS as f64 + bar_dy).min(hi);
-                Rectangle::new(
-                    [(0.0, a), (1.0, b)],
-                    colour((i as f64 + 0.5) / STEPS as f64).filled(),
-                )
-            }))
-            .map_err(draw_err)?;
+            let bar = bar.draw(&bar_area)?;
             extras.push(format!(
-                "<g class=\"heligear-colorbar\" data-min=\"{lo}\" data-max=\"{hi}\" data-unit=\"{}\"/><g class=\"heligear-cells\" data-count=\"{cells}\" data-columns=\"{n}\" data-rows=\"{max_rows}\"/>",
-                xml_attr(DB_UNIT)
+                "{bar}<g class=\"heligear-cells\" data-count=\"{cells}\" data-columns=\"{n}\" data-rows=\"{max_rows}\"/>"
             ));
         }
         root.present().map_err(draw_err)?;
