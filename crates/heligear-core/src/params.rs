@@ -208,6 +208,19 @@ impl GearPair {
         self.mean_mesh_force() / self.base_helix_angle.cos()
     }
 
+    /// The transmission error `x - e` of the unloaded pair with the flanks
+    /// touching on the side the load presses (the drive flanks for a
+    /// positive or zero torque): `± b_n / cos(beta_b)`, m. The static
+    /// transmission error under load is measured from it.
+    pub fn flank_contact_transmission_error(&self) -> f64 {
+        let side = if self.static_normal_force() < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        side * self.half_backlash / self.base_helix_angle.cos()
+    }
+
     /// Static elastic normal mesh deflection `F_n / k_m` (beyond the backlash), m.
     pub fn static_mesh_deflection(&self) -> f64 {
         self.static_normal_force() / self.excitation.mesh_stiffness.mean

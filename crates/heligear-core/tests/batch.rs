@@ -66,6 +66,7 @@ fn reference(
         final_state: [0.0; 10],
         supports: heligear_core::solve::SupportLaw::of(model.coefficients()),
         static_normal_force: pair.static_normal_force(),
+        flank_contact_transmission_error: pair.flank_contact_transmission_error(),
     };
     let error_acc: Vec<f64> = (0..spp)
         .map(|p| model.table().error_acceleration(p))

@@ -100,10 +100,29 @@ fn dte_and_bearing_forces_match_the_closed_form_linear_frequency_response() {
             b.mesh_n[1]
         );
     }
-    // The static transmission error under load: half backlash and the
-    // static mesh deflection along the line of action, plus the supports'
-    // static wind-up, to the RK4 error of the mean.
-    assert!(d.static_te > 1.0, "static TE {} um", d.static_te);
+    // The static transmission error under load, from the flanks touching
+    // unloaded: the normal deflection F_n / k_m and the axial supports'
+    // give, brought to the transverse line of action, and the transverse
+    // supports' give. The mean of a linear response over whole periods of
+    // a zero-mean excitation is the static one.
+    let sinb = p.base_helix_angle.sin();
+    let fy = p.static_normal_force() * cosb;
+    let fz = fy * sinb / cosb;
+    let yp = p.pinion.transverse.static_displacement(fy);
+    let yg = p.gear.transverse.static_displacement(-fy);
+    let zp = p.pinion.axial.static_displacement(-fz);
+    let zg = p.gear.axial.static_displacement(fz);
+    let normal = p.static_normal_force() / p.excitation.mesh_stiffness.mean;
+    let want = ((normal - (zp - zg) * sinb) / cosb + yp - yg) * 1e6;
+    // Measured: 1.9e-14 relative (28.0055 um; the mean of the RK4 steady
+    // state over whole periods is exact but for rounding). 1e-9 leaves
+    // five decades and still tells a missing support term or the backlash
+    // (both over 1e-2) apart.
+    assert!(
+        rel(d.static_te, want) < 1e-9,
+        "static TE {} um vs {want} um",
+        d.static_te
+    );
 }
 
 #[test]
@@ -166,7 +185,9 @@ fn the_dynamics_summarise_the_time_series_they_name() {
         .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
     assert!(rel(d.dte_pp, (hi - lo) * 1e6) < 1e-9);
     let mean = sim.transmission_error.iter().sum::<f64>() / n as f64;
-    assert!(rel(d.static_te, mean * 1e6) < 1e-12);
+    let contact = sim.flank_contact_transmission_error;
+    assert!(contact > 0.0);
+    assert!(rel(d.static_te, (mean - contact) * 1e6) < 1e-12);
     // Mesh order k of the DTE is bin k * recorded of its spectrum.
     let spectrum = heligear_core::measures::spectrum::amplitude_spectrum(&dte);
     for k in 0..3 {

@@ -57,8 +57,11 @@ pub struct Dynamics {
     pub dte_pp: f64,
     /// Single-sided spectral amplitude of the DTE at mesh orders 1, 2, 3, um.
     pub dte_mesh: [f64; 3],
-    /// The record mean of the transmission error `x - e`: the static
-    /// transmission error under load (with the half backlash), um.
+    /// The static transmission error under load, um: the record mean of
+    /// the transmission error `x - e` less its value with the flanks
+    /// touching and no load (`b_n / cos(beta_b)`,
+    /// [`GearPair::flank_contact_transmission_error`](crate::GearPair::flank_contact_transmission_error)):
+    /// the mesh deflection and the supports' give along the line of action.
     pub static_te: f64,
     /// The four supports, pinion y, gear y, pinion z, gear z (zero in the
     /// dimensionless form, whose supports are rigid and have no columns).
@@ -101,13 +104,15 @@ impl Dynamics {
     /// The metrics of lane `l` of the response measures `stats` (of
     /// [`RecordPlan::mesh_only`]), with the spectral `amplitudes` of every
     /// lane from [`RecordPlan::amplitudes`], in `form`, for a pair whose
-    /// static normal force is `static_force`.
+    /// static normal force is `static_force` and whose transmission error
+    /// with the flanks touching unloaded is `contact_te`.
     pub(crate) fn of<const L: usize>(
         form: Form,
         stats: &RecordStats<RESPONSES, L>,
         amplitudes: &[[super::Amplitudes; RESPONSES]],
         l: usize,
         static_force: f64,
+        contact_te: f64,
     ) -> Self {
         let a = &amplitudes[l];
         // The transmission error in um, or in b'.
@@ -141,7 +146,7 @@ impl Dynamics {
             dte_rms: a[0].rms * scale,
             dte_pp: (te_max - te_min) * scale,
             dte_mesh: a[0].mesh_orders.map(|m| m * scale),
-            static_te: a[0].mean * scale,
+            static_te: (a[0].mean - contact_te) * scale,
             bearings: std::array::from_fn(|i| BearingMetrics {
                 rms_n: a[2 + i].rms,
                 peak_n: a[2 + i].peak,
@@ -260,11 +265,26 @@ impl<const L: usize> ResponseStats<L> {
         self.stats.push(v);
     }
 
-    /// The metrics of every lane, each with its static normal force.
-    pub(crate) fn dynamics(&self, form: &[Form; L], static_force: &[f64; L]) -> [Dynamics; L] {
+    /// The metrics of every lane, each with its static normal force and
+    /// its transmission error with the flanks touching unloaded.
+    pub(crate) fn dynamics(
+        &self,
+        form: &[Form; L],
+        static_force: &[f64; L],
+        contact_te: &[f64; L],
+    ) -> [Dynamics; L] {
         let bases: Option<Bases> = self.plan.bases(self.stats.len());
         let amplitudes = self.plan.amplitudes(&self.stats, bases.as_ref());
-        std::array::from_fn(|l| Dynamics::of(form[l], &self.stats, &amplitudes, l, static_force[l]))
+        std::array::from_fn(|l| {
+            Dynamics::of(
+                form[l],
+                &self.stats,
+                &amplitudes,
+                l,
+                static_force[l],
+                contact_te[l],
+            )
+        })
     }
 }
 

@@ -124,7 +124,11 @@ impl Simulation {
                 b(3),
             ]);
         }
-        r.dynamics(&[self.form], &[self.static_normal_force])[0]
+        r.dynamics(
+            &[self.form],
+            &[self.static_normal_force],
+            &[self.flank_contact_transmission_error],
+        )[0]
     }
 
     /// The metrics of the summary row of this simulation.

@@ -256,7 +256,9 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         let dynamics = self.dynamics.get_or_insert_with(|| {
             let forms: [Form; L] = std::array::from_fn(|k| models[k].pair().form());
             let forces: [f64; L] = std::array::from_fn(|k| models[k].pair().static_normal_force());
-            responses.dynamics(&forms, &forces)
+            let contact: [f64; L] =
+                std::array::from_fn(|k| models[k].pair().flank_contact_transmission_error());
+            responses.dynamics(&forms, &forces, &contact)
         })[l];
         Summary {
             form: models[l].pair().form(),

@@ -147,6 +147,10 @@ pub struct Simulation {
     /// The static normal mesh force `T_p / (r_bp cos(beta_b))`, N: what the
     /// dynamic factors divide the contact force by.
     pub static_normal_force: f64,
+    /// The transmission error with the flanks touching and no load, m
+    /// ([`GearPair::flank_contact_transmission_error`](crate::GearPair::flank_contact_transmission_error)):
+    /// what the static transmission error under load is measured from.
+    pub flank_contact_transmission_error: f64,
 }
 
 /// The four supports' force law as a record needs it: `cos(beta_b)`,
@@ -250,6 +254,7 @@ impl Simulation {
             final_state: [0.0; 10],
             supports: SupportLaw::default(),
             static_normal_force: 0.0,
+            flank_contact_transmission_error: 0.0,
         }
     }
 

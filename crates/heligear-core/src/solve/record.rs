@@ -95,6 +95,9 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
                 final_state: [0.0; 10],
                 supports: super::SupportLaw::of(models[l].coefficients()),
                 static_normal_force: models[l].pair().static_normal_force(),
+                flank_contact_transmission_error: models[l]
+                    .pair()
+                    .flank_contact_transmission_error(),
             };
         }
         Ok(FullRecorder { sims, used })
