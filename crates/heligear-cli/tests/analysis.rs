@@ -177,6 +177,71 @@ fn baseline_report_judges_ranking_and_level_apart_and_draws_log_spectra() {
     ] {
         assert!(text.contains(want), "report.md lacks {want}");
     }
+    // The dynamic factor, DTE and bearing forces of every scale, in
+    // report.md and report.json, are the summary's.
+    for want in [
+        "## Dynamic factor, transmission error and bearing forces",
+        "| scale | K_v peak | K_v RMS | ISO 6336-1 K_v |",
+        "Dynamic bearing forces of each support at scale 1:",
+    ] {
+        assert!(text.contains(want), "report.md lacks {want}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let dynamics = json["dynamics"].as_array().unwrap();
+    let summary = fs::read_to_string(dir.join("summary.csv")).unwrap();
+    let mut lines = summary.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(dynamics.len(), rows.len());
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    // serde_json's default float parsing is not correctly rounded (it may
+    // be one unit in the last place off): equal to 2 ulp.
+    let same = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
+    for point in dynamics {
+        let scale = point["scale"].as_f64().unwrap();
+        let row = rows
+            .iter()
+            .find(|r| r[col("pitch_error.scale")].parse::<f64>().unwrap() == scale)
+            .unwrap();
+        let value = |name: &str| row[col(name)].parse::<f64>().unwrap();
+        for key in [
+            "kv_peak",
+            "kv_rms",
+            "kv_iso6336",
+            "dte_rms_um",
+            "dte_pp_um",
+            "dte_mesh1_um",
+            "static_te_um",
+        ] {
+            let v = point[key].as_f64().unwrap();
+            assert!(
+                same(v, value(key)),
+                "{key} at {scale}: {v} vs {}",
+                value(key)
+            );
+        }
+        for (i, support) in ["pinion_y", "gear_y", "pinion_z", "gear_z"]
+            .iter()
+            .enumerate()
+        {
+            for (key, measure) in [
+                ("bearing_rms_n", "rms"),
+                ("bearing_peak_n", "peak"),
+                ("bearing_mesh1_n", "mesh1"),
+            ] {
+                let v = point[key][i].as_f64().unwrap();
+                let want = value(&format!("{support}_bearing_{measure}_n"));
+                assert!(same(v, want), "{support} {key} at {scale}: {v} vs {want}");
+            }
+        }
+        // The dynamic factor of a loaded pair is at least one, and the
+        // static TE under load is the deflection alone (no 50 um of
+        // backlash): tens of um for this pair.
+        assert!(value("kv_peak") >= 1.0 && value("kv_peak") < 2.0);
+        let te = value("static_te_um");
+        assert!(te > 5.0 && te < 45.0, "static TE {te} um");
+    }
     // The case files hold the bearing forces the report points to.
     let header = fs::read_to_string(dir.join("cases/case-001/timeseries.csv")).unwrap();
     assert!(header

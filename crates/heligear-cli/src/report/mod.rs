@@ -2,6 +2,7 @@
 //! computed verdicts (a Monte Carlo study as its own report, in
 //! [`monte_carlo`]).
 
+mod designer;
 mod monte_carlo;
 
 use crate::plot::{self, Figure, Format, Series, Style};
@@ -84,12 +85,23 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
         .into());
     }
     let points: Mutex<BTreeMap<RunKey, ScalePoint>> = Mutex::new(BTreeMap::new());
+    let designer: Mutex<BTreeMap<RunKey, designer::DesignerPoint>> = Mutex::new(BTreeMap::new());
     let kept: Mutex<BTreeMap<RunKey, Kept>> = Mutex::new(BTreeMap::new());
     let observer = |study: &Study, outcome: &Outcome| {
-        let Some(sim) = outcome.result.as_ref().ok().and_then(|m| m.record.as_ref()) else {
+        let Ok(measured) = outcome.result.as_ref() else {
+            return;
+        };
+        let Some(sim) = measured.record.as_ref() else {
             return;
         };
         let case = &study.case(outcome.key.case);
+        if let Some(d) = designer::DesignerPoint::of(
+            scale_of(case).unwrap_or(f64::NAN),
+            &measured.metrics,
+            study.iso_dynamic_factor(outcome.key.case),
+        ) {
+            designer.lock().unwrap().insert(outcome.key, d);
+        }
         points
             .lock()
             .unwrap()
@@ -111,12 +123,25 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
     let (pts, claims) = (&findings.points, &findings.claims);
     let kept: Vec<Kept> = kept.into_inner().unwrap().into_values().collect();
     let plots = draw(&dir, pts, &kept, format)?;
-    let text = markdown(&study, pts, claims, &plots, &dir);
+    let mut dynamics: Vec<designer::DesignerPoint> =
+        designer.into_inner().unwrap().into_values().collect();
+    dynamics.sort_by(|a, b| a.scale.total_cmp(&b.scale));
+    let text = markdown(&study, pts, claims, &dynamics, &plots, &dir);
     fs::write(dir.join("report.md"), text)
         .with_context(|| format!("writing {}", dir.join("report.md").display()))?;
+    /// `report.json`: the findings, and the dynamics of each scale.
+    #[derive(serde::Serialize)]
+    struct Numbers<'a> {
+        #[serde(flatten)]
+        findings: &'a Findings,
+        dynamics: &'a [designer::DesignerPoint],
+    }
     fs::write(
         dir.join("report.json"),
-        serde_json::to_string_pretty(&findings)?,
+        serde_json::to_string_pretty(&Numbers {
+            findings: &findings,
+            dynamics: &dynamics,
+        })?,
     )
     .context("writing report.json")?;
     let mut owned: Vec<std::path::PathBuf> = plots.iter().map(|(_, rel)| dir.join(rel)).collect();
@@ -284,6 +309,7 @@ fn markdown(
     study: &heligear_core::Study,
     pts: &[ScalePoint],
     claims: &[claims::Claim],
+    dynamics: &[designer::DesignerPoint],
     plots: &[(String, String)],
     dir: &Path,
 ) -> String {
@@ -445,6 +471,7 @@ fn markdown(
         );
     }
     let _ = writeln!(s);
+    s.push_str(&designer::section(dynamics));
 
     let _ = writeln!(s, "## Plots\n");
     for (caption, path) in plots {
