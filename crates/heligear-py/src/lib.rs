@@ -51,6 +51,10 @@ fn _heligear(m: &Bound<'_, PyModule>) -> PyResult<()> {
         PyTuple::new(py, Channel::ALL.iter().map(|c| c.name()))?,
     )?;
     m.add("METRICS", PyTuple::new(py, Metrics::names())?)?;
+    m.add(
+        "STATE_COLUMNS",
+        PyTuple::new(py, heligear_core::vocab::STATE_COLUMNS)?,
+    )?;
     // The shaft block that follows METRICS in the summaries of cases with
     // per-tooth pitch deviations.
     let base = Metrics::names().len();

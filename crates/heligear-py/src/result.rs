@@ -94,6 +94,8 @@ pub(crate) struct PyResult_ {
     pub(crate) series: Vec<Py<PyArray1<f64>>>,
     pub(crate) acceleration: Vec<Py<PyArray1<f64>>>,
     pub(crate) poincare: Py<PyArray2<f64>>,
+    /// The state at each sample, shape (samples, 10).
+    pub(crate) state: Py<PyArray2<f64>>,
     pub(crate) final_state: Py<PyArray1<f64>>,
     pub(crate) spectrum_frequency: Py<PyArray1<f64>>,
     pub(crate) spectrum_amplitude: Vec<Py<PyArray1<f64>>>,
@@ -125,6 +127,13 @@ impl PyResult_ {
         let n_poincare = sim.poincare.len();
         let flat: Vec<f64> = sim.poincare.iter().flatten().copied().collect();
         let poincare = frozen(PyArray1::from_vec(py, flat).reshape([n_poincare, 10])?)?.unbind();
+        // Row-major (samples, 10), as the Poincaré section.
+        let samples = sim.time.len();
+        let mut flat = Vec::with_capacity(samples * 10);
+        for k in 0..samples {
+            flat.extend(sim.state.iter().map(|s| s[k]));
+        }
+        let state = frozen(PyArray1::from_vec(py, flat).reshape([samples, 10])?)?.unbind();
         let mut spectrum_frequency = None;
         let mut spectrum_amplitude = Vec::with_capacity(spectra.len());
         for s in spectra {
@@ -177,6 +186,7 @@ impl PyResult_ {
             ],
             acceleration: vec![arr(a0)?, arr(a1)?, arr(a2)?, arr(a3)?, arr(a4)?],
             poincare,
+            state,
             final_state: arr(sim.final_state.to_vec())?,
             spectrum_frequency: spectrum_frequency
                 .ok_or_else(|| HeligearError::new_err("no spectrum"))?,
@@ -338,6 +348,16 @@ impl PyResult_ {
     #[getter]
     fn poincare(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
         self.poincare.clone_ref(py)
+    }
+
+    /// The state at each sample (the step's start), shape (samples, 10),
+    /// its columns named by `heligear.STATE_COLUMNS`: `y_p, y_g, z_p, z_g,
+    /// x` in m and their velocities in m/s, as the state columns of
+    /// `timeseries.csv` (in the dimensionless form `x` is in `b'`, its rate
+    /// in `b'` per `tau`, and the support coordinates are zero).
+    #[getter]
+    fn state(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
+        self.state.clone_ref(py)
     }
 
     /// State at the end of the run (m, m/s), shape (10,).
@@ -532,6 +552,7 @@ impl PyResult_ {
                 .collect::<Vec<_>>(),
         )?;
         d.set_item("poincare", self.poincare.clone_ref(py))?;
+        d.set_item("state", self.state.clone_ref(py))?;
         d.set_item("final_state", self.final_state.clone_ref(py))?;
         d.set_item(
             "spectrum_frequency_hz",
@@ -593,6 +614,11 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         None => frozen(PyArray1::<f64>::zeros(py, 0, false))?.unbind(),
     };
     let poincare: Bound<'_, PyArray2<f64>> = state_item(d, "poincare")?;
+    // States of versions before the state series have none: NaN stands in.
+    let state: Bound<'_, PyArray2<f64>> = match d.get_item("state")? {
+        Some(_) => state_item(d, "state")?,
+        None => PyArray1::from_vec(py, vec![f64::NAN; n * 10]).reshape([n, 10])?,
+    };
     let recorded_mesh_periods: usize = state_item(d, "recorded_mesh_periods")?;
     // States before per-tooth errors: one Poincaré point per period.
     let n_poincare = poincare.shape()[0];
@@ -624,6 +650,7 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
             .as_ref()
             .is_none_or(|s| s.len() == Channel::ALL.len())
         && (shaft || pair_contact_fractions.bind(py).len() == 0)
+        && state.shape() == [n, 10]
         && period_mesh_periods >= 1;
     if !lengths_ok {
         return Err(PyValueError::new_err(
@@ -647,6 +674,7 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         series,
         acceleration,
         poincare: frozen(poincare)?.unbind(),
+        state: frozen(state)?.unbind(),
         final_state: state_array(d, "final_state")?,
         spectrum_frequency: state_array(d, "spectrum_frequency_hz")?,
         spectrum_amplitude: state_arrays(d, "spectrum_amplitude", Channel::ALL.len())?,

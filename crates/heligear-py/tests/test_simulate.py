@@ -145,6 +145,7 @@ def test_result_pickles_with_all_its_arrays(result: heligear.Result) -> None:
         "mesh_deflection",
         "transmission_error",
         "poincare",
+        "state",
         "final_state",
     ]:
         a, b = getattr(result, name), getattr(again, name)
@@ -242,3 +243,46 @@ def test_bearing_forces_and_the_dte_match_the_cli_columns(result: heligear.Resul
         ("gear_z", np.sin(beta)),
     ]:
         assert abs(f[name].mean() - component * fn) < 1e-3 * scale, name
+
+
+def test_the_state_is_the_cli_state_columns_and_ties_to_the_derived_series(
+    cli: Cli, result: heligear.Result
+) -> None:
+    state = result.state
+    n = len(result.time)
+    assert state.shape == (n, 10)
+    assert state.dtype == np.float64
+    assert not state.flags.writeable
+    assert np.isfinite(state).all()
+    assert heligear.STATE_COLUMNS == (
+        "y_p_m", "y_g_m", "z_p_m", "z_g_m", "x_m",
+        "y_p_m_s", "y_g_m_s", "z_p_m_s", "z_g_m_s", "x_m_s",
+    )  # fmt: skip
+    # The CLI's timeseries.csv holds the same numbers (shortest round-trip
+    # text: equal bit for bit) over the rows it writes.
+    out = cli.fresh_dir()
+    p = cli.run("simulate", str(BASELINE), "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    (case,) = (out / "cases").iterdir()
+    header, *rows = csv_rows((case / "timeseries.csv").read_text())
+    cols = [header.index(c) for c in heligear.STATE_COLUMNS]
+    times = np.array([float(r[header.index("time_s")]) for r in rows])
+    start = int(np.searchsorted(result.time, times[0]))
+    assert np.array_equal(result.time[start : start + len(rows)], times)
+    csv_state = np.array([[float(r[c]) for c in cols] for r in rows])
+    assert np.array_equal(state[start : start + len(rows)], csv_state)
+    # The derived series follow from it. The normal mesh deflection is
+    # (x - y_p + y_g - e) cos(beta_b) + (z_p - z_g) sin(beta_b), and the
+    # transmission error is x - e, so the deflection less cos(beta_b) times
+    # the transmission error is the supports' part: measured 6.4e-16 of the
+    # largest deflection (58 um), rounding; 1e-12 still tells a wrong sign
+    # or a missing support term (of order 1e-2) apart.
+    beta = result.parameters["resolved"]["base_helix_angle"]
+    y_p, y_g, z_p, z_g = state[:, 0], state[:, 1], state[:, 2], state[:, 3]
+    supports = (y_g - y_p) * np.cos(beta) + (z_p - z_g) * np.sin(beta)
+    lhs = result.mesh_deflection - result.transmission_error * np.cos(beta)
+    scale = np.abs(result.mesh_deflection).max()
+    assert np.abs(lhs - supports).max() < 1e-12 * scale
+    # The Poincaré section is the state at the start of each period.
+    step = result.steps_per_mesh_period * result.period_mesh_periods
+    assert np.array_equal(result.poincare, state[::step][: len(result.poincare)])

@@ -15,6 +15,7 @@ __all__ = [
     "CHANNELS",
     "METRICS",
     "SHAFT_METRICS",
+    "STATE_COLUMNS",
     "HeligearError",
     "ConfigError",
     "IntegrationError",
@@ -42,6 +43,10 @@ kv_rms, kv_iso6336 (NaN without the geometric form), dte_rms_um, dte_pp_um,
 dte_mesh1_um..dte_mesh3_um, static_te_um, and per support pinion_y, gear_y,
 pinion_z, gear_z: S_bearing_rms_n, S_bearing_peak_n,
 S_bearing_mesh1_n..S_bearing_mesh3_n)."""
+STATE_COLUMNS: Final[tuple[str, ...]]
+"""The 10 state columns of timeseries.csv and of Result.state, Result.poincare
+and Result.final_state: y_p_m, y_g_m, z_p_m, z_g_m, x_m, then y_p_m_s ..
+x_m_s (velocities)."""
 SHAFT_METRICS: Final[tuple[str, ...]]
 """The 41 metric columns that follow METRICS with per-tooth pitch deviations:
 per channel C the shaft orders and sidebands C_pinion1_g, C_pinion2_g, C_gear1_g,
@@ -155,6 +160,9 @@ class Result:
     @property
     def poincare(self) -> NDArray[np.float64]:
         """State at the start of each recorded period of the excitation, shape (periods, 10)."""
+    @property
+    def state(self) -> NDArray[np.float64]:
+        """State at each sample, shape (samples, 10), columns named by STATE_COLUMNS: y_p, y_g, z_p, z_g, x in m, then their velocities in m/s."""
     @property
     def final_state(self) -> NDArray[np.float64]: ...
     @property
