@@ -188,18 +188,19 @@ fn baseline_report_judges_ranking_and_level_apart_and_draws_log_spectra() {
     }
     let json: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    let dynamics = json["dynamics"].as_array().unwrap();
+    let points = json["points"].as_array().unwrap();
     let summary = fs::read_to_string(dir.join("summary.csv")).unwrap();
     let mut lines = summary.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(dynamics.len(), rows.len());
+    assert_eq!(points.len(), rows.len());
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     // serde_json's default float parsing is not correctly rounded (it may
     // be one unit in the last place off): equal to 2 ulp.
     let same = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
-    for point in dynamics {
-        let scale = point["scale"].as_f64().unwrap();
+    for p in points {
+        let scale = p["scale"].as_f64().unwrap();
+        let point = &p["dynamics"];
         let row = rows
             .iter()
             .find(|r| r[col("pitch_error.scale")].parse::<f64>().unwrap() == scale)

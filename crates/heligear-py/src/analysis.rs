@@ -100,7 +100,11 @@ pub(crate) fn estimate<'py>(
 /// per channel, `mesh1_dominant`, `periodicity`, `impact`), `claims` (`id`,
 /// `claim`, `evidence`, `verdict`: `holds`, `holds_with_condition` or
 /// `does_not_hold`), and the torsional steps between successive scales
-/// from scale 1 on (`steps_mesh1`, `steps_rms`). Failed cases are left out.
+/// from scale 1 on (`steps_mesh1`, `steps_rms`). Each point's `dynamics`
+/// holds `kv_peak`, `kv_rms`, `kv_iso6336`, `dte_rms_um`, `dte_pp_um`,
+/// `dte_mesh1_um`, `static_te_um` and, per support (pinion y, gear y,
+/// pinion z, gear z), `bearing_rms_n`, `bearing_peak_n`, `bearing_mesh1_n`
+/// (None in the dimensionless form). Failed cases are left out.
 ///
 /// Raises ConfigError for an invalid config, ValueError when it does not
 /// sweep `pitch_error.scale`.
@@ -128,7 +132,11 @@ pub(crate) fn report<'py>(
                 points
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())
-                    .push(ScalePoint::of(case, &sim));
+                    .push(ScalePoint::of(
+                        case,
+                        &sim,
+                        study.iso_dynamic_factor(case.index),
+                    ));
             }
         })
     })?

@@ -3,12 +3,11 @@
 //! bearing forces that drive a housing. The numbers are the summary's
 //! (the `kv_*`, `dte_*`, `static_te_um` and `*_bearing_*_n` columns).
 
-use heligear_core::measures::Metrics;
-use heligear_core::{Channel, Form};
-use serde::Serialize;
+use heligear_core::analysis::claims::{PointDynamics, ScalePoint};
+use heligear_core::Channel;
 use std::fmt::Write as _;
 
-/// The supports, in the order of [`heligear_core::measures::Dynamics::bearings`]:
+/// The supports, in the order of [`PointDynamics::bearing_rms_n`]:
 /// the first four channels.
 const SUPPORTS: [Channel; 4] = [
     Channel::ALL[0],
@@ -17,49 +16,6 @@ const SUPPORTS: [Channel; 4] = [
     Channel::ALL[3],
 ];
 
-/// One error scale's dynamic factor, DTE and bearing forces (SI and
-/// engineering units as in the summary: um, N).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub(super) struct DesignerPoint {
-    pub(super) scale: f64,
-    pub(super) kv_peak: f64,
-    pub(super) kv_rms: f64,
-    /// ISO 6336-1 method B, `None` where the config lacks the geometric form.
-    pub(super) kv_iso6336: Option<f64>,
-    pub(super) dte_rms_um: f64,
-    pub(super) dte_pp_um: f64,
-    pub(super) dte_mesh1_um: f64,
-    pub(super) static_te_um: f64,
-    /// Pinion y, gear y, pinion z, gear z.
-    pub(super) bearing_rms_n: [f64; 4],
-    pub(super) bearing_peak_n: [f64; 4],
-    pub(super) bearing_mesh1_n: [f64; 4],
-}
-
-impl DesignerPoint {
-    /// The point of a finished case at error scale `scale`; `None` in the
-    /// dimensionless form, whose units are not these.
-    pub(super) fn of(scale: f64, metrics: &Metrics, iso: Option<f64>) -> Option<DesignerPoint> {
-        if metrics.form != Form::Physical {
-            return None;
-        }
-        let d = &metrics.dynamics;
-        Some(DesignerPoint {
-            scale,
-            kv_peak: d.kv_peak,
-            kv_rms: d.kv_rms,
-            kv_iso6336: d.kv_iso6336.or(iso),
-            dte_rms_um: d.dte_rms,
-            dte_pp_um: d.dte_pp,
-            dte_mesh1_um: d.dte_mesh[0],
-            static_te_um: d.static_te,
-            bearing_rms_n: d.bearings.map(|b| b.rms_n),
-            bearing_peak_n: d.bearings.map(|b| b.peak_n),
-            bearing_mesh1_n: d.bearings.map(|b| b.mesh_n[0]),
-        })
-    }
-}
-
 fn number(v: Option<f64>, decimals: usize) -> String {
     match v {
         Some(v) if v.is_finite() => format!("{v:.decimals$}"),
@@ -67,9 +23,14 @@ fn number(v: Option<f64>, decimals: usize) -> String {
     }
 }
 
-/// The report's section, empty without points.
-pub(super) fn section(points: &[DesignerPoint]) -> String {
+/// The report's section, empty without points that have the dynamics
+/// (the dimensionless form's have none).
+pub(super) fn section(points: &[ScalePoint]) -> String {
     let mut s = String::new();
+    let points: Vec<(f64, &PointDynamics)> = points
+        .iter()
+        .filter_map(|p| p.dynamics.as_ref().map(|d| (p.scale, d)))
+        .collect();
     if points.is_empty() {
         return s;
     }
@@ -79,7 +40,7 @@ pub(super) fn section(points: &[DesignerPoint]) -> String {
     );
     let _ = writeln!(s, "What a gear designer reads first. `K_v` peak is the largest dynamic normal contact force over the static normal force `T_p / (r_bp cos β_b)`, and `K_v` RMS is the RMS of the contact force over the same; the contact force is zero whenever the teeth are apart. ISO 6336-1 `K_v` is method B for the pair at its speed, a rating figure for comparison, not a measure of this run. The dynamic transmission error (DTE) is the relative displacement along the line of action less its mean; the static TE is that mean less its value with the flanks touching unloaded (`b_n / cos β_b`): the mesh deflection and the supports' give under load, without the backlash. A bearing force is `k y + c ẏ` of a support, less its mean: what couples to a housing.\n");
     let _ = writeln!(s, "| scale | K_v peak | K_v RMS | ISO 6336-1 K_v | DTE RMS (µm) | DTE p-p (µm) | DTE mesh-1 (µm) | static TE (µm) | largest bearing force RMS (N) |\n|---|---|---|---|---|---|---|---|---|");
-    for p in points {
+    for &(scale, p) in &points {
         let (k, rms) = p.bearing_rms_n.iter().copied().enumerate().fold(
             (0, f64::NEG_INFINITY),
             |a, (i, v)| if v > a.1 { (i, v) } else { a },
@@ -87,7 +48,7 @@ pub(super) fn section(points: &[DesignerPoint]) -> String {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} ({}) |",
-            p.scale,
+            scale,
             number(Some(p.kv_peak), 3),
             number(Some(p.kv_rms), 3),
             number(p.kv_iso6336, 3),
@@ -104,13 +65,12 @@ pub(super) fn section(points: &[DesignerPoint]) -> String {
     // largest scale run.
     let nominal = points
         .iter()
-        .find(|p| p.scale == 1.0)
-        .or_else(|| points.iter().max_by(|a, b| a.scale.total_cmp(&b.scale)));
-    if let Some(p) = nominal {
+        .find(|p| p.0 == 1.0)
+        .or_else(|| points.iter().max_by(|a, b| a.0.total_cmp(&b.0)));
+    if let Some(&(scale, p)) = nominal {
         let _ = writeln!(
             s,
-            "Dynamic bearing forces of each support at scale {}:\n",
-            p.scale
+            "Dynamic bearing forces of each support at scale {scale}:\n"
         );
         let _ = writeln!(
             s,

@@ -85,27 +85,17 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
         .into());
     }
     let points: Mutex<BTreeMap<RunKey, ScalePoint>> = Mutex::new(BTreeMap::new());
-    let designer: Mutex<BTreeMap<RunKey, designer::DesignerPoint>> = Mutex::new(BTreeMap::new());
     let kept: Mutex<BTreeMap<RunKey, Kept>> = Mutex::new(BTreeMap::new());
     let observer = |study: &Study, outcome: &Outcome| {
-        let Ok(measured) = outcome.result.as_ref() else {
-            return;
-        };
-        let Some(sim) = measured.record.as_ref() else {
+        let Some(sim) = outcome.result.as_ref().ok().and_then(|m| m.record.as_ref()) else {
             return;
         };
         let case = &study.case(outcome.key.case);
-        if let Some(d) = designer::DesignerPoint::of(
-            scale_of(case).unwrap_or(f64::NAN),
-            &measured.metrics,
-            study.iso_dynamic_factor(outcome.key.case),
-        ) {
-            designer.lock().unwrap().insert(outcome.key, d);
-        }
+        let iso = study.iso_dynamic_factor(outcome.key.case);
         points
             .lock()
             .unwrap()
-            .insert(outcome.key, ScalePoint::of(case, sim));
+            .insert(outcome.key, ScalePoint::of(case, sim, iso));
         let s = scale_of(case);
         if matches!(s, Some(v) if v == 0.0 || v == 1.0 || v == 11.0) {
             kept.lock()
@@ -123,25 +113,12 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
     let (pts, claims) = (&findings.points, &findings.claims);
     let kept: Vec<Kept> = kept.into_inner().unwrap().into_values().collect();
     let plots = draw(&dir, pts, &kept, format)?;
-    let mut dynamics: Vec<designer::DesignerPoint> =
-        designer.into_inner().unwrap().into_values().collect();
-    dynamics.sort_by(|a, b| a.scale.total_cmp(&b.scale));
-    let text = markdown(&study, pts, claims, &dynamics, &plots, &dir);
+    let text = markdown(&study, pts, claims, &plots, &dir);
     fs::write(dir.join("report.md"), text)
         .with_context(|| format!("writing {}", dir.join("report.md").display()))?;
-    /// `report.json`: the findings, and the dynamics of each scale.
-    #[derive(serde::Serialize)]
-    struct Numbers<'a> {
-        #[serde(flatten)]
-        findings: &'a Findings,
-        dynamics: &'a [designer::DesignerPoint],
-    }
     fs::write(
         dir.join("report.json"),
-        serde_json::to_string_pretty(&Numbers {
-            findings: &findings,
-            dynamics: &dynamics,
-        })?,
+        serde_json::to_string_pretty(&findings)?,
     )
     .context("writing report.json")?;
     let mut owned: Vec<std::path::PathBuf> = plots.iter().map(|(_, rel)| dir.join(rel)).collect();
@@ -309,7 +286,6 @@ fn markdown(
     study: &heligear_core::Study,
     pts: &[ScalePoint],
     claims: &[claims::Claim],
-    dynamics: &[designer::DesignerPoint],
     plots: &[(String, String)],
     dir: &Path,
 ) -> String {
@@ -471,7 +447,7 @@ fn markdown(
         );
     }
     let _ = writeln!(s);
-    s.push_str(&designer::section(dynamics));
+    s.push_str(&designer::section(pts));
 
     let _ = writeln!(s, "## Plots\n");
     for (caption, path) in plots {

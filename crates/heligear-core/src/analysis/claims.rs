@@ -2,8 +2,8 @@
 //! finished pitch-error study with a verdict computed from the numbers.
 
 use super::{estimate_error, steps, Step};
-use crate::measures::{Impact, Periodicity};
-use crate::vocab::Channel;
+use crate::measures::{Dynamics, Impact, Periodicity};
+use crate::vocab::{Channel, Form};
 use crate::{Case, Simulation, STANDARD_GRAVITY};
 use serde::Serialize;
 
@@ -42,11 +42,64 @@ pub struct ScalePoint {
     pub periodicity: Periodicity,
     /// Contact regime.
     pub impact: Impact,
+    /// The dynamic factor, the DTE and the bearing forces (the summary's
+    /// `kv_*`, `dte_*`, `static_te_um` and `*_bearing_*_n`); `None` in the
+    /// dimensionless form, whose units are not these.
+    pub dynamics: Option<PointDynamics>,
+}
+
+/// What a gear designer reads of one case: the dynamic factor beside ISO
+/// 6336-1's, the dynamic transmission error, and the dynamic bearing
+/// forces, in the summary's units (um, N).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PointDynamics {
+    /// Largest contact force over the static normal force.
+    pub kv_peak: f64,
+    /// RMS contact force over the static normal force.
+    pub kv_rms: f64,
+    /// ISO 6336-1 method B `K_v` at the case's speed, `None` without the
+    /// geometric form.
+    pub kv_iso6336: Option<f64>,
+    /// RMS of the DTE, um.
+    pub dte_rms_um: f64,
+    /// Peak-to-peak of the DTE, um.
+    pub dte_pp_um: f64,
+    /// The DTE at mesh order 1, um.
+    pub dte_mesh1_um: f64,
+    /// The static transmission error under load, um.
+    pub static_te_um: f64,
+    /// RMS of the fluctuating support forces, N: pinion y, gear y, pinion
+    /// z, gear z.
+    pub bearing_rms_n: [f64; 4],
+    /// `max |F - mean|` of the support forces, N, same order.
+    pub bearing_peak_n: [f64; 4],
+    /// The support forces at mesh order 1, N, same order.
+    pub bearing_mesh1_n: [f64; 4],
+}
+
+impl PointDynamics {
+    /// The engineering view of `d`, with the ISO `K_v` of the case when `d`
+    /// has none; `None` in the dimensionless form.
+    pub fn of(form: Form, d: &Dynamics, iso_kv: Option<f64>) -> Option<Self> {
+        (form == Form::Physical).then(|| PointDynamics {
+            kv_peak: d.kv_peak,
+            kv_rms: d.kv_rms,
+            kv_iso6336: d.kv_iso6336.or(iso_kv),
+            dte_rms_um: d.dte_rms,
+            dte_pp_um: d.dte_pp,
+            dte_mesh1_um: d.dte_mesh[0],
+            static_te_um: d.static_te,
+            bearing_rms_n: d.bearings.map(|b| b.rms_n),
+            bearing_peak_n: d.bearings.map(|b| b.peak_n),
+            bearing_mesh1_n: d.bearings.map(|b| b.mesh_n[0]),
+        })
+    }
 }
 
 impl ScalePoint {
-    /// The point of one finished case of the study.
-    pub fn of(case: &Case, sim: &Simulation) -> Self {
+    /// The point of one finished case of the study, whose ISO 6336-1 `K_v`
+    /// is `iso_kv` ([`Study::iso_dynamic_factor`](crate::Study::iso_dynamic_factor)).
+    pub fn of(case: &Case, sim: &Simulation, iso_kv: Option<f64>) -> Self {
         let mut rms = [0.0; 5];
         let mut mesh1 = [0.0; 5];
         let mut dom = [false; 5];
@@ -78,6 +131,7 @@ impl ScalePoint {
             mesh1_dominant: dom,
             periodicity: regime.periodicity,
             impact: regime.impact,
+            dynamics: PointDynamics::of(sim.form, &sim.dynamics(), iso_kv),
         }
     }
 }
@@ -557,6 +611,7 @@ mod tests {
             mesh1_dominant: [true; 5],
             periodicity: Periodicity::Period(1),
             impact: Impact::NoImpact,
+            dynamics: None,
         }
     }
 
