@@ -558,6 +558,44 @@ fn garbled_files_of_a_folder_are_bad_input_naming_the_file() {
     assert_eq!(err.lines().count(), 1, "{err}");
 }
 
+#[test]
+fn a_summary_of_an_older_heligear_is_refused_naming_the_columns_it_lacks() {
+    // A folder written before the dynamics columns: its summary ends in
+    // backside_fraction.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    write_run(&dir, &Fake::default());
+    let text = fs::read_to_string(dir.join("summary.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let cut = header.iter().position(|h| *h == "kv_peak").unwrap();
+    let old: String = text
+        .lines()
+        .map(|l| {
+            // The failed row's quoted message has a comma: cut by field count
+            // from the end.
+            let fields: Vec<&str> = l.split(',').collect();
+            let keep = fields.len() - (header.len() - cut);
+            fields[..keep].join(",") + "\n"
+        })
+        .collect();
+    fs::write(dir.join("summary.csv"), old).unwrap();
+    let out = plot(&dir, &[]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lacks = header.len() - cut;
+    assert!(
+        err.contains(&format!(
+            "summary.csv: written by an older heligear: it lacks {lacks} of this heligear's metric columns (kv_peak, kv_rms, kv_iso6336, dte_rms_um,"
+        )),
+        "{err}"
+    );
+    assert!(
+        err.contains("gear_z_bearing_mesh3_n); run the sweep again"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
 /// The words of a figure: its text elements and its panels' axis labels.
 fn words(svg: &Svg) -> Vec<String> {
     let mut w = svg.texts.clone();

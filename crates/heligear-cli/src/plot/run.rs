@@ -137,11 +137,19 @@ impl Run {
         }
         let summary = Csv::read(&summary_path)?;
         let schema = SummarySchema::from_header(&summary.header).ok_or_else(|| {
-            BadInput(format!(
-                "{}: not a heligear summary: its columns are not case, status, [branch,] the swept paths and the metrics (columns: {})",
-                summary_path.display(),
-                summary.header.join(", ")
-            ))
+            match SummarySchema::missing_metrics(&summary.header) {
+                Some(missing) => BadInput(format!(
+                    "{}: written by an older heligear: it lacks {} of this heligear's metric columns ({}); run the sweep again with this heligear to plot it",
+                    summary_path.display(),
+                    missing.len(),
+                    missing.join(", ")
+                )),
+                None => BadInput(format!(
+                    "{}: not a heligear summary: its columns are not case, status, [branch,] the swept paths and the metrics (columns: {})",
+                    summary_path.display(),
+                    summary.header.join(", ")
+                )),
+            }
         })?;
         let status = 1;
         let case_col = 0;

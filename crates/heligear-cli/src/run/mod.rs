@@ -65,8 +65,9 @@ pub use run_json::study_hash;
 /// Revision of the numbers heligear writes: raised whenever a change moves
 /// any result, even in the last digit, so that a sweep is never resumed with
 /// rows from two revisions. 2: online summary measures and the excitation
-/// table from one angle table.
-pub(crate) const RESULTS_REVISION: u64 = 2;
+/// table from one angle table. 3: the static transmission error under load
+/// measured from the flanks touching (without the clearance).
+pub(crate) const RESULTS_REVISION: u64 = 3;
 
 /// What a finished run leaves for an observer (the report): each outcome,
 /// with its record.

@@ -474,6 +474,31 @@ impl SummarySchema {
                 })
             })
     }
+
+    /// For a header that is not a summary's of this heligear
+    /// ([`from_header`](Self::from_header) gives `None`) but holds a part
+    /// of one form's metric columns and no column that is not one: the
+    /// metric columns it lacks, in order (a summary written before they
+    /// were added). `None` otherwise.
+    pub fn missing_metrics(header: &[String]) -> Option<Vec<String>> {
+        let shaft_orders = header.last().map(String::as_str) == Some("min_pair_contact_fraction");
+        [Form::Physical, Form::Dimensionless]
+            .into_iter()
+            .filter_map(|form| {
+                let metrics = Metrics::names_in(form, shaft_orders);
+                let first = metrics.iter().position(|m| header.contains(m))?;
+                let at = header.iter().position(|h| *h == metrics[first])?;
+                let tail = &header[at..];
+                let known = tail.iter().all(|h| metrics.contains(h));
+                let missing: Vec<String> = metrics
+                    .iter()
+                    .filter(|m| !tail.contains(m))
+                    .cloned()
+                    .collect();
+                (known && !missing.is_empty() && first == 0).then_some(missing)
+            })
+            .min_by_key(Vec::len)
+    }
 }
 
 /// One row of the summary table.
