@@ -9,6 +9,7 @@
 mod csv;
 mod pack;
 pub mod parquet;
+mod part;
 mod stream;
 
 use anyhow::Result;

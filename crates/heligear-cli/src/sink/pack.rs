@@ -28,7 +28,7 @@ use parquet::file::metadata::{
 };
 use std::collections::HashMap;
 use std::fs::{self, File, OpenOptions};
-use std::io::{Read, Seek, SeekFrom, Write};
+use std::io::{IoSlice, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
@@ -177,29 +177,32 @@ impl Pack {
         })
     }
 
-    /// Appends run `name`'s part (a whole Parquet file). A failed write is
+    /// Appends run `name`'s part (a whole Parquet file of `len` bytes, the
+    /// slices `part` in order) in one vectored write. A failed write is
     /// cut off again, so that the records after it stay readable.
-    pub fn append(&self, name: &str, part: &[u8]) -> Result<()> {
+    pub fn append(&self, name: &str, part: &[&[u8]], len: usize) -> Result<()> {
+        debug_assert_eq!(part.iter().map(|p| p.len()).sum::<usize>(), len);
         let mut record = Vec::with_capacity(12 + name.len());
         record.extend_from_slice(&(name.len() as u32).to_le_bytes());
         record.extend_from_slice(name.as_bytes());
-        record.extend_from_slice(&(part.len() as u64).to_le_bytes());
+        record.extend_from_slice(&(len as u64).to_le_bytes());
+        let mut slices: Vec<IoSlice> = std::iter::once(record.as_slice())
+            .chain(part.iter().copied())
+            .map(IoSlice::new)
+            .collect();
         let mut s = self.state.lock().unwrap_or_else(|p| p.into_inner());
         let at = s.index.end;
         let written = (|| -> std::io::Result<()> {
             s.file.seek(SeekFrom::Start(at))?;
-            s.file.write_all(&record)?;
-            s.file.write_all(part)
+            write_all_vectored(&mut s.file, &mut slices)
         })();
         if let Err(e) = written {
             let _ = s.file.set_len(at);
             return Err(anyhow!(e).context(format!("writing {}", self.partial.display())));
         }
         let start = at + record.len() as u64;
-        s.index
-            .parts
-            .insert(name.to_string(), (start, part.len() as u64));
-        s.index.end = start + part.len() as u64;
+        s.index.parts.insert(name.to_string(), (start, len as u64));
+        s.index.end = start + len as u64;
         Ok(())
     }
 
@@ -255,6 +258,20 @@ impl Pack {
         })();
         result.with_context(|| format!("writing {}", out.display()))
     }
+}
+
+/// Writes every byte of `slices`, as few system calls as the kernel takes.
+fn write_all_vectored(f: &mut File, mut slices: &mut [IoSlice<'_>]) -> std::io::Result<()> {
+    IoSlice::advance_slices(&mut slices, 0);
+    while !slices.is_empty() {
+        match f.write_vectored(slices) {
+            Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
+            Ok(n) => IoSlice::advance_slices(&mut slices, n),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
 }
 
 /// Row group `rg` of a part that starts at `base` in the file, with its

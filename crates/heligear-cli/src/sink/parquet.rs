@@ -18,9 +18,16 @@
 //! metadata. The per-run data is written uncompressed (the doubles of a
 //! response compress by a fifth with Snappy, at the cost of a third more
 //! writing time); `status` and `branch` are dictionary-encoded.
+//!
+//! A run's part is encoded directly ([`super::part`]): the bytes the Arrow
+//! writer forms with [`ParquetSink::properties`], without its copies of
+//! every double. The Arrow writer writes `summary.parquet`, the empty
+//! dataset of a study without data, and a part of no rows or of more rows
+//! than a row group holds.
 
 use super::csv::CsvSink;
 use super::pack::{self, Pack, PackIndex};
+use super::part::{self, Part, PartTemplate};
 use super::{DataClock, Resumed, Sink, SinkOptions};
 use crate::files::durable_write;
 use anyhow::Result;
@@ -212,22 +219,8 @@ impl<'a> ParquetSink<'a> {
     /// Appends run `name`'s tables to the datasets.
     fn write_parts(&self, packs: &[Pack; 3], name: &str, tables: [(&str, Table); 3]) -> Result<()> {
         for ((pack, format), (_, t)) in packs.iter().zip(&self.formats).zip(tables) {
-            let batch = case_batch(&format.schema, name, t)?;
-            // The data, a few kB of metadata, and no growing on the way.
-            let data: usize = batch
-                .columns()
-                .iter()
-                .map(|c| c.get_buffer_memory_size())
-                .sum();
-            let mut bytes = Vec::with_capacity(data + (64 << 10));
-            let mut writer = ArrowWriter::try_new_with_options(
-                &mut bytes,
-                batch.schema(),
-                format.options.clone(),
-            )?;
-            writer.write(&batch)?;
-            writer.close()?;
-            pack.append(name, &bytes)?;
+            let part = format.part(name, t)?;
+            pack.append(name, &part.slices(), part.len())?;
         }
         Ok(())
     }
@@ -328,12 +321,14 @@ fn properties(config_hash: &str, table: &str) -> WriterProperties {
     b.build()
 }
 
-/// How a run's part of a dataset is written: the dataset's schema, and
-/// the writer's options with the Parquet schema and the encoded Arrow
-/// schema formed once.
+/// How a run's part of a dataset is written: the dataset's schema, the
+/// Arrow writer's options with the Parquet schema and the encoded Arrow
+/// schema formed once, and the parts' file metadata (from an empty file of
+/// that writer).
 struct PartFormat {
     schema: SchemaRef,
     options: ArrowWriterOptions,
+    template: PartTemplate,
 }
 
 impl PartFormat {
@@ -342,13 +337,47 @@ impl PartFormat {
         let mut props = properties(config_hash, table);
         add_encoded_arrow_schema_to_metadata(&schema, &mut props);
         let descr = ArrowSchemaConverter::new().convert(&schema)?;
+        let options = ArrowWriterOptions::new()
+            .with_properties(props)
+            .with_parquet_schema(descr)
+            .with_skip_arrow_metadata(true);
+        let mut empty = Vec::new();
+        ArrowWriter::try_new_with_options(&mut empty, Arc::clone(&schema), options.clone())?
+            .close()?;
         Ok(PartFormat {
             schema,
-            options: ArrowWriterOptions::new()
-                .with_properties(props)
-                .with_parquet_schema(descr)
-                .with_skip_arrow_metadata(true),
+            options,
+            template: PartTemplate::of_empty_file(&empty)?,
         })
+    }
+
+    /// Run `name`'s table `t` as a part: encoded directly (see
+    /// [`super::part`]), or by the Arrow writer when it has no rows or more
+    /// than one row group's.
+    fn part(&self, name: &str, t: Table) -> Result<Part> {
+        let rows = t.rows();
+        if rows > 0 && rows <= part::MAX_ROWS {
+            part::encode(&self.template, name, t)
+        } else {
+            Ok(Part::whole(self.arrow_part(name, t)?))
+        }
+    }
+
+    /// Run `name`'s table `t` as a part written by the Arrow writer.
+    fn arrow_part(&self, name: &str, t: Table) -> Result<Vec<u8>> {
+        let batch = case_batch(&self.schema, name, t)?;
+        // The data, a few kB of metadata, and no growing on the way.
+        let data: usize = batch
+            .columns()
+            .iter()
+            .map(|c| c.get_buffer_memory_size())
+            .sum();
+        let mut bytes = Vec::with_capacity(data + (64 << 10));
+        let mut writer =
+            ArrowWriter::try_new_with_options(&mut bytes, batch.schema(), self.options.clone())?;
+        writer.write(&batch)?;
+        writer.close()?;
+        Ok(bytes)
     }
 }
 
@@ -400,4 +429,91 @@ fn case_batch(schema: &SchemaRef, name: &str, t: Table) -> Result<RecordBatch> {
         });
     }
     Ok(RecordBatch::try_new(Arc::clone(schema), columns)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use heligear_core::layout::tables::Column;
+
+    /// A table of `rows` rows in `table`'s columns: counts for
+    /// `mesh_period`, doubles of every kind (signs, zeros, NaN, infinities,
+    /// subnormals) for the others.
+    fn table(table: &str, form: Form, rows: usize) -> Table {
+        let schema = table_schema(table, form);
+        let specials = [
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+            5e-324,
+            1.0 / 3.0,
+        ];
+        let columns = schema
+            .fields()
+            .iter()
+            .skip(1)
+            .enumerate()
+            .map(|(j, f)| Column {
+                name: f.name().clone(),
+                unit: "1",
+                values: if f.name() == "mesh_period" {
+                    Values::Index((0..rows as u64).map(|i| i * 3 % 1000).collect())
+                } else {
+                    Values::Real(
+                        (0..rows)
+                            .map(|i| match (i + j) % 11 {
+                                k if k < specials.len() => specials[k],
+                                _ => (i as f64 * 0.37 - j as f64).sin() * 1e3,
+                            })
+                            .collect(),
+                    )
+                },
+            })
+            .collect();
+        Table { columns }
+    }
+
+    /// A part encoded directly is the Arrow writer's, byte for byte: one
+    /// page, several pages (a page closes at 24,576 rows), every table and
+    /// both forms.
+    #[test]
+    fn parts_are_the_arrow_writers_bytes() {
+        for form in [Form::Physical, Form::Dimensionless] {
+            for t in TABLES {
+                let format = PartFormat::of("0123abcd", t, form).unwrap();
+                for rows in [1, 2, 129, 4096, 24_576, 24_577, 60_000] {
+                    for name in ["case-000", "case-0042-up"] {
+                        let direct = part::encode(&format.template, name, table(t, form, rows))
+                            .unwrap()
+                            .slices()
+                            .concat();
+                        let arrow = format.arrow_part(name, table(t, form, rows)).unwrap();
+                        if direct != arrow {
+                            let at = direct
+                                .iter()
+                                .zip(&arrow)
+                                .take_while(|(a, b)| a == b)
+                                .count();
+                            let md = |b: &[u8]| {
+                                let n = b.len();
+                                let f = u32::from_le_bytes(b[n - 8..n - 4].try_into().unwrap())
+                                    as usize;
+                                format!("{:#?}", parquet::file::metadata::ParquetMetaDataReader::decode_metadata(&b[n - 8 - f..n - 8]).unwrap().row_group(0).column(0))
+                            };
+                            panic!(
+                                "{t}, {form:?}, {rows} rows: {} bytes against {}, first difference at {at}: {:?} against {:?}\n{}\n{}",
+                                direct.len(),
+                                arrow.len(),
+                                &direct[at.saturating_sub(8)..(at + 16).min(direct.len())],
+                                &arrow[at.saturating_sub(8)..(at + 16).min(arrow.len())],
+                                md(&direct), md(&arrow)
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
