@@ -8,7 +8,12 @@ running interpreter. Each measurement runs in a fresh process (so that no
 study built by an earlier run is reused), and the 1- and 2-worker runs
 alternate, so that a change in the machine's load falls on both. A
 LocalCluster of W worker processes with one thread each is started and
-warmed up (heligear imported on every worker) before the clock starts; the
+warmed up before the clock starts, as a cluster that has run a task before
+is: heligear.distributed and pyarrow (which a chunk's table is made with)
+imported on every worker, and pyarrow on the client (which assembles the
+Sweep from the chunks' tables). Importing pyarrow takes about 0.4 s of CPU
+per process, which two workers and the client would otherwise spend on the
+run's two vCPUs. The
 run is `heligear.distributed.monte_carlo(config, samples=N)` at the default
 chunk size, from the call to the Sweep in hand.
 
@@ -63,11 +68,14 @@ def one(workers: int, samples: int) -> dict[str, Any]:
         n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster, Client(cluster) as client:
         client.wait_for_workers(workers)
-        client.run(lambda: __import__("heligear") and None)
+        client.run(lambda: __import__("heligear.distributed") and __import__("pyarrow") and None)
+        __import__("pyarrow")
         with get_task_stream(client) as ts:
             t = time.perf_counter()
+            t_epoch = time.time()
             s = hd.monte_carlo(config, samples=samples, client=client)
             wall = time.perf_counter() - t
+            end_epoch = time.time()
         chunks = [rec for rec in ts.data if str(rec["key"]).startswith("heligear-chunk")]
         compute = [
             sum(ss["stop"] - ss["start"] for ss in rec["startstops"] if ss["action"] == "compute")
@@ -82,16 +90,26 @@ def one(workers: int, samples: int) -> dict[str, Any]:
                     w = str(rec["worker"])
                     last[w] = max(last.get(w, 0.0), ss["stop"])
         tail = max(last.values()) - min(last.values()) if last else 0.0
+        starts = [
+            ss["start"] for rec in chunks for ss in rec["startstops"] if ss["action"] == "compute"
+        ]
+        # From the call to the first chunk's start, and from the last
+        # chunk's end to the Sweep in hand (gathering and assembly).
+        first = min(starts) - t_epoch if starts else 0.0
+        assembly = end_epoch - max(last.values()) if last else 0.0
     overhead = wall - sum(compute) / workers
     return {
         "workers": workers,
         "wall": wall,
         "chunks": len(compute),
         "chunk_cases": hd.default_chunk_cases(samples, workers, steps=_steps(config)),
+        "tail_cases": len(hd.default_chunk_ranges(samples, workers, steps=_steps(config))[-2]),
         "compute": sum(compute),
         "overhead": overhead,
         "overhead_share": overhead / wall,
         "tail": tail,
+        "first": first,
+        "assembly": assembly,
         "sha": hashlib.sha256(s.to_csv().encode()).hexdigest(),
     }
 
@@ -150,9 +168,11 @@ def main() -> None:
             results[w].append(r)
             same = "equal" if r["sha"] == local["sha"] else "DIFFERENT"
             print(
-                f"{w} worker(s): {r['wall']:.2f} s wall, {r['chunks']} chunks of {r['chunk_cases']} cases, "
+                f"{w} worker(s): {r['wall']:.2f} s wall, {r['chunks']} chunks of {r['chunk_cases']} cases "
+                f"(the last ones {r['tail_cases']}), "
                 f"compute {r['compute']:.2f} s, overhead {r['overhead']:.3f} s "
-                f"({100 * r['overhead_share']:.1f} %; workers' last chunks ended {r['tail']:.2f} s apart), "
+                f"({100 * r['overhead_share']:.1f} %; first chunk started after {r['first']:.2f} s, "
+                f"workers' last chunks ended {r['tail']:.2f} s apart, the Sweep in hand {r['assembly']:.2f} s after the last), "
                 f"to_csv {same} to the local sweep"
             )
     t1, t2 = statistics.median(threads[1]), statistics.median(threads[2])

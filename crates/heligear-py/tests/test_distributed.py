@@ -184,6 +184,24 @@ def test_chunk_sizes_follow_the_documented_rule() -> None:
     assert hd.default_chunk_cases(10, 2, steps=10 * 10**9, lanes=4) == 4
     assert hd.default_chunk_cases(3, 2, steps=3 * 1_000) == 3
     assert hd.default_chunk_cases(100, 1, steps=100 * 10**9, lanes=8) == 16
+    # The default ranges: whole chunks, then the last two chunks' worth of
+    # cases (or up to three) in chunks a quarter as large but of at least
+    # MIN_TASK_STEPS / 2 steps, in whole lane batches, covering every case
+    # once in order.
+    steps = 10_000 * 83_968
+    ranges = hd.default_chunk_ranges(10_000, 2, steps=steps)
+    sizes = [len(r) for r in ranges]
+    assert sizes[:13] == [632] * 13
+    assert sizes[13:] == [160] * 11 + [24]
+    assert 160 * 83_968 >= hd.MIN_TASK_STEPS / 2 and 160 % 8 == 0
+    assert [i for r in ranges for i in r] == list(range(10_000))
+    # Short cases: fewer whole chunks (4 of 25,000) than threads (8) are all
+    # tail, in chunks of MIN_TASK_STEPS / 2 steps, so that every thread has
+    # one; a study of one small chunk stays one.
+    short = [len(r) for r in hd.default_chunk_ranges(100_000, 8, steps=100_000 * 1_000)]
+    assert short == [12_504] * 7 + [12_472]
+    assert hd.default_chunk_ranges(3, 2, steps=3 * 1_000) == [range(0, 3)]
+    assert hd.default_chunk_ranges(0, 2) == []
     ranges = hd.chunk_ranges(50, 7)
     assert [r.start for r in ranges] == list(range(0, 50, 7)) and ranges[-1] == range(49, 50)
     with pytest.raises(ValueError, match="chunk_cases must be 1 or more"):

@@ -308,6 +308,23 @@ impl Metrics {
     /// separation_fraction, backside_fraction`, and its [`Dynamics`]
     /// columns (`kv_peak, kv_rms, dte_rms, ...`).
     pub fn columns_in(form: Form, shaft: bool) -> Vec<MetricColumn> {
+        Self::columns_of(form, shaft).to_vec()
+    }
+
+    /// [`columns_in`](Self::columns_in), made once per form and shaft block
+    /// and kept: looking a column up by name does not format every name again.
+    fn columns_of(form: Form, shaft: bool) -> &'static [MetricColumn] {
+        static TABLES: [std::sync::OnceLock<Vec<MetricColumn>>; 4] =
+            [const { std::sync::OnceLock::new() }; 4];
+        let form_index = match form {
+            Form::Physical => 0,
+            Form::Dimensionless => 1,
+        };
+        let k = 2 * form_index + usize::from(shaft);
+        TABLES[k].get_or_init(|| Self::make_columns(form, shaft))
+    }
+
+    fn make_columns(form: Form, shaft: bool) -> Vec<MetricColumn> {
         let mut out = Vec::with_capacity(shaft_columns(form));
         let unit = form.acceleration_unit();
         for &c in form.channels() {
@@ -432,7 +449,7 @@ impl Metrics {
 
     /// The value of a column (of these metrics' form) by name.
     pub fn get(&self, name: &str) -> Option<f64> {
-        let k = Self::columns_in(self.form, self.has_shaft_orders())
+        let k = Self::columns_of(self.form, self.has_shaft_orders())
             .iter()
             .position(|c| c.name == name)?;
         Some(self.values()[k])

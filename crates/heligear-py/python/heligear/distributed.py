@@ -63,6 +63,7 @@ __all__ = [
     "TASKS_PER_THREAD",
     "chunk_ranges",
     "default_chunk_cases",
+    "default_chunk_ranges",
     "monte_carlo",
     "sweep",
 ]
@@ -118,6 +119,38 @@ def default_chunk_cases(cases: int, threads: int, *, steps: int = 0, lanes: int 
     lanes = max(1, lanes)
     chunk = math.ceil(max(by_count, by_work, 1) / lanes) * lanes
     return min(chunk, cases)
+
+
+TAIL_DIVISOR = 4
+"""The last tasks of a default plan (``default_chunk_ranges``) are this many
+times smaller than the others."""
+
+
+def default_chunk_ranges(cases: int, threads: int, *, steps: int = 0, lanes: int = 8) -> list[range]:
+    """The tasks' case ranges when ``chunk_cases`` is not given.
+
+    Chunks of ``default_chunk_cases`` cases, except at the end: the last
+    ``threads`` to ``threads + 1`` chunks' worth of cases are cut into chunks
+    ``TAIL_DIVISOR`` times smaller (at least ``MIN_TASK_STEPS / 2`` steps,
+    still above Dask's 100 ms, and whole batches of ``lanes``). Dask runs
+    tasks in the order they were submitted, so the small ones come last,
+    and a worker that finishes early waits for the others for about half a
+    small task instead of half a whole one. Results do not depend on the
+    ranges.
+    """
+    size = default_chunk_cases(cases, threads, steps=steps, lanes=lanes)
+    if cases <= 0:
+        return []
+    threads = max(1, threads)
+    lanes = max(1, lanes)
+    per_case = steps / cases if steps > 0 else 0.0
+    least = math.ceil(MIN_TASK_STEPS / 2 / per_case) if per_case > 0 else 1
+    small = math.ceil(max(math.ceil(size / TAIL_DIVISOR), least, 1) / lanes) * lanes
+    small = min(small, size)
+    head = max(0, (cases - threads * size) // size * size)
+    return chunk_ranges(head, size) + [
+        range(a, min(a + small, cases)) for a in range(head, cases, small)
+    ]
 
 
 def chunk_ranges(cases: int, chunk_cases: int) -> list[range]:
@@ -177,10 +210,8 @@ def sweep(
 
     def ranges_of(cases: int, steps: int) -> list[range | None]:
         if chunk_cases is not None:
-            size = chunk_cases
-        else:
-            size = default_chunk_cases(cases, threads, steps=steps)
-        return list(chunk_ranges(cases, size))
+            return list(chunk_ranges(cases, chunk_cases))
+        return list(default_chunk_ranges(cases, threads, steps=steps))
 
     futures: list[Future[Any]] = []
     quick = _quick_plan(config, sweep)
