@@ -264,7 +264,9 @@ pub(crate) fn others_label(paths: &[String], values: &[Option<f64>], k: usize) -
 /// Steep steps along each swept parameter and, for a continuation,
 /// hysteresis bands between its branches, from the metrics of the finished
 /// runs (runs that failed are left out). Curves are the runs that share the
-/// other swept values and the branch, ordered by the parameter.
+/// other swept values and the branch, ordered by the parameter. A Monte
+/// Carlo study has none: its samples' drawn inputs are not a parameter
+/// swept in order.
 ///
 /// A step of a continuation that touches a band of its column (an end
 /// inside the band: the branches coexist there) is a `jump`
@@ -274,9 +276,12 @@ pub fn sweep_analysis(
     study: &Study,
     metrics: &BTreeMap<RunKey, Metrics>,
 ) -> (Vec<Jump>, Vec<Band>) {
+    let (mut jumps, mut bands) = (Vec::new(), Vec::new());
+    if study.monte_carlo.is_some() {
+        return (jumps, bands);
+    }
     let paths = &study.sweep_paths;
     let columns = sweep_columns(study.form());
-    let (mut jumps, mut bands) = (Vec::new(), Vec::new());
     // Per run: its swept values (as numbers) and the checked metrics.
     struct Row {
         values: Vec<Option<f64>>,
