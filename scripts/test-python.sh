@@ -9,7 +9,7 @@
 #    dask[distributed] for the tests of heligear.distributed (required:
 #    HELIGEAR_REQUIRE_DASK=1, so that they fail rather than skip);
 # 2. clippy and rustdoc (warnings denied) on the binding crate, and the CLI
-#    (`cargo build -p heligear-cli`), which the tests compare against through
+#    (built as `cargo test` builds it), which the tests compare against through
 #    HELIGEAR_BIN;
 # 3. the wheel and the sdist: scripts/build-wheels.sh (maturin and zig
 #    installed into the venv; the release abi3 wheel, manylinux_2_17, checked
@@ -59,8 +59,12 @@ step "cargo clippy -p heligear-py (warnings denied), cargo doc -p heligear-py"
 cargo clippy -p heligear-py --no-deps --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc -p heligear-py --no-deps
 
-step "cargo build -p heligear-cli"
-cargo build -p heligear-cli
+# The CLI built as `cargo test` of scripts/test-all.sh builds it (the
+# workspace's features with its dev-dependencies): after that run nothing is
+# built again, where `cargo build -p heligear-cli` would build the core and
+# the CLI anew with other features (4.6 minutes on 2 cores).
+step "cargo build --workspace --exclude heligear-py --all-targets (the CLI)"
+cargo build --workspace --exclude heligear-py --all-targets
 export HELIGEAR_BIN="$TARGET_DIR/debug/heligear"
 export HELIGEAR_REQUIRE_CLI=1
 "$HELIGEAR_BIN" --version
