@@ -688,13 +688,9 @@ fn a_dimensionless_run_is_drawn_in_tau_and_delta_with_its_one_channel() {
     );
 }
 
-#[test]
-fn a_two_parameter_sweep_is_a_family_of_curves_one_colour_each_named_in_the_legend() {
-    // 3 error scales x 8 speeds: against the scale, one curve per speed
-    // (8: more than the six a figure of several columns separates, within
-    // the ten colours of a one-column figure).
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("run");
+/// A summary-only sweep of the baseline into `dir` over error scales 0, 1
+/// and 3 and the pinion speeds `speeds` (rpm), short (20 + 16 mesh periods).
+fn scale_and_speed_sweep(dir: &Path, speeds: &[String]) {
     let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/baseline.toml");
     let out = heligear(&[
         "sweep",
@@ -709,13 +705,24 @@ fn a_two_parameter_sweep_is_a_family_of_curves_one_colour_each_named_in_the_lege
         "--set",
         "sweep.pitch_error.scale=[0, 1, 3]",
         "--set",
-        "sweep.operating.speed_rpm=[1000, 1200, 1400, 1600, 1800, 2000, 2200, 2400]",
+        &format!("sweep.operating.speed_rpm=[{}]", speeds.join(", ")),
     ]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn a_two_parameter_sweep_is_a_family_of_curves_one_colour_each_named_in_the_legend() {
+    // 3 error scales x 8 speeds: against the scale, one curve per speed
+    // (8: more than the six a figure of several columns separates, within
+    // the ten colours of a one-column figure).
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let speeds: Vec<String> = (0..8).map(|k| (1000 + 200 * k).to_string()).collect();
+    scale_and_speed_sweep(&dir, &speeds);
     plot_ok(&dir, &["--parameter", "pitch_error.scale"]);
     let mesh1 = read_svg(dir.join("plots/summary_torsional_mesh1_g.svg"));
     let series = &mesh1.panels[0].series;
@@ -741,28 +748,8 @@ fn a_family_of_more_curves_than_colours_is_coloured_by_the_second_parameter_with
     // than the palette's ten.
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("run");
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/baseline.toml");
     let speeds: Vec<String> = (0..12).map(|k| (1000 + 200 * k).to_string()).collect();
-    let out = heligear(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--summary-only",
-        "--set",
-        "solver.transient_mesh_periods=20",
-        "--set",
-        "solver.recorded_mesh_periods=16",
-        "--set",
-        "sweep.pitch_error.scale=[0, 1, 3]",
-        "--set",
-        &format!("sweep.operating.speed_rpm=[{}]", speeds.join(", ")),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    scale_and_speed_sweep(&dir, &speeds);
     plot_ok(&dir, &["--parameter", "pitch_error.scale"]);
     assert!(!dir.join("plots/summary_rms.svg").exists());
     for column in ["torsional_mesh1_g", "torsional_rms_g", "pinion_y_rms_g"] {

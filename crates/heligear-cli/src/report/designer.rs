@@ -7,15 +7,6 @@ use heligear_core::analysis::claims::{PointDynamics, ScalePoint};
 use heligear_core::Channel;
 use std::fmt::Write as _;
 
-/// The supports, in the order of [`PointDynamics::bearing_rms_n`]:
-/// the first four channels.
-const SUPPORTS: [Channel; 4] = [
-    Channel::ALL[0],
-    Channel::ALL[1],
-    Channel::ALL[2],
-    Channel::ALL[3],
-];
-
 fn number(v: Option<f64>, decimals: usize) -> String {
     match v {
         Some(v) if v.is_finite() => format!("{v:.decimals$}"),
@@ -57,7 +48,7 @@ pub(super) fn section(points: &[ScalePoint]) -> String {
             number(Some(p.dte_mesh1_um), 3),
             number(Some(p.static_te_um), 2),
             number(Some(rms), 1),
-            SUPPORTS[k].name()
+            Channel::ALL[k].name()
         );
     }
     let _ = writeln!(s);
@@ -76,7 +67,9 @@ pub(super) fn section(points: &[ScalePoint]) -> String {
             s,
             "| support | RMS (N) | peak (N) | mesh-1 (N) |\n|---|---|---|---|"
         );
-        for (i, c) in SUPPORTS.iter().enumerate() {
+        // The supports are the first four channels, in the order of the
+        // bearing arrays.
+        for (i, c) in Channel::ALL[..4].iter().enumerate() {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} |",

@@ -486,8 +486,7 @@ impl SummarySchema {
             .into_iter()
             .filter_map(|form| {
                 let metrics = Metrics::names_in(form, shaft_orders);
-                let first = metrics.iter().position(|m| header.contains(m))?;
-                let at = header.iter().position(|h| *h == metrics[first])?;
+                let at = header.iter().position(|h| *h == metrics[0])?;
                 let tail = &header[at..];
                 let known = tail.iter().all(|h| metrics.contains(h));
                 let missing: Vec<String> = metrics
@@ -495,7 +494,7 @@ impl SummarySchema {
                     .filter(|m| !tail.contains(m))
                     .cloned()
                     .collect();
-                (known && !missing.is_empty() && first == 0).then_some(missing)
+                (known && !missing.is_empty()).then_some(missing)
             })
             .min_by_key(Vec::len)
     }
