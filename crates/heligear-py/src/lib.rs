@@ -86,10 +86,10 @@ fn _heligear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_result_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(_sweep_from_state, m)?)?;
     // For heligear.distributed: a study's plan, a run of some of its cases,
-    // and a Sweep from the summary columns of its parts.
+    // and a Sweep assembled from the summary columns of its parts.
     m.add_function(wrap_pyfunction!(sweep::_plan, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::_run_cases, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep::_sweep_from_columns, m)?)?;
+    m.add_class::<sweep::PyAssembly>()?;
     // `add` lists every name in `__all__`; the unpickling helpers are private.
     let public: Vec<String> = m
         .getattr("__all__")?

@@ -8,6 +8,7 @@ HELIGEAR_REQUIRE_DASK is set (scripts/test-python.sh sets it).
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import sys
@@ -246,3 +247,76 @@ def test_without_dask_the_error_names_the_extra(monkeypatch: pytest.MonkeyPatch)
 def test_a_worker_with_another_heligear_refuses_its_chunk() -> None:
     with pytest.raises(RuntimeError, match="install the same version on the workers"):
         hd._run_chunk(_monte_carlo(4), (0, 2), 1, None, "0.0.0-other")
+
+
+def test_the_assembly_takes_chunks_in_any_order_and_refuses_bad_ones() -> None:
+    from heligear._heligear import _Assembly, _plan
+
+    _require_dask()
+    config = _monte_carlo(20)
+    planned = _plan(config)[0]
+    whole = heligear.sweep(config, jobs=1)
+
+    def part(a: int, b: int, of: heligear.Config = config) -> dict[str, Any]:
+        columns: dict[str, Any] = heligear.sweep(of, jobs=1, cases=range(a, b)).to_arrow().to_pydict()
+        return columns
+
+    # Chunks in the order they finish, not the case order.
+    assembly = _Assembly(planned)
+    for a, b in [(12, 20), (0, 5), (5, 12)]:
+        assembly.add(part(a, b))
+    assert len(assembly) == 20
+    assert assembly.finish().to_csv() == whole.to_csv()
+
+    assembly = _Assembly(planned)
+    assembly.add(part(0, 8))
+    # A chunk given twice, or overlapping one already in, is refused whole.
+    with pytest.raises(ValueError, match="case-006 is given twice"):
+        assembly.add(part(6, 10))
+    assert len(assembly) == 8
+    twice = part(8, 10)
+    for k in twice:
+        twice[k] = twice[k] * 2
+    with pytest.raises(ValueError, match="is given twice"):
+        assembly.add(twice)
+    # Missing runs are named.
+    with pytest.raises(ValueError, match=r"12 of the study's 20 runs are missing \(first: case-008, case-009, case-010"):
+        assembly.finish()
+    # Rows of another config (another seed draws other values).
+    other = config.copy()
+    other.set("monte_carlo.seed", 99)
+    with pytest.raises(ValueError, match="the columns are of another config"):
+        assembly.add(part(8, 10, other))
+    # Columns that are not this study's summary.
+    bad = part(8, 10)
+    bad.pop("torsional_rms_g")
+    with pytest.raises(ValueError, match="not this study's summary"):
+        assembly.add(bad)
+    # A metric missing in a run that is ok.
+    gap = part(8, 10)
+    gap["torsional_rms_g"][0] = None
+    with pytest.raises(ValueError, match="torsional_rms_g is missing in a run that is ok"):
+        assembly.add(gap)
+    assert len(assembly) == 8
+
+
+def test_a_lumped_config_without_the_iso_dynamic_factor_equals_the_local_sweep(client: Any) -> None:
+    # A lumped config has no geometry for ISO 6336's K_v: its column is
+    # empty in runs that are ok, and null in the chunks' tables.
+    config = heligear.load_config(ROOT / "configs" / "baseline-lumped.toml")
+    for k, v in QUICK.items():
+        config.set(k, v)
+    grid = {"pitch_error.scale": [0, 1, 3]}
+    local = heligear.sweep(config, grid, jobs=1)
+    assert all(st == "ok" for st in local.status)
+    assert all(math.isnan(v) for v in local["kv_iso6336"])
+    s = hd.sweep(config, grid, client=client, chunk_cases=2)
+    assert s.to_csv() == local.to_csv()
+
+
+def test_progress_shows_dasks_bar_and_changes_nothing(client: Any, capsys: pytest.CaptureFixture[str]) -> None:
+    config = _monte_carlo(24)
+    local = heligear.sweep(config, jobs=1)
+    s = hd.sweep(config, client=client, chunk_cases=8, progress=True)
+    assert s.to_csv() == local.to_csv()
+    assert "100% Completed" in capsys.readouterr().out

@@ -13,7 +13,7 @@ one Dask task each (not one task per case: see ``default_chunk_cases``).
 A task runs its cases on a worker with the GIL released, exactly as they
 run in the whole study, and returns their summary rows as a pyarrow Table
 (or, with ``out=``, writes them as a Parquet part to a folder that the
-workers and the client share). The tables are gathered in case order and
+workers and the client share). The tables are taken as they arrive and
 assembled by the core into one ``heligear.Sweep``: its ``to_csv()`` is that
 of ``heligear.sweep`` of the same config, byte for byte, whatever the chunk
 size and the number of workers.
@@ -45,10 +45,10 @@ from heligear._heligear import (
     Config,
     ConfigError,
     Sweep,
+    _Assembly,
     _plan,
     _run_cases,
     __version__,
-    _sweep_from_columns,
 )
 from heligear._heligear import sweep as _local_sweep
 
@@ -229,22 +229,26 @@ def sweep(
         client.cancel(futures)
         ranges = [None] if continuation else ranges_of(cases, steps)
         futures = _submit(distributed, client, planned, ranges, jobs, folder)
+    # Each chunk's rows are checked and formatted by the core as the chunk
+    # arrives, while the others still run, so that after the last chunk
+    # only its own rows and the ordering of all of them remain.
+    assembly = _Assembly(planned)
+    pq = importlib.import_module("pyarrow.parquet") if folder is not None else None
     try:
         if progress:
             distributed.progress(futures)
-        results = client.gather(futures)
+        for _, result in distributed.as_completed(futures, with_results=True):
+            table = result if pq is None else pq.read_table(result)
+            assembly.add(table.to_pydict())
+            del table, result
     except BaseException:
         # A failed chunk, or Ctrl-C: the other chunks stop too.
         client.cancel(futures)
         raise
     del futures
     if folder is not None:
-        pq = importlib.import_module("pyarrow.parquet")
-        tables = [pq.read_table(p) for p in results]
         _remove_leftovers(folder)
-    else:
-        tables = list(results)
-    return _assemble(planned, tables)
+    return assembly.finish()
 
 
 def monte_carlo(
@@ -387,10 +391,3 @@ def _remove_leftovers(folder: Path) -> None:
     """Removes the temporary files of tasks whose worker died while writing."""
     for p in folder.glob(".part-*.tmp"):
         p.unlink(missing_ok=True)
-
-
-def _assemble(config: Config, tables: Sequence[Table]) -> Sweep:
-    """The Sweep of the study from the tables of its chunks."""
-    pa = importlib.import_module("pyarrow")
-    columns = pa.concat_tables(tables).to_pydict() if tables else {}
-    return _sweep_from_columns(config, columns)

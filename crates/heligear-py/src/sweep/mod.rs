@@ -4,13 +4,14 @@
 //! - [`build`]: `heligear.sweep`, a Sweep from a finished run, from its
 //!   pickled state, and the assembly of rows shared by all of them;
 //! - [`distributed`]: the private functions `heligear.distributed` calls
-//!   (the plan, a chunk of cases, a Sweep from the chunks' columns).
+//!   (the plan, a chunk of cases, a Sweep assembled from the chunks'
+//!   columns).
 
 mod build;
 mod distributed;
 
 pub(crate) use build::{_sweep_from_state, sweep};
-pub(crate) use distributed::{_plan, _run_cases, _sweep_from_columns};
+pub(crate) use distributed::{_plan, _run_cases, PyAssembly};
 
 use crate::config::PyConfig;
 use crate::convert::{mapping_to_table, summary_text, swept_value, to_python};
