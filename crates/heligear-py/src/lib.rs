@@ -17,6 +17,7 @@
 //! - `config`, `result`, `sweep`: the classes; `run`: a study run with the GIL
 //!   released; `params`: parameters and modes; `analysis`: the inverse
 //!   estimate and the paper's claims;
+//! - `arrow`: pyarrow Tables made from their buffers;
 //! - `pickle`: the state of configs (TOML text and source name), results and
 //!   sweeps.
 //!
@@ -32,6 +33,7 @@ use result::{_result_from_state, simulate, PyResult_};
 use sweep::{_sweep_from_state, PySweep};
 
 mod analysis;
+mod arrow;
 mod config;
 mod convert;
 mod errors;

@@ -189,3 +189,65 @@ def test_sweep_frames_equal_the_clis_summary_parquet(runs: tuple[Path, Path]) ->
     polars = s.to_polars()
     assert polars.columns == cli_table.column_names
     assert polars["torsional_rms_g"].to_list() == cli_table.column("torsional_rms_g").to_pylist()
+
+
+def _table_of_python_values(s: Any) -> Any:
+    """The Table pyarrow makes of a Sweep's columns as Python values: text as
+    string, numbers as double, a metric without a value (NaN) null."""
+    columns = {}
+    for name in s.columns:
+        column = s[name]
+        if isinstance(column, list):
+            columns[name] = pa.array(column, type=pa.string())
+        else:
+            nulls = name not in s.sweep_paths
+            columns[name] = pa.array(list(column), type=pa.float64(), from_pandas=nulls)
+    return pa.table(columns)
+
+
+def test_to_arrow_is_the_table_of_the_columns_and_imports_no_pandas() -> None:
+    import subprocess
+    import sys
+
+    import heligear
+
+    quick = {"solver.transient_mesh_periods": 20, "solver.recorded_mesh_periods": 16}
+    studies = []
+    # Numbers, failed runs (null metrics), text swept values, and ISO K_v
+    # without a value in ok runs (the lumped form).
+    config = heligear.load_config(ROOT / "configs" / "baseline.toml")
+    for k, v in {**quick, "solver.divergence_limit_mm": 1e-3}.items():
+        config.set(k, v)
+    studies.append(heligear.sweep(config, {"pitch_error.scale": [0, 1, 5, 7], "pitch_error.tolerance_of": ["pinion", "combined"]}))
+    lumped = heligear.load_config(ROOT / "configs" / "baseline-lumped.toml")
+    for k, v in quick.items():
+        lumped.set(k, v)
+    studies.append(heligear.sweep(lumped, {"pitch_error.scale": [0, 3]}))
+    # A continuation (its branch column).
+    studies.append(heligear.sweep(heligear.load_config(ROOT / "configs" / "sdof-backlash.toml")))
+    # No rows.
+    studies.append(heligear.sweep(lumped, {"pitch_error.scale": [0, 3]}, cases=range(0, 0)))
+    for s in studies:
+        arrow = s.to_arrow()
+        arrow.validate(full=True)
+        expected = _table_of_python_values(s)
+        assert arrow.schema == expected.schema
+        assert arrow.equals(expected), s
+        for name in s.columns:
+            assert arrow.column(name).null_count == expected.column(name).null_count, name
+    assert any(st != "ok" for st in studies[0].status)
+    assert studies[0].to_arrow().column("torsional_rms_g").null_count > 0
+    assert studies[1].to_arrow().column("kv_iso6336").null_count == 2
+    assert "branch" in studies[2].columns
+    # pyarrow's conversion of Python values imports pandas the first time
+    # (0.2 to 0.3 s), which a Dask worker's first chunk would pay.
+    code = (
+        "import sys, heligear, pyarrow\n"
+        f"c = heligear.load_config({str(ROOT / 'configs' / 'baseline-lumped.toml')!r})\n"
+        "c.set('solver.transient_mesh_periods', 4); c.set('solver.recorded_mesh_periods', 4)\n"
+        "t = heligear.sweep(c, {'pitch_error.scale': [0, 1]}).to_arrow()\n"
+        "assert t.num_rows == 2\n"
+        "print('pandas' in sys.modules)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"

@@ -13,6 +13,7 @@ mod distributed;
 pub(crate) use build::{_sweep_from_state, sweep};
 pub(crate) use distributed::{_plan, _run_cases, PyAssembly};
 
+use crate::arrow::ArrowTable;
 use crate::config::PyConfig;
 use crate::convert::{mapping_to_table, summary_text, swept_value, to_python};
 use crate::errors::{config_error, invalid, py_str_repr, short_repr, HeligearError};
@@ -368,20 +369,36 @@ impl PySweep {
     /// heligear[arrow]`).
     fn to_arrow<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pyarrow = import(py, "pyarrow", "Sweep.to_arrow", "heligear[arrow]")?;
-        let d = self.columns_dict(py)?;
-        // A metric without a value (NaN here, an empty field in
-        // summary.csv) is null, as in summary.parquet.
-        let nulls = PyDict::new(py);
-        nulls.set_item("from_pandas", true)?;
-        let array = pyarrow.getattr("array")?;
-        for name in &self.header[self.first_value()..] {
-            if !self.sweep_paths.contains(name) {
-                if let Some(v) = d.get_item(name)? {
-                    d.set_item(name, array.call((v,), Some(&nulls))?)?;
+        let mut table = ArrowTable::new(pyarrow);
+        for name in &self.header {
+            match name.as_str() {
+                "case" => table.push_strings(&self.cases)?,
+                "status" => table.push_strings(&self.status)?,
+                "branch" if self.has_branches() => {
+                    let branches: Vec<&str> = self
+                        .branches
+                        .iter()
+                        .map(|b| b.as_deref().unwrap_or_default())
+                        .collect();
+                    table.push_strings(&branches)?
                 }
+                // A metric without a value (NaN here, an empty field in
+                // summary.csv) is null, as in summary.parquet.
+                _ => match (
+                    self.column(name),
+                    self.sweep_paths.iter().position(|p| p == name),
+                ) {
+                    (Some(c), swept) => table.push_floats(&c, swept.is_none())?,
+                    (None, Some(k)) => {
+                        let texts: Vec<String> =
+                            self.values.iter().map(|v| summary_text(&v[k].1)).collect();
+                        table.push_strings(&texts)?
+                    }
+                    (None, None) => unreachable!("{name} is a column of the header"),
+                },
             }
         }
-        pyarrow.getattr("table")?.call1((d,))
+        table.finish(&self.header)
     }
 
     /// `sweep[i]`: row i as a dict (negative i counts from the end);
