@@ -1,12 +1,14 @@
 """A summary-only Monte Carlo study on a Dask LocalCluster: 1 worker against 2.
 
-    python bench/dask/monte_carlo.py                 # 10,000 samples, 3 rounds
+    python bench/dask/monte_carlo.py                 # 10,000 samples, 5 rounds
     python bench/dask/monte_carlo.py --samples 2000 --rounds 1
 
 Needs heligear with its dask extra (pip install heligear[dask]) in the
 running interpreter. Each measurement runs in a fresh process (so that no
 study built by an earlier run is reused), and the 1- and 2-worker runs
-alternate, so that a change in the machine's load falls on both. A
+alternate, so that a change in the machine's load falls on both (the
+ratio is also given per round: its 1-worker run against the 2-worker run
+right after it). A
 LocalCluster of W worker processes with one thread each is started and
 warmed up before the clock starts, as a cluster that has run a task before
 is: heligear.distributed and pyarrow (which a chunk's table is made with)
@@ -136,7 +138,7 @@ def machine() -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=10_000)
-    ap.add_argument("--rounds", type=int, default=3, help="1- and 2-worker pairs, alternated")
+    ap.add_argument("--rounds", type=int, default=5, help="1- and 2-worker pairs, alternated")
     ap.add_argument("--one", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one is not None:
@@ -180,6 +182,13 @@ def main() -> None:
     one_w = statistics.median(r["wall"] for r in results[1])
     two_w = statistics.median(r["wall"] for r in results[2])
     print(f"median wall: 1 worker {one_w:.2f} s, 2 workers {two_w:.2f} s, ratio {one_w / two_w:.2f}x")
+    # Each round's 1-worker run and the 2-worker run right after it: a
+    # change in the host's load between rounds falls on both of a pair.
+    pairs = [a["wall"] / b["wall"] for a, b in zip(results[1], results[2])]
+    print(
+        f"median of the rounds' ratios: {statistics.median(pairs):.2f}x "
+        f"({', '.join(f'{p:.2f}' for p in pairs)})"
+    )
     for w in (1, 2):
         share = statistics.median(r["overhead_share"] for r in results[w])
         print(f"median overhead, {w} worker(s): {100 * share:.1f} % of the run")
