@@ -320,3 +320,26 @@ def test_progress_shows_dasks_bar_and_changes_nothing(client: Any, capsys: pytes
     s = hd.sweep(config, client=client, chunk_cases=8, progress=True)
     assert s.to_csv() == local.to_csv()
     assert "100% Completed" in capsys.readouterr().out
+
+
+def test_a_client_that_is_not_the_default_runs_the_study() -> None:
+    # In a process of its own: the module's client is the default here.
+    _require_dask()
+    code = f"""
+import heligear, heligear.distributed as hd
+from distributed import Client, LocalCluster
+config = heligear.load_config({str(MONTE_CARLO)!r})
+for k, v in {QUICK!r}.items():
+    config.set(k, v)
+config.set("monte_carlo.samples", 12)
+with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with Client(cluster, set_as_default=False) as client:
+        s = hd.sweep(config, client=client, chunk_cases=4, progress=True)
+assert s.to_csv() == heligear.sweep(config, jobs=1).to_csv()
+print("equal")
+"""
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "equal" in done.stdout and "100% Completed" in done.stdout

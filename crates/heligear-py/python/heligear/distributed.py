@@ -33,6 +33,8 @@ at the same path on the workers.
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import importlib
 import math
 import os
@@ -178,7 +180,9 @@ def sweep(
     task (``default_chunk_cases`` of the case count and the cluster's
     threads when None). ``jobs``: threads per task (1: a Dask worker runs
     one task per thread). ``progress``: show ``dask.distributed.progress``
-    of the tasks (a text bar in a terminal, a widget in a notebook).
+    of the tasks (a text bar in a terminal, a widget in a notebook) while
+    the chunks are assembled; the chunks' tables then stay on the workers
+    until the end (without it, each leaves once its rows are in).
     ``out``: a folder shared by the workers and the client; each task writes
     its rows there as ``part-NNNNN.parquet`` (atomically) and returns only
     the path, and the Sweep is read back from the parts. The folder must
@@ -231,24 +235,66 @@ def sweep(
         futures = _submit(distributed, client, planned, ranges, jobs, folder)
     # Each chunk's rows are checked and formatted by the core as the chunk
     # arrives, while the others still run, so that after the last chunk
-    # only its own rows and the ordering of all of them remain.
-    assembly = _Assembly(planned)
-    pq = importlib.import_module("pyarrow.parquet") if folder is not None else None
+    # only its own rows and the ordering of all of them remain. A chunk's
+    # future is let go once its rows are in, so that its table leaves the
+    # worker's memory.
+    pending = set(futures)
+    bar = None
     try:
-        if progress:
-            distributed.progress(futures)
-        for _, result in distributed.as_completed(futures, with_results=True):
+        assembly = _Assembly(planned)
+        pq = importlib.import_module("pyarrow.parquet") if folder is not None else None
+        bar = _show_progress(distributed, client, futures) if progress else None
+        arrivals = distributed.as_completed(futures, loop=client.loop)
+        # Dask's bar follows the tasks' keys, which the scheduler forgets
+        # with their futures: with a bar, the futures are kept to the end.
+        held = futures if progress else None
+        del futures
+        for future in arrivals:
+            # Raises the chunk's error (KilledWorker, a failed case's
+            # exception) or CancelledError.
+            result = future.result()
             table = result if pq is None else pq.read_table(result)
             assembly.add(table.to_pydict())
-            del table, result
+            pending.discard(future)
+            del table, result, future
+        if bar is not None:
+            # The text bar's last line: the scheduler reports the end
+            # within its interval (0.1 s).
+            try:
+                bar.result(timeout=5)
+            except concurrent.futures.TimeoutError:
+                bar.cancel()
+        del held
     except BaseException:
         # A failed chunk, or Ctrl-C: the other chunks stop too.
-        client.cancel(futures)
+        client.cancel(list(pending))
+        if bar is not None:
+            bar.cancel()
         raise
-    del futures
     if folder is not None:
         _remove_leftovers(folder)
     return assembly.finish()
+
+
+def _show_progress(distributed: Any, client: Client, futures: list[Future[Any]]) -> Any:
+    """Dask's progress of the tasks on ``client``, beside the loop that takes
+    their results (``distributed.progress`` would block in a terminal until
+    the tasks end). In a notebook its widget, shown at once (None is
+    returned); in a terminal its text bar, drawn on the client's event loop
+    (the concurrent future of the drawing is returned). Either keeps the
+    tasks' keys, not their futures."""
+    scheduler = getattr(client.scheduler, "address", None)
+    if distributed.utils.is_kernel():
+        widget = distributed.progress(futures, notebook=True, scheduler=scheduler)
+        try:
+            importlib.import_module("IPython.display").display(widget)
+        except ImportError:
+            pass
+        return None
+    progressbar = importlib.import_module("distributed.diagnostics.progressbar")
+    bar = progressbar.TextProgressBar(futures, scheduler=scheduler, start=False)
+    loop: Any = client.loop
+    return asyncio.run_coroutine_threadsafe(bar.listen(), loop.asyncio_loop)
 
 
 def monte_carlo(
