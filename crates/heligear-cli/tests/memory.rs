@@ -3,7 +3,8 @@
 //! peak resident set (`wait4`). The memory estimate in `run.json`, which the
 //! run is checked against before it starts, is within 10 % of the measured
 //! peak for short and long records, batches on one and two threads, a
-//! continuation and the 10,000-case sweep.
+//! continuation, the 10,000-case sweep and a full-output Parquet sweep
+//! (whose datasets' footers are formed at the end).
 //!
 //! The bound, 200 MB, is the study itself (each case's parameters, its
 //! report and its summary row, planned before the first case runs: 130 MB
@@ -87,6 +88,36 @@ fn a_10000_case_summary_only_parquet_sweep_stays_within_its_bound() {
         peak as f64 / 1e6,
         BOUND_BYTES as f64 / 1e6
     );
+}
+
+#[test]
+fn the_footers_of_a_full_output_parquet_sweep_are_in_the_estimate() {
+    // 3000 short runs with their case files as Parquet: the datasets'
+    // footers, formed once every run is in, hold about 26 kB a run (28
+    // `timeseries` column chunks), more than the run itself holds here.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("footers");
+    let scales: Vec<String> = (0..3000).map(|i| format!("{}", i as f64 * 0.001)).collect();
+    let args = strings(&[
+        "sweep",
+        "configs/baseline.toml",
+        "--format",
+        "parquet",
+        "--set",
+        &format!("sweep.pitch_error.scale=[{}]", scales.join(",")),
+        "--set",
+        "solver.transient_mesh_periods=4",
+        "--set",
+        "solver.recorded_mesh_periods=16",
+        "--set",
+        "output.timeseries_mesh_periods=4",
+        "--out",
+        &path_str(&out),
+    ]);
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(out.join("timeseries.parquet").is_file());
+    assert_estimate_within_10_percent(&out, "3000 full-output runs as Parquet");
 }
 
 #[test]

@@ -101,7 +101,15 @@ pub(crate) fn check_size(
     } else {
         Keep::UntilWritten
     };
-    let memory = study.memory_estimate_of(cases.clone(), args.jobs, keep);
+    let mut memory = study.memory_estimate_of(cases.clone(), args.jobs, keep);
+    if !args.summary_only && format == OutputFormat::Parquet {
+        // The footers of the datasets, formed once every run is in.
+        let runs = RunKey::all(study)
+            .iter()
+            .filter(|k| cases.contains(&k.case))
+            .count();
+        memory.bytes += crate::sink::parquet::footer_bytes(study.form(), runs);
+    }
     let memory_limit = heligear_core::memory::available_bytes().unwrap_or((
         FALLBACK_MEMORY_BYTES,
         "a fixed 16 GB (the available memory is unknown here)",

@@ -62,6 +62,28 @@ pub fn dataset_file(table: &str) -> String {
     format!("{table}.parquet")
 }
 
+/// Bytes held per column chunk while a dataset's footer is formed: the
+/// row groups of every run read back from their parts, then the footer's
+/// own encoding of them (937 and 960 measured as the peak's growth over a
+/// CSV run's, for 4000 and 1000 baseline runs of 28 `timeseries` columns).
+pub const FOOTER_BYTES_PER_COLUMN_CHUNK: f64 = 940.0;
+
+/// The memory that forming the datasets' footers adds to a run's peak, for
+/// `runs` runs with data of `form`: the footers are formed one dataset after
+/// the other, so the widest one sets it.
+pub fn footer_bytes(form: Form, runs: usize) -> f64 {
+    let widest = [
+        layout::timeseries_header(form).len(),
+        layout::spectrum_header(form).len(),
+        layout::poincare_header(form).len(),
+    ]
+    .into_iter()
+    .max()
+    .unwrap_or(0);
+    // The `case` column besides the table's own.
+    runs as f64 * (widest + 1) as f64 * FOOTER_BYTES_PER_COLUMN_CHUNK
+}
+
 /// The growing file of each dataset while a run goes on.
 pub fn partial_files() -> [String; 3] {
     TABLES.map(|t| format!("{t}.parquet.partial"))
