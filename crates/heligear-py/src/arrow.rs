@@ -9,10 +9,19 @@ use pyo3::exceptions::PyOverflowError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 
-/// Builds the columns of one pyarrow Table.
+/// Builds the columns of one pyarrow Table, with their fields.
 pub(crate) struct ArrowTable<'py> {
     pyarrow: Bound<'py, PyModule>,
     arrays: Vec<Bound<'py, PyAny>>,
+    fields: Vec<Bound<'py, PyAny>>,
+}
+
+/// A column's field: its name, whether it may hold nulls, and its unit
+/// (field metadata `unit`), when it has one.
+pub(crate) struct FieldSpec<'a> {
+    pub(crate) name: &'a str,
+    pub(crate) nullable: bool,
+    pub(crate) unit: Option<&'a str>,
 }
 
 impl<'py> ArrowTable<'py> {
@@ -20,12 +29,14 @@ impl<'py> ArrowTable<'py> {
         ArrowTable {
             pyarrow,
             arrays: Vec::new(),
+            fields: Vec::new(),
         }
     }
 
-    /// A `double` column; with `nan_is_null`, NaN values are null (as a
+    /// A `double` column; in a nullable field, NaN values are null (as a
     /// value without a number is in summary.parquet).
-    pub(crate) fn push_floats(&mut self, values: &[f64], nan_is_null: bool) -> PyResult<()> {
+    pub(crate) fn push_floats(&mut self, field: FieldSpec<'_>, values: &[f64]) -> PyResult<()> {
+        let nan_is_null = field.nullable;
         let mut data = Vec::with_capacity(8 * values.len());
         for v in values {
             data.extend_from_slice(&v.to_ne_bytes());
@@ -38,17 +49,23 @@ impl<'py> ArrowTable<'py> {
         let validity = (nulls > 0).then(|| bitmap(values.iter().map(|v| !v.is_nan())));
         let buffers = vec![self.buffer(validity)?, self.buffer(Some(data))?];
         let array = self.array_of("float64", values.len(), buffers, nulls)?;
-        self.arrays.push(array);
-        Ok(())
+        self.push(field, "float64", array)
     }
 
-    /// A `string` column (UTF-8, 32-bit offsets), no nulls.
-    pub(crate) fn push_strings<S: AsRef<str>>(&mut self, values: &[S]) -> PyResult<()> {
+    /// A `string` column (UTF-8, 32-bit offsets); in a nullable field,
+    /// None values are null.
+    pub(crate) fn push_strings<S: AsRef<str>>(
+        &mut self,
+        field: FieldSpec<'_>,
+        values: &[Option<S>],
+    ) -> PyResult<()> {
         let mut offsets = Vec::with_capacity(4 * (values.len() + 1));
         let mut data = Vec::new();
         offsets.extend_from_slice(&0i32.to_ne_bytes());
         for v in values {
-            data.extend_from_slice(v.as_ref().as_bytes());
+            if let Some(v) = v {
+                data.extend_from_slice(v.as_ref().as_bytes());
+            }
             let end = i32::try_from(data.len()).map_err(|_| {
                 PyOverflowError::new_err(
                     "a text column of more than 2 GiB does not fit an Arrow string array",
@@ -56,21 +73,53 @@ impl<'py> ArrowTable<'py> {
             })?;
             offsets.extend_from_slice(&end.to_ne_bytes());
         }
+        let nulls = values.iter().filter(|v| v.is_none()).count();
+        let validity = (nulls > 0).then(|| bitmap(values.iter().map(Option::is_some)));
         let buffers = vec![
-            self.buffer(None)?,
+            self.buffer(validity)?,
             self.buffer(Some(offsets))?,
             self.buffer(Some(data))?,
         ];
-        let array = self.array_of("string", values.len(), buffers, 0)?;
+        let array = self.array_of("string", values.len(), buffers, nulls)?;
+        self.push(field, "string", array)
+    }
+
+    fn push(
+        &mut self,
+        field: FieldSpec<'_>,
+        type_name: &str,
+        array: Bound<'py, PyAny>,
+    ) -> PyResult<()> {
+        let py = self.pyarrow.py();
+        let metadata = match field.unit {
+            Some(u) => {
+                let d = PyDict::new(py);
+                d.set_item("unit", u)?;
+                d.into_any()
+            }
+            None => py.None().into_bound(py),
+        };
+        let data_type = self.pyarrow.getattr(type_name)?.call0()?;
+        let f = self.pyarrow.getattr("field")?.call1((
+            field.name,
+            data_type,
+            field.nullable,
+            metadata,
+        ))?;
+        self.fields.push(f);
         self.arrays.push(array);
         Ok(())
     }
 
-    /// The Table of the columns pushed, named `names` in order.
-    pub(crate) fn finish(self, names: &[String]) -> PyResult<Bound<'py, PyAny>> {
+    /// The Table of the columns pushed, with their fields.
+    pub(crate) fn finish(self) -> PyResult<Bound<'py, PyAny>> {
         let py = self.pyarrow.py();
+        let schema = self
+            .pyarrow
+            .getattr("schema")?
+            .call1((PyList::new(py, self.fields)?,))?;
         let kwargs = PyDict::new(py);
-        kwargs.set_item("names", names)?;
+        kwargs.set_item("schema", schema)?;
         self.pyarrow.getattr("Table")?.call_method(
             "from_arrays",
             (PyList::new(py, self.arrays)?,),

@@ -186,6 +186,9 @@ def test_sweep_frames_equal_the_clis_summary_parquet(runs: tuple[Path, Path]) ->
     assert arrow.column_names == cli_table.column_names
     for col in cli_table.column_names:
         assert arrow.column(col).to_pylist() == cli_table.column(col).to_pylist(), col
+    # The same fields: types, nullability and units.
+    for field in cli_table.schema:
+        assert arrow.schema.field(field.name).equals(field, check_metadata=True), field
     polars = s.to_polars()
     assert polars.columns == cli_table.column_names
     assert polars["torsional_rms_g"].to_list() == cli_table.column("torsional_rms_g").to_pylist()
@@ -218,7 +221,8 @@ def test_to_arrow_is_the_table_of_the_columns_and_imports_no_pandas() -> None:
     config = heligear.load_config(ROOT / "configs" / "baseline.toml")
     for k, v in {**quick, "solver.divergence_limit_mm": 1e-3}.items():
         config.set(k, v)
-    studies.append(heligear.sweep(config, {"pitch_error.scale": [0, 1, 5, 7], "pitch_error.tolerance_of": ["pinion", "combined"]}))
+    grid = {"pitch_error.scale": [0, 1, 5, 7, 2, 6, 8, 3, 9], "pitch_error.tolerance_of": ["pinion", "combined"]}
+    studies.append(heligear.sweep(config, grid))
     lumped = heligear.load_config(ROOT / "configs" / "baseline-lumped.toml")
     for k, v in quick.items():
         lumped.set(k, v)
@@ -231,12 +235,18 @@ def test_to_arrow_is_the_table_of_the_columns_and_imports_no_pandas() -> None:
         arrow = s.to_arrow()
         arrow.validate(full=True)
         expected = _table_of_python_values(s)
-        assert arrow.schema == expected.schema
-        assert arrow.equals(expected), s
+        assert arrow.schema.names == expected.schema.names
+        assert arrow.schema.types == expected.schema.types
+        # The fields differ in nullability and units only.
+        assert arrow.equals(expected.cast(arrow.schema)), s
         for name in s.columns:
             assert arrow.column(name).null_count == expected.column(name).null_count, name
-    assert any(st != "ok" for st in studies[0].status)
-    assert studies[0].to_arrow().column("torsional_rms_g").null_count > 0
+    # Nulls beyond the first byte of the validity bitmap, and in its last,
+    # partly used byte (18 rows).
+    failed = [i for i, st in enumerate(studies[0].status) if st != "ok"]
+    assert len(studies[0]) == 18 and any(i >= 8 for i in failed) and any(i >= 16 for i in failed), failed
+    rms = studies[0].to_arrow().column("torsional_rms_g")
+    assert [i for i, v in enumerate(rms.to_pylist()) if v is None] == failed
     assert studies[1].to_arrow().column("kv_iso6336").null_count == 2
     assert "branch" in studies[2].columns
     # pyarrow's conversion of Python values imports pandas the first time

@@ -13,7 +13,7 @@ mod distributed;
 pub(crate) use build::{_sweep_from_state, sweep};
 pub(crate) use distributed::{_plan, _run_cases, PyAssembly};
 
-use crate::arrow::ArrowTable;
+use crate::arrow::{ArrowTable, FieldSpec};
 use crate::config::PyConfig;
 use crate::convert::{mapping_to_table, summary_text, swept_value, to_python};
 use crate::errors::{config_error, invalid, py_str_repr, short_repr, HeligearError};
@@ -364,23 +364,41 @@ impl PySweep {
             .call1((self.columns_dict(py)?,))
     }
 
-    /// The summary as a pyarrow Table, columns as in summary.csv (the
-    /// schema of summary.parquet). Needs pyarrow (`pip install
-    /// heligear[arrow]`).
+    /// The summary as a pyarrow Table: the columns, fields and values of
+    /// the CLI's summary.parquet (its metric columns carry their units as
+    /// field metadata `unit`). Needs pyarrow (`pip install heligear[arrow]`).
     fn to_arrow<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pyarrow = import(py, "pyarrow", "Sweep.to_arrow", "heligear[arrow]")?;
+        let units: BTreeMap<String, &'static str> = SummarySchema::from_header(&self.header)
+            .map(|s| s.metric_columns())
+            .unwrap_or_default()
+            .into_iter()
+            .map(|c| (c.name, c.unit))
+            .collect();
+        fn field<'a>(
+            units: &BTreeMap<String, &'static str>,
+            name: &'a str,
+            nullable: bool,
+        ) -> FieldSpec<'a> {
+            FieldSpec {
+                name,
+                nullable,
+                unit: units.get(name).copied(),
+            }
+        }
+        fn all(v: &[String]) -> Vec<Option<&str>> {
+            v.iter().map(|t| Some(t.as_str())).collect()
+        }
         let mut table = ArrowTable::new(pyarrow);
         for name in &self.header {
+            let f = |nullable| field(&units, name, nullable);
             match name.as_str() {
-                "case" => table.push_strings(&self.cases)?,
-                "status" => table.push_strings(&self.status)?,
+                "case" => table.push_strings(f(false), &all(&self.cases))?,
+                "status" => table.push_strings(f(false), &all(&self.status))?,
                 "branch" if self.has_branches() => {
-                    let branches: Vec<&str> = self
-                        .branches
-                        .iter()
-                        .map(|b| b.as_deref().unwrap_or_default())
-                        .collect();
-                    table.push_strings(&branches)?
+                    let branches: Vec<Option<&str>> =
+                        self.branches.iter().map(|b| b.as_deref()).collect();
+                    table.push_strings(f(true), &branches)?
                 }
                 // A metric without a value (NaN here, an empty field in
                 // summary.csv) is null, as in summary.parquet.
@@ -388,17 +406,20 @@ impl PySweep {
                     self.column(name),
                     self.sweep_paths.iter().position(|p| p == name),
                 ) {
-                    (Some(c), swept) => table.push_floats(&c, swept.is_none())?,
+                    (Some(c), swept) => table.push_floats(f(swept.is_none()), &c)?,
                     (None, Some(k)) => {
-                        let texts: Vec<String> =
-                            self.values.iter().map(|v| summary_text(&v[k].1)).collect();
-                        table.push_strings(&texts)?
+                        let texts: Vec<Option<String>> = self
+                            .values
+                            .iter()
+                            .map(|v| Some(summary_text(&v[k].1)))
+                            .collect();
+                        table.push_strings(f(false), &texts)?
                     }
                     (None, None) => unreachable!("{name} is a column of the header"),
                 },
             }
         }
-        table.finish(&self.header)
+        table.finish()
     }
 
     /// `sweep[i]`: row i as a dict (negative i counts from the end);
