@@ -36,12 +36,11 @@ impl<'py> ArrowTable<'py> {
     /// A `double` column; in a nullable field, NaN values are null (as a
     /// value without a number is in summary.parquet).
     pub(crate) fn push_floats(&mut self, field: FieldSpec<'_>, values: &[f64]) -> PyResult<()> {
-        let nan_is_null = field.nullable;
         let mut data = Vec::with_capacity(8 * values.len());
         for v in values {
             data.extend_from_slice(&v.to_ne_bytes());
         }
-        let nulls = if nan_is_null {
+        let nulls = if field.nullable {
             values.iter().filter(|v| v.is_nan()).count()
         } else {
             0
@@ -49,7 +48,7 @@ impl<'py> ArrowTable<'py> {
         let validity = (nulls > 0).then(|| bitmap(values.iter().map(|v| !v.is_nan())));
         let buffers = vec![self.buffer(validity)?, self.buffer(Some(data))?];
         let array = self.array_of("float64", values.len(), buffers, nulls)?;
-        self.push(field, "float64", array)
+        self.push(field, array)
     }
 
     /// A `string` column (UTF-8, 32-bit offsets); in a nullable field,
@@ -81,15 +80,11 @@ impl<'py> ArrowTable<'py> {
             self.buffer(Some(data))?,
         ];
         let array = self.array_of("string", values.len(), buffers, nulls)?;
-        self.push(field, "string", array)
+        self.push(field, array)
     }
 
-    fn push(
-        &mut self,
-        field: FieldSpec<'_>,
-        type_name: &str,
-        array: Bound<'py, PyAny>,
-    ) -> PyResult<()> {
+    /// Adds `array` as the column of `field` (of the array's type).
+    fn push(&mut self, field: FieldSpec<'_>, array: Bound<'py, PyAny>) -> PyResult<()> {
         let py = self.pyarrow.py();
         let metadata = match field.unit {
             Some(u) => {
@@ -99,10 +94,9 @@ impl<'py> ArrowTable<'py> {
             }
             None => py.None().into_bound(py),
         };
-        let data_type = self.pyarrow.getattr(type_name)?.call0()?;
         let f = self.pyarrow.getattr("field")?.call1((
             field.name,
-            data_type,
+            array.getattr("type")?,
             field.nullable,
             metadata,
         ))?;

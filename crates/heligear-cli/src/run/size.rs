@@ -104,11 +104,7 @@ pub(crate) fn check_size(
     let mut memory = study.memory_estimate_of(cases.clone(), args.jobs, keep);
     if !args.summary_only && format == OutputFormat::Parquet {
         // The footers of the datasets, formed once every run is in.
-        let runs = RunKey::all(study)
-            .iter()
-            .filter(|k| cases.contains(&k.case))
-            .count();
-        memory.bytes += crate::sink::parquet::footer_bytes(study.form(), runs);
+        memory.bytes += crate::sink::parquet::footer_bytes(study.form(), memory.runs);
     }
     let memory_limit = heligear_core::memory::available_bytes().unwrap_or((
         FALLBACK_MEMORY_BYTES,

@@ -93,6 +93,8 @@ pub struct MemoryEstimate {
     pub bytes: f64,
     /// Runs whose records are alive together at the peak.
     pub in_flight: usize,
+    /// Runs of the cases estimated (a continuation's runs of every branch).
+    pub runs: usize,
     /// Worker threads.
     pub threads: usize,
 }
@@ -191,6 +193,7 @@ impl Study {
         MemoryEstimate {
             bytes: BASE_BYTES + self.plan_bytes() + in_flight as f64 * record + transform + written,
             in_flight,
+            runs,
             threads,
         }
     }
