@@ -53,6 +53,34 @@ pub fn is_tmp_name(name: &str) -> bool {
     name.starts_with('.') && name.ends_with(".tmp")
 }
 
+/// Removes a run's case folder (or its temporary) at `dir`, when it holds
+/// only heligear's case files; a missing folder is nothing to do. A folder
+/// that holds anything else is not heligear's to remove: it is left whole,
+/// and the error says so.
+pub fn remove_case_folder(dir: &Path) -> std::io::Result<()> {
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e.collect::<std::io::Result<Vec<_>>>()?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e),
+    };
+    let foreign = entries.iter().find(|e| {
+        !e.file_type().is_ok_and(|t| t.is_file())
+            || !heligear_core::layout::CASE_FILES
+                .contains(&e.file_name().to_string_lossy().as_ref())
+    });
+    if let Some(f) = foreign {
+        return Err(std::io::Error::other(format!(
+            "{} holds {}, which heligear did not write; move it away",
+            dir.display(),
+            f.file_name().to_string_lossy()
+        )));
+    }
+    for e in &entries {
+        fs::remove_file(e.path())?;
+    }
+    fs::remove_dir(dir)
+}
+
 /// The list of files heligear wrote into a run folder whose names alone do
 /// not say so (plots, the report, the estimate), one relative path a line.
 pub const OWNED_LIST: &str = ".heligear-files";

@@ -76,13 +76,24 @@ fn shard_arg(text: &str) -> Result<Shard, String> {
     Shard::parse(text)
 }
 
+/// A folder given on the command line: an empty name is refused (it is
+/// no folder, and reading it as a new one would write over the current
+/// folder's files); `.` is the current folder.
+fn folder_arg(text: &str) -> Result<PathBuf, String> {
+    if text.trim().is_empty() {
+        return Err("an empty folder name; give a folder (\".\" is the current one)".into());
+    }
+    Ok(PathBuf::from(text))
+}
+
 #[derive(Args, Debug, Clone)]
 struct MergeArgs {
     /// The folder of the merged run (created; it must be missing or empty,
     /// unless --force).
+    #[arg(value_parser = folder_arg)]
     out: PathBuf,
     /// The shard folders, in any order.
-    #[arg(required = true, value_name = "DIR")]
+    #[arg(required = true, value_name = "DIR", value_parser = folder_arg)]
     dirs: Vec<PathBuf>,
     /// Write into a non-empty OUT, replacing heligear's files there (as
     /// sweep --force does).
@@ -94,6 +105,7 @@ struct MergeArgs {
 struct PlotArgs {
     /// A folder written by `heligear sweep` or `heligear simulate`, or a
     /// config file (its Campbell diagram alone, into --out/plots).
+    #[arg(value_parser = folder_arg)]
     outdir: PathBuf,
     /// Image format.
     #[arg(long, value_enum, default_value = "svg")]
@@ -117,7 +129,7 @@ struct PlotArgs {
     #[arg(long)]
     max_rpm: Option<f64>,
     /// With a config file: folder whose plots/ gets the Campbell diagram (default: the current folder).
-    #[arg(long, default_value = ".")]
+    #[arg(long, default_value = ".", value_parser = folder_arg)]
     out: PathBuf,
     /// With a config file: override a config value, PATH=VALUE (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
@@ -280,7 +292,7 @@ struct EstimateCliArgs {
     #[arg(long, short = 'j')]
     jobs: Option<usize>,
     /// Also write estimate.json into this folder.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", value_parser = folder_arg)]
     out: Option<PathBuf>,
 }
 
@@ -298,7 +310,7 @@ struct RunArgs {
     #[command(flatten)]
     config: ConfigArgs,
     /// Output folder (default: output.directory of the config, else results/<config name>).
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", value_parser = folder_arg)]
     out: Option<PathBuf>,
     /// Worker threads (default, or 0: one per core; at most 4 per core).
     #[arg(long, short = 'j', value_name = "N")]
@@ -311,7 +323,7 @@ struct RunArgs {
     #[arg(long)]
     force: bool,
     /// Finish an interrupted sweep in this folder: run only the cases it lacks.
-    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    #[arg(long, value_name = "DIR", conflicts_with = "out", value_parser = folder_arg)]
     resume: Option<PathBuf>,
     /// Draw the plots (SVG, or --plot-format png) into the output folder when the run has finished.
     #[arg(long)]

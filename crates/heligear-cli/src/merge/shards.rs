@@ -3,6 +3,8 @@
 //! their case folders checked and linked.
 
 use super::*;
+use crate::files::remove_case_folder;
+use layout::CASE_FILES;
 
 /// One shard folder given to the merge, with its `run.json`.
 pub(super) struct ShardFolder {
@@ -435,13 +437,6 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
     Ok(resumed)
 }
 
-/// The files of a case folder.
-pub(super) const CASE_FILES: [&str; 3] = [
-    layout::TIMESERIES_FILE,
-    layout::SPECTRUM_FILE,
-    layout::POINCARE_FILE,
-];
-
 /// Refuses a shard's case folder `dir` (of a finished case) that lacks a file.
 pub(super) fn check_case_folder(dir: &Path, shard: Shard) -> Result<()> {
     for f in CASE_FILES {
@@ -461,9 +456,7 @@ pub(super) fn check_case_folder(dir: &Path, shard: Shard) -> Result<()> {
 pub(super) fn link_case(from: &Path, to: &Path) -> Result<()> {
     let tmp = tmp_name(to);
     let result = (|| -> std::io::Result<()> {
-        if tmp.exists() {
-            fs::remove_dir_all(&tmp)?;
-        }
+        remove_case_folder(&tmp)?;
         fs::create_dir(&tmp)?;
         for f in CASE_FILES {
             let (a, b) = (from.join(f), tmp.join(f));
@@ -474,7 +467,7 @@ pub(super) fn link_case(from: &Path, to: &Path) -> Result<()> {
         fs::rename(&tmp, to)
     })();
     if let Err(e) = result {
-        let _ = fs::remove_dir_all(&tmp);
+        let _ = remove_case_folder(&tmp);
         return Err(anyhow!(e).context(format!(
             "writing {} from {}",
             to.display(),

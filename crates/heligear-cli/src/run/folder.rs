@@ -2,7 +2,6 @@
 //! what a resume checks and reads back, and the command that resumes it.
 
 use super::RESULTS_REVISION;
-use crate::files::is_tmp_name;
 use crate::sink::{parquet, Resumed};
 use crate::{BadInput, RunArgs};
 use anyhow::{anyhow, Result};
@@ -76,6 +75,13 @@ fn own_entries() -> Vec<String> {
 }
 
 pub(crate) fn prepare_fresh(dir: &Path, force: bool) -> Result<()> {
+    // An empty path names the current folder to the OS's writes, but
+    // reading it fails as if it were missing: read it as `.`.
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
     let entries = match fs::read_dir(dir) {
         Ok(e) => e
             .flatten()
@@ -153,11 +159,15 @@ fn owned_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
         if !p.exists() || name == layout::CASES_DIR || name == layout::PLOTS_DIR {
             continue;
         }
-        let mine = if by_list.contains(&name.as_str()) {
-            listed.contains(&name)
-        } else {
-            run_json.is_some()
-        };
+        // heligear writes files under these names; a folder under one is
+        // not its.
+        let a_file = fs::symlink_metadata(&p).is_ok_and(|m| m.is_file());
+        let mine = a_file
+            && if by_list.contains(&name.as_str()) {
+                listed.contains(&name)
+            } else {
+                run_json.is_some()
+            };
         if mine {
             own.push(p);
         } else {
@@ -167,12 +177,9 @@ fn owned_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
     if dir.join(crate::files::OWNED_LIST).exists() {
         own.push(dir.join(crate::files::OWNED_LIST));
     }
-    // Temporaries of an interrupted write.
-    for e in fs::read_dir(dir).into_iter().flatten().flatten() {
-        if is_tmp_name(&e.file_name().to_string_lossy()) {
-            own.push(e.path());
-        }
-    }
+    // Temporaries of an interrupted write of heligear's, and no other
+    // dotted `.tmp` name.
+    own.extend(own_temporaries(dir));
     let runs: Vec<String> = run_json
         .as_ref()
         .and_then(|v| v.get("cases"))
@@ -184,41 +191,22 @@ fn owned_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
                 .collect()
         })
         .unwrap_or_default();
-    let case_files = [
-        layout::TIMESERIES_FILE,
-        layout::SPECTRUM_FILE,
-        layout::POINCARE_FILE,
-    ];
-    let cases = fs::read_dir(dir.join(layout::CASES_DIR));
-    for e in cases.into_iter().flatten().flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let base = name
-            .strip_prefix('.')
-            .and_then(|n| n.strip_suffix(".tmp"))
-            .unwrap_or(&name);
-        // A run's folder: its case's name, with a branch suffix for a
-        // continuation.
-        let a_run = runs.iter().any(|r| {
+    // A run's folder: its case's name, with a branch suffix for a
+    // continuation.
+    let (own_cases, foreign_cases) = case_folders(dir, |base| {
+        runs.iter().any(|r| {
             base == r
                 || base
                     .strip_prefix(r.as_str())
                     .is_some_and(|t| t.starts_with('-'))
-        });
-        let only_case_files = fs::read_dir(e.path()).is_ok_and(|files| {
-            files
-                .flatten()
-                .all(|f| case_files.contains(&f.file_name().to_string_lossy().as_ref()))
-        });
-        if a_run && only_case_files {
-            own.push(e.path());
-        } else {
-            foreign.push(e.path());
-        }
-    }
+        })
+    });
+    own.extend(own_cases);
+    foreign.extend(foreign_cases);
     let plots = fs::read_dir(dir.join(layout::PLOTS_DIR));
     for e in plots.into_iter().flatten().flatten() {
         let rel = format!("{}/{}", layout::PLOTS_DIR, e.file_name().to_string_lossy());
-        if listed.contains(&rel) {
+        if listed.contains(&rel) && e.file_type().is_ok_and(|t| t.is_file()) {
             own.push(e.path());
         } else {
             foreign.push(e.path());
@@ -315,22 +303,102 @@ pub(crate) fn check_resumable(
     Ok(())
 }
 
-/// Removes what an interrupted run left under temporary names (`.NAME.tmp`).
-pub(crate) fn remove_temporaries(dir: &Path) {
-    for folder in [dir.to_path_buf(), dir.join(layout::CASES_DIR)] {
-        let Ok(entries) = fs::read_dir(&folder) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if is_tmp_name(&name) {
-                let p = e.path();
-                let _ = if p.is_dir() {
-                    fs::remove_dir_all(&p)
-                } else {
-                    fs::remove_file(&p)
-                };
-            }
+/// The temporaries an interrupted write of heligear's leaves at the top of
+/// `dir`: a file `.NAME.tmp` whose `NAME` is one of heligear's files.
+/// Another dotted `.tmp` name, or a folder under such a name, is not
+/// heligear's.
+fn own_temporaries(dir: &Path) -> Vec<PathBuf> {
+    let names: std::collections::BTreeSet<String> = own_entries()
+        .into_iter()
+        .filter(|n| n != layout::CASES_DIR && n != layout::PLOTS_DIR)
+        .chain([crate::files::OWNED_LIST.to_string()])
+        .collect();
+    let mut found = Vec::new();
+    for e in fs::read_dir(dir).into_iter().flatten().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let of = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp"));
+        let a_file = e.file_type().is_ok_and(|t| t.is_file());
+        if of.is_some_and(|n| names.contains(n)) && a_file {
+            found.push(e.path());
+        }
+    }
+    found
+}
+
+/// The entries of `dir/cases` that are heligear's, and those that are not.
+/// heligear's are the folders of runs (`is_run` of the name, or of the name
+/// inside a temporary `.NAME.tmp`) that hold only case files; anything
+/// else (a file, a folder of another name, a run's folder holding a file of
+/// another name) is not, and nothing in it may be removed.
+fn case_folders(dir: &Path, is_run: impl Fn(&str) -> bool) -> (Vec<PathBuf>, Vec<PathBuf>) {
+    let (mut own, mut foreign) = (Vec::new(), Vec::new());
+    let cases = fs::read_dir(dir.join(layout::CASES_DIR));
+    for e in cases.into_iter().flatten().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let base = name
+            .strip_prefix('.')
+            .and_then(|n| n.strip_suffix(".tmp"))
+            .unwrap_or(&name);
+        let a_folder = e.file_type().is_ok_and(|t| t.is_dir());
+        let only_case_files = a_folder
+            && fs::read_dir(e.path()).is_ok_and(|files| {
+                files.flatten().all(|f| {
+                    f.file_type().is_ok_and(|t| t.is_file())
+                        && layout::CASE_FILES.contains(&f.file_name().to_string_lossy().as_ref())
+                })
+            });
+        if is_run(base) && only_case_files {
+            own.push(e.path());
+        } else {
+            foreign.push(e.path());
+        }
+    }
+    (own, foreign)
+}
+
+/// Refuses to resume a folder whose `cases/` holds what heligear did not
+/// write (a file in a case's folder, a folder of another name), as
+/// `--force` refuses it: a resume rewrites the folders of the cases it
+/// redoes, and removes its own temporaries.
+pub(crate) fn check_case_folders(dir: &Path, study: &Study) -> Result<()> {
+    let runs = layout::keys_by_name(study);
+    let (_, foreign) = case_folders(dir, |base| runs.contains_key(base));
+    if foreign.is_empty() {
+        return Ok(());
+    }
+    let shown: Vec<String> = foreign
+        .iter()
+        .take(3)
+        .map(|p| p.display().to_string())
+        .collect();
+    let more = match foreign.len() {
+        n if n > 3 => format!(" and {} more", n - 3),
+        _ => String::new(),
+    };
+    Err(BadInput(format!(
+        "{}: cannot resume: the folder holds files heligear did not write where it writes its cases: {}{more}; move them away, then resume",
+        dir.display(),
+        shown.join(", ")
+    ))
+    .into())
+}
+
+/// Removes what an interrupted run of `study` left under temporary names:
+/// heligear's own files `.NAME.tmp` at the top, and the temporary folders
+/// `cases/.RUN.tmp` of its runs that hold only case files. Any other
+/// dotted `.tmp` name is the user's and stays.
+pub(crate) fn remove_temporaries(dir: &Path, study: &Study) {
+    for p in own_temporaries(dir) {
+        let _ = fs::remove_file(&p);
+    }
+    let runs = layout::keys_by_name(study);
+    let (own, _) = case_folders(dir, |base| runs.contains_key(base));
+    for p in own {
+        let temporary = p
+            .file_name()
+            .is_some_and(|n| crate::files::is_tmp_name(&n.to_string_lossy()));
+        if temporary {
+            let _ = fs::remove_dir_all(&p);
         }
     }
 }

@@ -137,8 +137,9 @@ pub fn run_observed(
         Some(resume) => {
             // Every check comes before the first change to the folder.
             folder::check_resumable(resume, &hash, args.summary_only, format, args.shard)?;
+            folder::check_case_folders(resume, &study)?;
             let mut back = folder::read_back(resume, &study, case_files, format)?;
-            folder::remove_temporaries(resume);
+            folder::remove_temporaries(resume, &study);
             // A shard keeps only its own runs (the folder holds no other
             // slice's rows unless edited by hand).
             let r = &mut back.resumed;

@@ -9,7 +9,7 @@
 
 use super::stream::Stream;
 use super::{DataClock, Resumed, Sink, SinkOptions};
-use crate::files::{atomic_write, tmp_name};
+use crate::files::{atomic_write, remove_case_folder, tmp_name};
 use anyhow::{anyhow, Context, Result};
 use heligear_core::analysis::monte_carlo::MonteCarloSummary;
 use heligear_core::analysis::{Band, Jump};
@@ -224,9 +224,7 @@ fn write_case(
     let final_dir = cases.join(name);
     let tmp = tmp_name(&final_dir);
     let result = (|| -> std::io::Result<()> {
-        if tmp.exists() {
-            fs::remove_dir_all(&tmp)?;
-        }
+        remove_case_folder(&tmp)?;
         fs::create_dir(&tmp)?;
         let mut b = Vec::with_capacity(1 << 20);
         for (file, t) in &tables {
@@ -234,13 +232,11 @@ fn write_case(
             table_csv(t, &mut b);
             fs::write(tmp.join(file), &b)?;
         }
-        if final_dir.exists() {
-            fs::remove_dir_all(&final_dir)?;
-        }
+        remove_case_folder(&final_dir)?;
         fs::rename(&tmp, &final_dir)
     })();
     if let Err(e) = result {
-        let _ = fs::remove_dir_all(&tmp);
+        let _ = remove_case_folder(&tmp);
         return Err(anyhow!(e).context(format!("writing case files in {}", final_dir.display())));
     }
     clock.writing_since(formed);

@@ -61,6 +61,8 @@ pub const TIMESERIES_FILE: &str = "timeseries.csv";
 pub const SPECTRUM_FILE: &str = "spectrum.csv";
 /// A run's Poincaré section.
 pub const POINCARE_FILE: &str = "poincare.csv";
+/// The files of a run's folder in `cases/`, in the order they are written.
+pub const CASE_FILES: [&str; 3] = [TIMESERIES_FILE, SPECTRUM_FILE, POINCARE_FILE];
 /// The folder of the plots.
 pub const PLOTS_DIR: &str = "plots";
 

@@ -60,6 +60,15 @@ pub(crate) fn rename_key(e: ConfigError, from: &str, to: &str) -> ConfigError {
 
 pub(crate) fn resolve_output(raw: &RawOutput, source: &str) -> Result<OutputSettings, ConfigError> {
     let c = Checker { source };
+    // An empty name is no folder: read as a new one, it would write over
+    // the files of the folder heligear is started in.
+    if let Some(d) = raw.directory.as_deref().filter(|d| d.trim().is_empty()) {
+        return Err(c.err(
+            "output.directory",
+            format!("{d:?}"),
+            "an empty folder name; give a folder (\".\" is the current one), or leave the key out for results/<config name>",
+        ));
+    }
     Ok(OutputSettings {
         directory: raw.directory.clone(),
         timeseries_mesh_periods: match raw.timeseries_mesh_periods {
