@@ -1,6 +1,6 @@
 //! Studies shared by the benchmarks.
 
-use heligear_core::model::GearPairModel;
+use heligear_core::model::Model;
 use heligear_core::{Case, Config};
 
 /// The baseline study (`configs/baseline.toml`, 7 cases) and a 64-case
@@ -33,6 +33,6 @@ pub fn sweep_64(baseline: &str) -> String {
 }
 
 /// One model per lane, cycling through `cases`.
-pub fn models<const L: usize>(cases: &[Case]) -> [GearPairModel; L] {
-    std::array::from_fn(|l| GearPairModel::new(&cases[l % cases.len()].pair, 256))
+pub fn models<const L: usize>(cases: &[Case]) -> [Model; L] {
+    std::array::from_fn(|l| Model::of_pair(&cases[l % cases.len()].pair, 256))
 }

@@ -6,9 +6,9 @@
 //! `throughput` bench, which prints medians of repeated runs.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use heligear_core::integrate::{rk4_grid_step, GridSystem};
+use heligear_core::integrate::rk4_grid_step;
 use heligear_core::measures::summarize_batch;
-use heligear_core::model::GearPairModel;
+use heligear_core::model::{Model, State};
 use heligear_core::solve::{lanes, BatchCase, Kernel, LaneState, LANES};
 use heligear_core::study::sweep::{for_each_case, for_each_case_summary};
 use heligear_core::{simulate, simulate_summary};
@@ -20,12 +20,12 @@ use common::{models, studies};
 
 fn bench_rhs_and_step(c: &mut Criterion) {
     let (base, _) = studies();
-    let model = GearPairModel::new(&base[1].pair, 256);
-    let y = model.static_equilibrium();
+    let model = Model::of_pair(&base[1].pair, 256);
+    let y = State::from_column_slice(&model.static_equilibrium());
     let mut g = c.benchmark_group("rhs");
     g.throughput(Throughput::Elements(1));
-    g.bench_function("one-case/GearPairModel", |b| {
-        b.iter(|| model.derivative_on_grid(black_box(3), black_box(&y)))
+    g.bench_function("one-case/Model", |b| {
+        b.iter(|| model.derivative_on_grid(black_box(3), black_box(y.as_slice())))
     });
     let m1 = models::<1>(&base[1..]);
     let k1: Kernel<1> = Kernel::new(&m1);

@@ -90,7 +90,7 @@ pub enum SimulationError {
         /// Mesh periods integrated when the check failed.
         mesh_period: usize,
         /// Name of the first non-finite state entry.
-        coordinate: &'static str,
+        coordinate: String,
     },
     /// A displacement grew beyond the physical bound of the solver settings.
     #[error("diverged: {coordinate} = {value:.3e} m is beyond the divergence limit of +-{limit:.3e} m at t = {time:.6e} s (mesh period {mesh_period})")]
@@ -100,7 +100,7 @@ pub enum SimulationError {
         /// Mesh periods integrated when the check failed.
         mesh_period: usize,
         /// Name of the displacement.
-        coordinate: &'static str,
+        coordinate: String,
         /// Its value, m.
         value: f64,
         /// The limit, m.

@@ -31,6 +31,8 @@
 //!
 //! 1. vocabulary: [`vocab`] (channels, state names, units), [`error`];
 //! 2. parameters and model: [`params`] ([`GearPair`], [`Support`](params::Support)),
+//!    [`system`] (systems assembled from bodies, meshes, supports and
+//!    couplings, with their map of coordinates),
 //!    [`excitation`] ([`Excitation`](excitation::Excitation): stiffness,
 //!    pitch error and their period), [`model`] (the force law once, in
 //!    [`model::force`]), [`modal`], [`geometry`];
@@ -62,6 +64,7 @@ pub mod params;
 pub mod pool;
 pub mod solve;
 pub mod study;
+pub mod system;
 pub mod vocab;
 
 pub use error::{ConfigError, SimulationError};

@@ -2,7 +2,7 @@
 //! contact, no damping. Generalized symmetric eigenproblem `K phi = w^2 M phi`
 //! in the 5 coordinates `[y_p, y_g, z_p, z_g, x]`.
 
-use crate::model::force;
+use crate::model::law;
 use crate::params::GearPair;
 use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
 use serde::Serialize;
@@ -36,7 +36,7 @@ pub struct Mode {
 /// linearised model, in the coordinates `[y_p, y_g, z_p, z_g, x]`.
 ///
 /// The mesh direction is the gradient of the force law's own deflection
-/// ([`force::mesh_gradient`]). Rigid supports appear with zero stiffness;
+/// ([`law::deflection`]). Rigid supports appear with zero stiffness;
 /// [`free_coordinates`] tells which coordinates move.
 pub fn matrices(pair: &GearPair) -> (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SVector<f64, 5>) {
     let (c, s) = (pair.base_helix_angle.cos(), pair.base_helix_angle.sin());
@@ -55,7 +55,13 @@ pub fn matrices(pair: &GearPair) -> (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SVe
         supports[3].stiffness(),
         0.0,
     ]));
-    let g = SVector::<f64, 5>::from(force::mesh_gradient(c, s));
+    // The deflection is linear: its value at each unit coordinate
+    // [y_p, y_g, z_p, z_g, x] (read as [x, y_a, y_b, z_a, z_b]) is its
+    // exact gradient, [-cos, cos, sin, -sin, cos].
+    let g = SVector::<f64, 5>::from_fn(|i, _| {
+        let unit = |k: usize| if k == i { 1.0 } else { 0.0 };
+        law::deflection_of([unit(4), unit(0), unit(1), unit(2), unit(3)], 0.0, c, s)
+    });
     (m, kb, g)
 }
 

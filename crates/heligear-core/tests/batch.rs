@@ -9,7 +9,8 @@ use heligear_core::integrate::rk4_grid_step;
 use heligear_core::measures::{
     simulate_summary_from, spectrum, summarize_batch, summarize_batch_in,
 };
-use heligear_core::model::{GearPairModel, State, X};
+use heligear_core::model::{Model, State};
+use heligear_core::solve::StateNames;
 use heligear_core::solve::{
     check_state, plan_batches, simulate_batch, simulate_batch_in, simulate_from, BatchCase,
     IncompatibleBatch, InitialState, Simulation, SolverSettings, LANES,
@@ -27,21 +28,22 @@ fn reference(
     initial: InitialState,
 ) -> Result<Simulation, SimulationError> {
     let spp = solver.steps_per_mesh_period;
-    let model = GearPairModel::new(pair, spp);
+    let model = Model::of_pair(pair, spp);
+    let names = StateNames::of(model.map());
     let h = model.step();
     let limit = solver.divergence_limit();
     let mut y = match initial {
-        InitialState::StaticEquilibrium => model.static_equilibrium(),
+        InitialState::StaticEquilibrium => State::from_column_slice(&model.static_equilibrium()),
         InitialState::Given(s) => State::from(s),
     };
-    check_state(&y, 0, h * 0.0, limit)?;
+    check_state(|i| y[i], &names, 0, h * 0.0, limit)?;
     let mut step: u64 = 0;
     for period in 0..solver.transient_mesh_periods {
         for p in 0..spp {
             y = rk4_grid_step(&model, 2 * p, h, &y).0;
         }
         step += spp as u64;
-        check_state(&y, period + 1, step as f64 * h, limit)?;
+        check_state(|i| y[i], &names, period + 1, step as f64 * h, limit)?;
     }
     let mut sim = Simulation {
         form: pair.form(),
@@ -69,7 +71,7 @@ fn reference(
         flank_contact_transmission_error: pair.flank_contact_transmission_error(),
     };
     let error_acc: Vec<f64> = (0..spp)
-        .map(|p| model.table().error_acceleration(p))
+        .map(|p| model.table(0).error_acceleration(p))
         .collect();
     let b = pair.half_backlash;
     let (mut apart, mut back) = (0usize, 0usize);
@@ -77,8 +79,8 @@ fn reference(
         sim.poincare.push(y.into());
         for p in 0..spp {
             let (next, dy) = rk4_grid_step(&model, 2 * p, h, &y);
-            let ex = model.tabulated(2 * p);
-            let mesh = model.mesh(&ex, &y);
+            let ex = model.table(0).at(2 * p);
+            let mesh = model.mesh(0, &ex, y.as_slice());
             sim.time.push((step + p as u64) as f64 * h);
             for c in 0..4 {
                 sim.acceleration[c].push(dy[5 + c]);
@@ -87,8 +89,11 @@ fn reference(
             sim.mesh_force.push(mesh.force);
             sim.contact_force.push(mesh.contact_force);
             sim.mesh_deflection.push(mesh.deflection);
-            sim.transmission_error.push(y[X] - ex.error);
-            let (ap, ag) = model.angular_accelerations(mesh.force);
+            sim.transmission_error.push(y[4] - ex.error);
+            let (ap, ag) = (
+                model.angular_acceleration(0, |_| mesh.force, |i| y[i]),
+                model.angular_acceleration(1, |_| mesh.force, |i| y[i]),
+            );
             sim.pinion_angular_acceleration.push(ap);
             sim.gear_angular_acceleration.push(ag);
             for (i, s) in sim.state.iter_mut().enumerate() {
@@ -103,7 +108,8 @@ fn reference(
         }
         step += spp as u64;
         check_state(
-            &y,
+            |i| y[i],
+            &names,
             solver.transient_mesh_periods + period + 1,
             step as f64 * h,
             limit,
@@ -199,9 +205,9 @@ fn lanes() -> (Vec<Case>, Vec<InitialState>) {
     cases[5].pair.excitation.pitch_error.amplitude *= 8.0;
     cases[6].pair.pinion_torque = 20.0;
     let mut initial = vec![InitialState::StaticEquilibrium; cases.len()];
-    let mut given = GearPairModel::new(&cases[1].pair, 128).static_equilibrium();
+    let mut given = Model::of_pair(&cases[1].pair, 128).static_equilibrium();
     given[9] = 0.05;
-    initial[1] = InitialState::Given(given.into());
+    initial[1] = InitialState::Given(given.try_into().unwrap());
     (cases, initial)
 }
 

@@ -2,7 +2,7 @@
 
 use crate::common::{baseline_case, rel};
 use heligear_core::integrate::{rk4_grid_step, rk4_step};
-use heligear_core::model::{GearPairModel, NondimensionalModel, State};
+use heligear_core::model::{Model, NondimensionalModel, State};
 use nalgebra::SVector;
 
 #[test]
@@ -10,27 +10,27 @@ fn dimensional_and_nondimensional_integrations_agree() {
     let case = baseline_case(&[("pitch_error.scale", "5")]);
     let pair = &case.pair;
     let spp = 256;
-    let model = GearPairModel::new(pair, spp);
+    let model = Model::of_pair(pair, spp);
     let nd = NondimensionalModel::from_pair(pair);
     let b = pair.half_backlash;
     let wn = pair.mesh_natural_frequency();
     let h = model.step();
-    let mut y: State = model.static_equilibrium();
-    let e0 = model.excitation_at_phase(0.0).error;
+    let mut y: State = State::from_column_slice(&model.static_equilibrium());
+    let e0 = model.excitation_at_phase(0, 0.0).error;
     let mut d = SVector::<f64, 10>::zeros();
     for i in 0..4 {
         d[i] = y[i] / b;
     }
     d[4] = (y[4] - e0) / b;
     // Velocities: zero in the dimensional state, but delta_5 moves with -e.
-    d[9] = (y[9] - model.excitation_at_phase(0.0).error_rate) / (b * wn);
+    d[9] = (y[9] - model.excitation_at_phase(0, 0.0).error_rate) / (b * wn);
     let periods = 40;
     let mut worst: f64 = 0.0;
     for n in 0..periods * spp {
         y = rk4_grid_step(&model, 2 * (n % spp), h, &y).0;
         d = rk4_step(&nd, n as f64 * h * wn, h * wn, &d);
         let t = (n + 1) as f64 * h;
-        let e = model.excitation(t).error;
+        let e = model.excitation(0, t).error;
         let dim = [y[0], y[1], y[2], y[3], y[4] - e];
         for i in 0..5 {
             worst = worst.max((dim[i] - d[i] * b).abs());
@@ -63,14 +63,14 @@ fn without_pitch_error_the_two_forms_give_the_same_iterates_to_rounding() {
     let case = baseline_case(&[("pitch_error.scale", "0")]);
     let pair = &case.pair;
     let spp = 256;
-    let model = GearPairModel::new(pair, spp);
+    let model = Model::of_pair(pair, spp);
     let nd = NondimensionalModel::from_pair(pair);
     let (b, wn, h) = (
         pair.half_backlash,
         pair.mesh_natural_frequency(),
         model.step(),
     );
-    let mut y: State = model.static_equilibrium();
+    let mut y: State = State::from_column_slice(&model.static_equilibrium());
     let mut d = SVector::<f64, 10>::zeros();
     for i in 0..5 {
         d[i] = y[i] / b;
@@ -96,18 +96,18 @@ fn worst_difference(
     scale: f64,
 ) -> f64 {
     let spp = 256;
-    let model = GearPairModel::new(pair, spp);
+    let model = Model::of_pair(pair, spp);
     let b = pair.half_backlash;
     let wn = pair.mesh_natural_frequency();
     let h = model.step();
-    let mut y: State = model.static_equilibrium();
+    let mut y: State = State::from_column_slice(&model.static_equilibrium());
     let mut d = nd.from_dimensional(0.0, &y);
     let mut worst: f64 = 0.0;
     for n in 0..periods * spp {
         y = rk4_grid_step(&model, 2 * (n % spp), h, &y).0;
         d = rk4_step(nd, n as f64 * h * wn, h * wn, &d);
         let t = (n + 1) as f64 * h;
-        let e = model.excitation(t).error;
+        let e = model.excitation(0, t).error;
         let dim = [y[0], y[1], y[2], y[3], y[4] - e];
         for i in 0..5 {
             worst = worst.max((dim[i] - d[i] * b).abs());

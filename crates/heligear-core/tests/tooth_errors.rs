@@ -10,7 +10,7 @@ use heligear_core::geometry::deviations::{cumulative_range, largest_single};
 use heligear_core::integrate::rk4_step;
 use heligear_core::measures::ShaftMeasure;
 use heligear_core::modal::matrices;
-use heligear_core::model::{GearPairModel, State};
+use heligear_core::model::{Model, State};
 use heligear_core::solve::BatchCase;
 use heligear_core::{simulate, simulate_summary, Channel, Config};
 use nalgebra::{Complex, SMatrix, SVector};
@@ -214,11 +214,11 @@ fn the_tabulated_pairs_are_the_pairs_at_each_instant() {
         ("solver.transient_mesh_periods", "0"),
         ("solver.recorded_mesh_periods", "200"),
     ]);
-    let model = GearPairModel::new(&case.pair, 256);
+    let model = Model::of_pair(&case.pair, 256);
     let h = model.step();
     // Start at mesh period 197, near the end of the cycle, to cross its wrap.
     let start = 197usize;
-    let mut direct = model.static_equilibrium();
+    let mut direct = State::from_column_slice(&model.static_equilibrium());
     let mut grid = direct;
     for s in 0..3 * 256 {
         let step = start * 256 + s;

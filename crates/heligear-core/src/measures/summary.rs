@@ -13,15 +13,17 @@ use super::orders::{Bases, RecordPlan};
 use super::stats::RecordStats;
 use super::{Amplitudes, Metrics, Regime};
 use crate::error::SimulationError;
-use crate::model::GearPairModel;
+use crate::model::law::{MeshPoint, MeshStates, Topology};
+use crate::model::wide::Wide;
+use crate::model::Model;
 use crate::params::GearPair;
-use crate::solve::kernel::{Lane, LaneState, StageMesh};
+use crate::solve::kernel::{Lane, LaneState};
 use crate::solve::lanes::{Recorder, RecorderFamily};
 use crate::solve::{
     lanes, one_lane, run_batch, BatchCase, IncompatibleBatch, InitialState, SolverSettings,
 };
 use crate::solve::{Contact, SupportLaw};
-use crate::vocab::{Channel, Form, X};
+use crate::vocab::{Channel, Form};
 use serde::Serialize;
 
 /// Amplitude measures of one finished case, without its time series.
@@ -130,7 +132,7 @@ struct Summaries;
 
 impl RecorderFamily for Summaries {
     type Output = Summary;
-    type At<const L: usize> = SummaryRecorder<L>;
+    type At<const L: usize, const N: usize> = SummaryRecorder<L>;
 }
 
 /// Keeps the online measures of the five acceleration channels
@@ -163,23 +165,23 @@ pub(crate) struct SummaryRecorder<const L: usize> {
     dynamics: Option<[Dynamics; L]>,
 }
 
-impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
+impl<const L: usize, const N: usize> Recorder<L, N> for SummaryRecorder<L> {
     type Output = Summary;
     /// The transmission error needs `x` at the step's start.
     const READS_STATE: bool = true;
 
     fn new(
-        models: &[GearPairModel; L],
+        models: &[Model; L],
         solver: &SolverSettings,
         _used: usize,
     ) -> Result<Self, SimulationError> {
         let spp = solver.steps_per_mesh_period;
-        let period = models[0].table().period_mesh_periods();
+        let period = models[0].period_mesh_periods();
         let plan = RecordPlan {
             spp,
             recorded: solver.recorded_mesh_periods,
             period,
-            teeth: models[0].pair().shaft_teeth(),
+            teeth: models[0].system().shaft_teeth(0),
         };
         Ok(SummaryRecorder {
             stats: plan.stats(),
@@ -203,31 +205,44 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
         })
     }
 
-    fn cycle_start(&mut self, y: &LaneState<L>) {
+    fn cycle_start(&mut self, y: &LaneState<L, N>) {
         for (l, p) in self.poincare.iter_mut().enumerate() {
-            p.push(std::array::from_fn(|i| y[i][l]));
+            p.push(std::array::from_fn(|i| {
+                if i < 5 {
+                    y[0][i][l]
+                } else {
+                    y[1][i - 5][l]
+                }
+            }));
         }
     }
 
     #[inline(always)]
-    fn sample(
+    fn sample<T: Topology, const S: usize>(
         &mut self,
-        _models: &[GearPairModel; L],
+        topology: &T,
+        _models: &[Model; L],
         _step: u64,
-        y: &LaneState<L>,
-        acceleration: &[Lane<L>; 5],
-        mesh: &StageMesh<L>,
-        error: &Lane<L>,
+        y: &LaneState<L, N>,
+        acceleration: &[Lane<L>; N],
+        meshes: &MeshStates<L, N>,
+        points: &[MeshPoint<L, S>],
+        error_acceleration: &[Lane<L>],
     ) {
-        self.stats.push(acceleration);
-        let te: Lane<L> = std::array::from_fn(|l| y[X][l] - error[l]);
+        let x = topology.meshes()[0].x;
+        let w = |v: &Lane<L>| Wide(*v);
+        let mut channels = [[0.0; L]; 5];
+        channels[..4].copy_from_slice(&acceleration[..4]);
+        channels[4] = (w(&acceleration[x]) - w(&error_acceleration[0])).0;
+        self.stats.push(&channels);
+        let te = (w(&y[0][x]) - w(&points[0].error)).0;
         let (share, mass) = (&self.support_share, &self.support_mass);
-        let support = |i: usize| -> Lane<L> {
-            std::array::from_fn(|l| mesh.force[l] * share[i][l] - mass[i][l] * acceleration[i][l])
-        };
+        let force = w(&meshes.force[0]);
+        let support =
+            |i: usize| -> Lane<L> { (force * w(&share[i]) - w(&mass[i]) * w(&acceleration[i])).0 };
         let signals = [
             te,
-            mesh.contact_force,
+            meshes.contact_force[0],
             support(0),
             support(1),
             support(2),
@@ -239,10 +254,12 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
     fn finish(
         &mut self,
         l: usize,
-        models: &[GearPairModel; L],
-        final_state: [f64; 10],
-        contact: Contact,
+        models: &[Model; L],
+        final_state: Vec<f64>,
+        contact: Vec<Contact>,
     ) -> Summary {
+        let contact = contact.into_iter().next().expect("a mesh");
+        let final_state: [f64; 10] = final_state.try_into().expect("the pair's state");
         // The bases hold for a record of all its samples.
         let whole = self.stats.len() == self.steps_per_mesh_period * self.recorded_mesh_periods;
         let bases = if whole { self.bases.as_ref() } else { None };
@@ -254,15 +271,15 @@ impl<const L: usize> Recorder<L> for SummaryRecorder<L> {
             .get_or_insert_with(|| plan.amplitudes(stats, bases))[l];
         let responses = &self.responses;
         let dynamics = self.dynamics.get_or_insert_with(|| {
-            let forms: [Form; L] = std::array::from_fn(|k| models[k].pair().form());
-            let forces: [f64; L] = std::array::from_fn(|k| models[k].pair().static_normal_force());
+            let forms: [Form; L] = std::array::from_fn(|k| models[k].system().form);
+            let forces: [f64; L] = std::array::from_fn(|k| models[k].static_normal_force(0));
             let contact: [f64; L] =
-                std::array::from_fn(|k| models[k].pair().flank_contact_transmission_error());
+                std::array::from_fn(|k| models[k].flank_contact_transmission_error(0));
             responses.dynamics(&forms, &forces, &contact)
         })[l];
         Summary {
-            form: models[l].pair().form(),
-            mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
+            form: models[l].system().form,
+            mesh_frequency_hz: models[l].system().mesh_frequency_hz(0),
             steps_per_mesh_period: self.steps_per_mesh_period,
             recorded_mesh_periods: self.recorded_mesh_periods,
             period_mesh_periods: self.period_mesh_periods,

@@ -4,11 +4,11 @@
 //!
 //! It is not a second implementation of the equations of motion: it scales
 //! the pair ([`GearPair::scaled`]) and evaluates the one force law of
-//! [`super::force`] through [`GearPairModel`], so every form of the
+//! [`super::law`] through [`Model`], so every form of the
 //! excitation (higher harmonics included) and every support (rigid ones
 //! included) is the same in both forms.
 
-use super::{GearPairModel, State};
+use super::{Model, State};
 use crate::integrate::System;
 use crate::params::{GearPair, Nondimensional};
 use nalgebra::SVector;
@@ -24,7 +24,9 @@ use nalgebra::SVector;
 pub struct NondimensionalModel {
     params: Nondimensional,
     /// The pair in units of `b'`, `1/omega_n` and `m_e`, evaluated at any time.
-    scaled: GearPairModel,
+    scaled: Model,
+    /// That pair.
+    pair: GearPair,
 }
 
 impl NondimensionalModel {
@@ -38,7 +40,8 @@ impl NondimensionalModel {
         NondimensionalModel {
             params: pair.nondimensional(),
             // The table is not used: this model is evaluated at any tau.
-            scaled: GearPairModel::new(&scaled, 1),
+            scaled: Model::of_pair(&scaled, 1),
+            pair: scaled,
         }
     }
 
@@ -49,19 +52,19 @@ impl NondimensionalModel {
 
     /// The pair in units of `b'`, `1/omega_n` and `m_e`.
     pub fn scaled_pair(&self) -> &GearPair {
-        self.scaled.pair()
+        &self.pair
     }
 
     /// Relative stiffness `k(tau)/k_m`.
     pub fn relative_stiffness(&self, tau: f64) -> f64 {
-        self.scaled.excitation(tau).stiffness / self.scaled.pair().excitation.mesh_stiffness.mean
+        self.scaled.excitation(0, tau).stiffness / self.pair.excitation.mesh_stiffness.mean
     }
 
     /// The non-dimensional state of a dimensional state `y` at time `t`.
     pub fn from_dimensional(&self, t: f64, y: &State) -> SVector<f64, 10> {
         let b = self.params.nominal_displacement;
         let wn = self.params.natural_frequency;
-        let ex = self.scaled.excitation(t * wn);
+        let ex = self.scaled.excitation(0, t * wn);
         let mut d = SVector::<f64, 10>::zeros();
         for i in 0..5 {
             d[i] = y[i] / b;
@@ -77,14 +80,14 @@ impl System<10> for NondimensionalModel {
     fn derivative(&self, tau: f64, d: &SVector<f64, 10>) -> SVector<f64, 10> {
         // Back to the scaled model's own coordinate x = delta_5 + e, its
         // right-hand side, and delta_5'' = x'' - e''.
-        let phase = self.scaled.pair().mesh_frequency() * tau;
-        let ex = self.scaled.excitation_at_phase(phase);
+        let phase = self.pair.mesh_frequency() * tau;
+        let ex = self.scaled.excitation_at_phase(0, phase);
         let mut y = *d;
         y[4] += ex.error;
         y[9] += ex.error_rate;
-        let mut out = self.scaled.derivative_with(&ex, &y);
+        let mut out = State::from_column_slice(&self.scaled.derivative_with(&[ex], y.as_slice()));
         out[4] = d[9];
-        out[9] -= self.scaled.error_acceleration_at_phase(phase);
+        out[9] -= self.scaled.error_acceleration_at_phase(0, phase);
         out
     }
 }

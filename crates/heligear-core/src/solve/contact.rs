@@ -11,7 +11,8 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use super::kernel::{GridPoint, Lane};
+use super::kernel::Lane;
+use crate::model::law::MeshPoint;
 use serde::Serialize;
 
 /// The contact shares of one finished case.
@@ -77,7 +78,7 @@ impl<const L: usize, const S: usize> ContactCounts<L, S> {
     /// One sample of `S` tooth pairs at grid point `g`, with the openings
     /// `o` (normal line of action) of the current mesh period.
     #[inline(always)]
-    pub(crate) fn pairs(&mut self, g: &GridPoint<L, S>, o: &[Lane<L>; S], deflection: &Lane<L>) {
+    pub(crate) fn pairs(&mut self, g: &MeshPoint<L, S>, o: &[Lane<L>; S], deflection: &Lane<L>) {
         self.samples += 1;
         for l in 0..L {
             let b = self.half_backlash[l];

@@ -12,13 +12,14 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::contact::{Contact, ContactCounts};
-use super::kernel::{Kernel, Lane, LaneState, StageMesh};
+use super::kernel::{Kernel, Lane, LaneState};
 use super::{check_state, BatchCase, InitialState, SolverSettings};
 use crate::error::SimulationError;
-use crate::model::{GearPairModel, State};
+use crate::model::law::{MeshPoint, MeshStates, Topology};
+use crate::model::Model;
 
 /// What a run keeps of the record.
-pub(crate) trait Recorder<const L: usize>: Sized {
+pub(crate) trait Recorder<const L: usize, const N: usize>: Sized {
     /// What one lane yields at the end.
     type Output;
     /// Whether [`sample`](Self::sample) reads the state at the step's start.
@@ -28,49 +29,57 @@ pub(crate) trait Recorder<const L: usize>: Sized {
     /// dropped). Fails, before anything is integrated, when its memory
     /// cannot be allocated.
     fn new(
-        models: &[GearPairModel; L],
+        models: &[Model; L],
         solver: &SolverSettings,
         used: usize,
     ) -> Result<Self, SimulationError>;
     /// Called at the start of each recorded period of the excitation.
-    fn cycle_start(&mut self, y: &LaneState<L>);
+    fn cycle_start(&mut self, y: &LaneState<L, N>);
     /// One recorded sample: state at step start (zeros unless
-    /// `READS_STATE`), first-stage accelerations (torsional already less
-    /// `e''`), mesh state, pitch error at the step.
+    /// `READS_STATE`), first-stage accelerations of every coordinate and
+    /// mesh states, each mesh's excitation at the step and its `e''`.
     #[allow(clippy::too_many_arguments)]
-    fn sample(
+    fn sample<T: Topology, const S: usize>(
         &mut self,
-        models: &[GearPairModel; L],
+        topology: &T,
+        models: &[Model; L],
         step: u64,
-        y: &LaneState<L>,
-        acceleration: &[Lane<L>; 5],
-        mesh: &StageMesh<L>,
-        error: &Lane<L>,
+        y: &LaneState<L, N>,
+        acceleration: &[Lane<L>; N],
+        meshes: &MeshStates<L, N>,
+        points: &[MeshPoint<L, S>],
+        error_acceleration: &[Lane<L>],
     );
-    /// The result of lane `l`, with its final state and contact shares.
+    /// The result of lane `l`, with its final state and each mesh's
+    /// contact shares.
     fn finish(
         &mut self,
         l: usize,
-        models: &[GearPairModel; L],
-        final_state: [f64; 10],
-        contact: Contact,
+        models: &[Model; L],
+        final_state: Vec<f64>,
+        contact: Vec<Contact>,
     ) -> Self::Output;
 }
 
-/// A recorder for every kernel width: `At<L>` records `L` lanes.
+/// A recorder for every kernel width and capacity: `At<L, N>` records `L`
+/// lanes of `N` coordinates.
 pub(crate) trait RecorderFamily {
     /// What one lane yields.
     type Output;
-    /// The recorder of `L` lanes.
-    type At<const L: usize>: Recorder<L, Output = Self::Output>;
+    /// The recorder of `L` lanes of `N` coordinates.
+    type At<const L: usize, const N: usize>: Recorder<L, N, Output = Self::Output>;
 }
 
-fn lane_state<const L: usize>(y: &LaneState<L>, l: usize) -> State {
-    State::from(std::array::from_fn::<f64, 10, _>(|i| y[i][l]))
+/// The state of lane `l`, `[q, v]` over the first `n` coordinates.
+fn lane_state<const L: usize, const N: usize>(y: &LaneState<L, N>, n: usize, l: usize) -> Vec<f64> {
+    let q = (0..n).map(|i| y[0][i][l]);
+    let v = (0..n).map(|i| y[1][i][l]);
+    q.chain(v).collect()
 }
 
 /// Runs `cases` (1..=L of them; missing lanes repeat the last case and are
-/// dropped) through the kernel of `L` lanes and `S` mesh-force terms.
+/// dropped) through the kernel of `L` lanes, `S` mesh-force terms, `N`
+/// coordinates of topology `T`.
 ///
 /// Wide batches run in a copy of the kernel compiled for the CPU's vector
 /// instructions: AVX-512 for eight lanes (8 per instruction), AVX2 for four
@@ -78,82 +87,115 @@ fn lane_state<const L: usize>(y: &LaneState<L>, l: usize) -> State {
 /// into a fused multiply-add (AVX-512 brings the `fma` feature along, but
 /// only `mul_add` would use it), so every copy rounds each lane exactly as
 /// the SSE2 and the scalar code do.
-pub(crate) fn run_lanes<const L: usize, const S: usize, R: Recorder<L>>(
+pub(crate) fn run_lanes<
+    const L: usize,
+    const S: usize,
+    const N: usize,
+    T: Topology + Clone,
+    R: Recorder<L, N>,
+>(
     cases: &[BatchCase<'_>],
+    topology: &T,
 ) -> Vec<Result<R::Output, SimulationError>> {
     #[cfg(target_arch = "x86_64")]
     {
         if L >= super::kernel::WIDE_LANES && super::kernel::has_avx512() {
             // SAFETY: the CPU supports AVX-512F, checked just above.
-            return unsafe { run_lanes_avx512::<L, S, R>(cases) };
+            return unsafe { run_lanes_avx512::<L, S, N, T, R>(cases, topology) };
         }
         if L > 2 && super::kernel::has_avx2() {
             // SAFETY: the CPU supports AVX2, checked just above.
-            return unsafe { run_lanes_avx2::<L, S, R>(cases) };
+            return unsafe { run_lanes_avx2::<L, S, N, T, R>(cases, topology) };
         }
     }
-    run_lanes_impl::<L, S, R>(cases)
+    run_lanes_impl::<L, S, N, T, R>(cases, topology)
 }
 
 #[cfg(target_arch = "x86_64")]
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-unsafe fn run_lanes_avx2<const L: usize, const S: usize, R: Recorder<L>>(
+unsafe fn run_lanes_avx2<
+    const L: usize,
+    const S: usize,
+    const N: usize,
+    T: Topology + Clone,
+    R: Recorder<L, N>,
+>(
     cases: &[BatchCase<'_>],
+    topology: &T,
 ) -> Vec<Result<R::Output, SimulationError>> {
-    run_lanes_impl::<L, S, R>(cases)
+    run_lanes_impl::<L, S, N, T, R>(cases, topology)
 }
 
 #[cfg(target_arch = "x86_64")]
 /// # Safety
 /// The CPU must support AVX-512F.
 #[target_feature(enable = "avx512f")]
-unsafe fn run_lanes_avx512<const L: usize, const S: usize, R: Recorder<L>>(
+unsafe fn run_lanes_avx512<
+    const L: usize,
+    const S: usize,
+    const N: usize,
+    T: Topology + Clone,
+    R: Recorder<L, N>,
+>(
     cases: &[BatchCase<'_>],
+    topology: &T,
 ) -> Vec<Result<R::Output, SimulationError>> {
-    run_lanes_impl::<L, S, R>(cases)
+    run_lanes_impl::<L, S, N, T, R>(cases, topology)
 }
 
 #[inline(always)]
-fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
+fn run_lanes_impl<
+    const L: usize,
+    const S: usize,
+    const N: usize,
+    T: Topology + Clone,
+    R: Recorder<L, N>,
+>(
     cases: &[BatchCase<'_>],
+    topology: &T,
 ) -> Vec<Result<R::Output, SimulationError>> {
     assert!(!cases.is_empty() && cases.len() <= L);
     let solver = *cases[0].solver;
     let spp = solver.steps_per_mesh_period;
     let case = |l: usize| &cases[l.min(cases.len() - 1)];
-    let models: [GearPairModel; L] = std::array::from_fn(|l| GearPairModel::new(case(l).pair, spp));
-    let kernel = Kernel::<L, S>::new(&models);
+    let models: [Model; L] = std::array::from_fn(|l| Model::of_pair(case(l).pair, spp));
+    let kernel = Kernel::<L, S, N, T>::with_topology(&models, topology.clone());
+    let n = topology.coordinates();
+    let names = super::StateNames::of(models[0].map());
     // The excitation repeats every `cycle` mesh periods: mesh period `m`
     // of the run is mesh period `m % cycle` of the kernel's table.
     let cycle = kernel.period_mesh_periods();
     let h: Lane<L> = std::array::from_fn(|l| models[l].step());
     let limit: Lane<L> = std::array::from_fn(|l| case(l).solver.divergence_limit());
     let mut status: [Option<SimulationError>; L] = std::array::from_fn(|_| None);
-    let mut y: LaneState<L> = [[0.0; L]; 10];
+    let mut y: LaneState<L, N> = [[[0.0; L]; N]; 2];
     for l in 0..L {
-        let s = match case(l).initial {
+        let s = match &case(l).initial {
             InitialState::StaticEquilibrium => models[l].static_equilibrium(),
-            InitialState::Given(s) => State::from(s),
+            InitialState::Given(s) => s.to_vec(),
         };
-        for i in 0..10 {
-            y[i][l] = s[i];
+        for i in 0..n {
+            y[0][i][l] = s[i];
+            y[1][i][l] = s[n + i];
         }
     }
     // A lane that fails keeps its error and continues on a harmless zero
     // state (its numbers are dropped), so that the others are unaffected.
-    let check = |y: &mut LaneState<L>,
+    let check = |y: &mut LaneState<L, N>,
                  period: usize,
                  step: u64,
                  status: &mut [Option<SimulationError>; L]| {
         for l in 0..L {
             if status[l].is_none() {
-                if let Err(e) = check_state(&lane_state(y, l), period, step as f64 * h[l], limit[l])
-                {
+                let entry = |i: usize| if i < n { y[0][i][l] } else { y[1][i - n][l] };
+                if let Err(e) = check_state(entry, &names, period, step as f64 * h[l], limit[l]) {
                     status[l] = Some(e);
-                    for entry in y.iter_mut() {
-                        entry[l] = 0.0;
+                    for half in y.iter_mut() {
+                        for entry in half.iter_mut() {
+                            entry[l] = 0.0;
+                        }
                     }
                 }
             }
@@ -203,10 +245,11 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
             return out;
         }
     }
-    let mut contact = ContactCounts::<L, S>::new(
-        std::array::from_fn(|l| models[l].pair().half_backlash),
-        cycle,
-    );
+    let meshes = topology.meshes().len();
+    let mut contact: Vec<ContactCounts<L, S>> = (0..meshes)
+        .map(|e| ContactCounts::new(kernel.law().half_backlash(e), cycle))
+        .collect();
+    let mut mesh = MeshStates::default();
     for period in 0..solver.recorded_mesh_periods {
         if period % cycle == 0 {
             rec.cycle_start(&y);
@@ -215,21 +258,36 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
         for p in 0..spp {
             // The state at the step's start, for a recorder that reads it
             // (a copy of the batch's state per step otherwise saved).
-            let start = if R::READS_STATE { y } else { [[0.0; L]; 10] };
-            let (mut acc, mesh) = kernel.step_with_mesh(p, n, &mut y);
-            for l in 0..L {
-                acc[4][l] -= kernel.error_acceleration[p][l];
-            }
-            let g = &kernel.grid[2 * p];
-            if S == 1 {
-                contact.mesh(&mesh.deflection);
+            let start = if R::READS_STATE {
+                y
             } else {
-                contact.pairs(g, &kernel.openings[n], &mesh.deflection);
+                [[[0.0; L]; N]; 2]
+            };
+            let acc = kernel.step_with_mesh::<true>(p, n, &mut y, &mut mesh);
+            let g = kernel.points(2 * p);
+            let o = kernel.period_openings(n);
+            for (e, c) in contact.iter_mut().enumerate() {
+                if S == 1 {
+                    c.mesh(&mesh.deflection[e]);
+                } else {
+                    c.pairs(&g[e], &o[e], &mesh.deflection[e]);
+                }
             }
-            rec.sample(&models, step + p as u64, &start, &acc, &mesh, &g.error);
+            rec.sample(
+                topology,
+                &models,
+                step + p as u64,
+                &start,
+                &acc,
+                &mesh,
+                g,
+                kernel.error_accelerations(p),
+            );
         }
         if S > 1 {
-            contact.end_period(n);
+            for c in &mut contact {
+                c.end_period(n);
+            }
         }
         step += spp as u64;
         if check(
@@ -247,7 +305,12 @@ fn run_lanes_impl<const L: usize, const S: usize, R: Recorder<L>>(
     (0..cases.len())
         .map(|l| match status[l].take() {
             Some(e) => Err(e),
-            None => Ok(rec.finish(l, &models, lane_state(&y, l).into(), contact.finish(l))),
+            None => Ok(rec.finish(
+                l,
+                &models,
+                lane_state(&y, n, l),
+                contact.iter().map(|c| c.finish(l)).collect(),
+            )),
         })
         .collect()
 }

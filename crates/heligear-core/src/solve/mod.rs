@@ -31,9 +31,8 @@ pub(crate) mod lanes;
 pub(crate) mod record;
 
 use crate::error::SimulationError;
-use crate::model::State;
+use crate::model::law::PairTopology;
 use crate::params::GearPair;
-use crate::vocab::STATE_NAMES;
 use lanes::run_lanes;
 use record::FullRecorder;
 use serde::Serialize;
@@ -167,14 +166,19 @@ pub struct SupportLaw {
 }
 
 impl SupportLaw {
-    /// The law of a model's coefficients.
-    pub fn of(c: &crate::model::force::Coefficients) -> Self {
+    /// The law of a pair model's coefficients.
+    pub fn of(c: &crate::model::law::Coefficients) -> Self {
         SupportLaw {
-            cos_b: c.cos_b,
-            sin_b: c.sin_b,
-            mass: c
-                .inverse_mass
-                .map(|inv| if inv == 0.0 { 0.0 } else { 1.0 / inv }),
+            cos_b: c.meshes[0].cos_b,
+            sin_b: c.meshes[0].sin_b,
+            mass: std::array::from_fn(|i| {
+                let inv = c.inverse_mass[i];
+                if inv == 0.0 {
+                    0.0
+                } else {
+                    1.0 / inv
+                }
+            }),
         }
     }
 
@@ -303,7 +307,7 @@ pub fn simulate_from(
 }
 
 /// One case through the one-lane kernel with the recorder `R`.
-pub(crate) fn one_lane<R: lanes::Recorder<1>>(
+pub(crate) fn one_lane<R: lanes::Recorder<1, 5>>(
     pair: &GearPair,
     solver: &SolverSettings,
     initial: InitialState,
@@ -315,13 +319,14 @@ pub(crate) fn one_lane<R: lanes::Recorder<1>>(
         stop: None,
     };
     let one = std::slice::from_ref(&case);
+    let t = &PairTopology;
     match pair.excitation.slots() {
-        1 => run_lanes::<1, 1, R>(one),
-        2 => run_lanes::<1, 2, R>(one),
-        3 => run_lanes::<1, 3, R>(one),
-        4 => run_lanes::<1, 4, R>(one),
-        5 => run_lanes::<1, 5, R>(one),
-        _ => run_lanes::<1, MAX_SLOTS, R>(one),
+        1 => run_lanes::<1, 1, 5, _, R>(one, t),
+        2 => run_lanes::<1, 2, 5, _, R>(one, t),
+        3 => run_lanes::<1, 3, 5, _, R>(one, t),
+        4 => run_lanes::<1, 4, 5, _, R>(one, t),
+        5 => run_lanes::<1, 5, 5, _, R>(one, t),
+        _ => run_lanes::<1, MAX_SLOTS, 5, _, R>(one, t),
     }
     .pop()
     .expect("one lane gives one result")
@@ -451,21 +456,23 @@ pub(crate) fn run_batch<F: lanes::RecorderFamily>(
 fn run_chunk<F: lanes::RecorderFamily, const S: usize>(
     chunk: &[BatchCase<'_>],
 ) -> Vec<Result<F::Output, SimulationError>> {
+    let t = &PairTopology;
     match chunk.len() {
-        1 => run_lanes::<1, S, F::At<1>>(chunk),
-        2 => run_lanes::<2, S, F::At<2>>(chunk),
-        3 | 4 => run_lanes::<LANES, S, F::At<LANES>>(chunk),
-        _ => run_lanes::<WIDE_LANES, S, F::At<WIDE_LANES>>(chunk),
+        1 => run_lanes::<1, S, 5, _, F::At<1, 5>>(chunk, t),
+        2 => run_lanes::<2, S, 5, _, F::At<2, 5>>(chunk, t),
+        3 | 4 => run_lanes::<LANES, S, 5, _, F::At<LANES, 5>>(chunk, t),
+        _ => run_lanes::<WIDE_LANES, S, 5, _, F::At<WIDE_LANES, 5>>(chunk, t),
     }
 }
 
 fn run_pairs_chunk<F: lanes::RecorderFamily, const S: usize>(
     chunk: &[BatchCase<'_>],
 ) -> Vec<Result<F::Output, SimulationError>> {
+    let t = &PairTopology;
     match chunk.len() {
-        1 => run_lanes::<1, S, F::At<1>>(chunk),
-        2..=4 => run_lanes::<LANES, S, F::At<LANES>>(chunk),
-        _ => run_lanes::<WIDE_LANES, S, F::At<WIDE_LANES>>(chunk),
+        1 => run_lanes::<1, S, 5, _, F::At<1, 5>>(chunk, t),
+        2..=4 => run_lanes::<LANES, S, 5, _, F::At<LANES, 5>>(chunk, t),
+        _ => run_lanes::<WIDE_LANES, S, 5, _, F::At<WIDE_LANES, 5>>(chunk, t),
     }
 }
 
@@ -486,22 +493,51 @@ pub fn simulate_batch_in(
     run_batch::<record::Full>(cases, width)
 }
 
+/// The names a divergence check gives the entries of a state, and which
+/// coordinates the displacement limit holds (those in metres; a shaft's
+/// twist, in radians, is only checked to be finite).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StateNames {
+    /// The names of the `2 n` entries ([`CoordinateMap::state_names`](crate::system::CoordinateMap::state_names)).
+    pub names: Vec<String>,
+    /// Per coordinate, whether it is a displacement.
+    pub limited: Vec<bool>,
+}
+
+impl StateNames {
+    /// The names of `map`'s state.
+    pub fn of(map: &crate::system::CoordinateMap) -> Self {
+        StateNames {
+            names: map.state_names(),
+            limited: map.coordinates.iter().map(|c| c.unit == "m").collect(),
+        }
+    }
+}
+
 /// Checks a state for divergence: every entry finite and every displacement
-/// within `limit` (m). `period` and `t` say when, for the message.
-pub fn check_state(y: &State, period: usize, t: f64, limit: f64) -> Result<(), SimulationError> {
-    if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+/// within `limit` (m). `entry(i)` is entry `i` of the `2 n` of the state;
+/// `period` and `t` say when, for the message.
+pub fn check_state(
+    entry: impl Fn(usize) -> f64,
+    names: &StateNames,
+    period: usize,
+    t: f64,
+    limit: f64,
+) -> Result<(), SimulationError> {
+    let n = names.limited.len();
+    if let Some(i) = (0..2 * n).find(|&i| !entry(i).is_finite()) {
         return Err(SimulationError::NonFinite {
             time: t,
             mesh_period: period,
-            coordinate: STATE_NAMES[i],
+            coordinate: names.names[i].clone(),
         });
     }
-    if let Some(i) = y.iter().take(5).position(|v| v.abs() > limit) {
+    if let Some(i) = (0..n).find(|&i| names.limited[i] && entry(i).abs() > limit) {
         return Err(SimulationError::DisplacementLimit {
             time: t,
             mesh_period: period,
-            coordinate: STATE_NAMES[i],
-            value: y[i],
+            coordinate: names.names[i].clone(),
+            value: entry(i),
             limit,
         });
     }

@@ -1,19 +1,19 @@
 //! The full record of a run: every recorded sample of every output.
 
 use super::contact::Contact;
-use super::kernel::{Lane, LaneState, StageMesh};
+use super::kernel::{Lane, LaneState};
 use super::lanes::Recorder;
 use super::{Simulation, SolverSettings};
 use crate::error::SimulationError;
-use crate::model::GearPairModel;
-use crate::vocab::X;
+use crate::model::law::{MeshPoint, MeshStates, Topology};
+use crate::model::Model;
 
 /// The full recorders, of every width.
 pub(crate) struct Full;
 
 impl super::lanes::RecorderFamily for Full {
     type Output = Simulation;
-    type At<const L: usize> = FullRecorder<L>;
+    type At<const L: usize, const N: usize> = FullRecorder<L>;
 }
 
 /// Keeps everything [`Simulation`] holds.
@@ -23,17 +23,17 @@ pub(crate) struct FullRecorder<const L: usize> {
     used: usize,
 }
 
-impl<const L: usize> Recorder<L> for FullRecorder<L> {
+impl<const L: usize, const N: usize> Recorder<L, N> for FullRecorder<L> {
     type Output = Simulation;
     const READS_STATE: bool = true;
 
     fn new(
-        models: &[GearPairModel; L],
+        models: &[Model; L],
         solver: &SolverSettings,
         used: usize,
     ) -> Result<Self, SimulationError> {
         let spp = solver.steps_per_mesh_period;
-        let cycle = models[0].table().period_mesh_periods();
+        let cycle = models[0].period_mesh_periods();
         let Some(n) = spp.checked_mul(solver.recorded_mesh_periods) else {
             return Err(SimulationError::OutOfMemory {
                 samples: usize::MAX,
@@ -61,13 +61,14 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
             if l < used {
                 poincare.try_reserve_exact(sections).map_err(|_| failed())?;
             }
+            let system = models[l].system();
             *sim = Simulation {
-                form: models[l].pair().form(),
-                mesh_frequency_hz: models[l].pair().mesh_frequency_hz(),
+                form: system.form,
+                mesh_frequency_hz: system.mesh_frequency_hz(0),
                 steps_per_mesh_period: spp,
                 recorded_mesh_periods: solver.recorded_mesh_periods,
                 period_mesh_periods: cycle,
-                shaft_teeth: models[l].pair().shaft_teeth(),
+                shaft_teeth: system.shaft_teeth(0),
                 time: series(l)?,
                 acceleration: [series(l)?, series(l)?, series(l)?, series(l)?, series(l)?],
                 mesh_force: series(l)?,
@@ -94,48 +95,60 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
                 poincare,
                 final_state: [0.0; 10],
                 supports: super::SupportLaw::of(models[l].coefficients()),
-                static_normal_force: models[l].pair().static_normal_force(),
-                flank_contact_transmission_error: models[l]
-                    .pair()
-                    .flank_contact_transmission_error(),
+                static_normal_force: models[l].static_normal_force(0),
+                flank_contact_transmission_error: models[l].flank_contact_transmission_error(0),
             };
         }
         Ok(FullRecorder { sims, used })
     }
 
-    fn cycle_start(&mut self, y: &LaneState<L>) {
+    fn cycle_start(&mut self, y: &LaneState<L, N>) {
         for (l, sim) in self.sims.iter_mut().enumerate().take(self.used) {
-            sim.poincare.push(std::array::from_fn(|i| y[i][l]));
+            sim.poincare.push(std::array::from_fn(|i| {
+                if i < 5 {
+                    y[0][i][l]
+                } else {
+                    y[1][i - 5][l]
+                }
+            }));
         }
     }
 
     #[inline(always)]
-    fn sample(
+    fn sample<T: Topology, const S: usize>(
         &mut self,
-        models: &[GearPairModel; L],
+        topology: &T,
+        models: &[Model; L],
         step: u64,
-        y: &LaneState<L>,
-        acceleration: &[Lane<L>; 5],
-        mesh: &StageMesh<L>,
-        error: &Lane<L>,
+        y: &LaneState<L, N>,
+        acceleration: &[Lane<L>; N],
+        meshes: &MeshStates<L, N>,
+        points: &[MeshPoint<L, S>],
+        error_acceleration: &[Lane<L>],
     ) {
+        let x = topology.meshes()[0].x;
+        let nt = topology.translations();
         for l in 0..self.used {
             let sim = &mut self.sims[l];
             let model = &models[l];
             sim.time.push(step as f64 * model.step());
-            for (c, a) in acceleration.iter().enumerate() {
+            for (c, a) in acceleration.iter().take(nt).enumerate() {
                 sim.acceleration[c].push(a[l]);
             }
-            let (force, deflection) = (mesh.force[l], mesh.deflection[l]);
+            sim.acceleration[nt].push(acceleration[x][l] - error_acceleration[0][l]);
+            let (force, deflection) = (meshes.force[0][l], meshes.deflection[0][l]);
             sim.mesh_force.push(force);
-            sim.contact_force.push(mesh.contact_force[l]);
+            sim.contact_force.push(meshes.contact_force[0][l]);
             sim.mesh_deflection.push(deflection);
-            sim.transmission_error.push(y[X][l] - error[l]);
-            let (ap, ag) = model.angular_accelerations(force);
-            sim.pinion_angular_acceleration.push(ap);
-            sim.gear_angular_acceleration.push(ag);
+            sim.transmission_error.push(y[0][x][l] - points[0].error[l]);
+            let n = topology.coordinates();
+            let state = |i: usize| if i < n { y[0][i][l] } else { y[1][i - n][l] };
+            sim.pinion_angular_acceleration
+                .push(model.angular_acceleration(0, |_| force, state));
+            sim.gear_angular_acceleration
+                .push(model.angular_acceleration(1, |_| force, state));
             for (i, s) in sim.state.iter_mut().enumerate() {
-                s.push(y[i][l]);
+                s.push(if i < 5 { y[0][i][l] } else { y[1][i - 5][l] });
             }
         }
     }
@@ -143,10 +156,12 @@ impl<const L: usize> Recorder<L> for FullRecorder<L> {
     fn finish(
         &mut self,
         l: usize,
-        _models: &[GearPairModel; L],
-        final_state: [f64; 10],
-        contact: Contact,
+        _models: &[Model; L],
+        final_state: Vec<f64>,
+        contact: Vec<Contact>,
     ) -> Simulation {
+        let contact = contact.into_iter().next().expect("a mesh");
+        let final_state: [f64; 10] = final_state.try_into().expect("the pair's state");
         let mut sim = std::mem::replace(&mut self.sims[l], Simulation::empty());
         sim.separation_fraction = contact.separation_fraction;
         sim.backside_fraction = contact.backside_fraction;
