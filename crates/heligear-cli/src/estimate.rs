@@ -9,7 +9,7 @@ use heligear_core::analysis;
 use heligear_core::analysis::calibration::{calibrate, CalibrationError, ClassFit};
 use heligear_core::measures::Measure;
 use heligear_core::vocab::Sig;
-use heligear_core::{Channel, STANDARD_GRAVITY};
+use heligear_core::STANDARD_GRAVITY;
 use std::fs;
 use std::path::Path;
 use std::process::ExitCode;
@@ -17,7 +17,8 @@ use std::process::ExitCode;
 /// Arguments of `heligear estimate`.
 pub struct EstimateArgs<'a> {
     pub run: &'a RunArgs,
-    pub channel: Channel,
+    /// The channel measured, by its name in the study's map.
+    pub channel: &'a str,
     pub measure: Measure,
     pub measured_g: Option<f64>,
     pub measured_csv: Option<&'a Path>,
@@ -38,6 +39,19 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
         ))
         .into());
     }
+    let map = study.map();
+    let channel = map.channel(a.channel).ok_or_else(|| {
+        BadInput(format!(
+            "--channel {}: not a channel of {} (it has {})",
+            a.channel,
+            study.source_name,
+            map.channels
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+    })?;
     let base = &study.case(0);
     let measured = match (a.measured_g, a.measured_csv) {
         (Some(g), None) if g.is_nan() => {
@@ -56,7 +70,8 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
         (Some(g), None) => g,
         (None, Some(path)) => measured_from_csv(
             path,
-            a.column.unwrap_or(&format!("{}_m_s2", a.channel.name())),
+            a.column
+                .unwrap_or(&format!("{}_m_s2", map.channels[channel].name)),
             base.pair.mesh_frequency_hz(),
             base.pair.pinion_speed_rpm,
             a.measure,
@@ -67,7 +82,7 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
             )
         }
     };
-    let cal = calibrate(&study, a.channel, a.measure, measured, a.run.jobs, None).map_err(
+    let cal = calibrate(&study, channel, a.measure, measured, a.run.jobs, None).map_err(
         |e| -> anyhow::Error {
             match e {
                 CalibrationError::Failed(_) | CalibrationError::Threads(_) => e.into(),
@@ -78,7 +93,7 @@ pub fn estimate(a: &EstimateArgs) -> Result<ExitCode> {
     let est = &cal.estimate;
     println!(
         "measured {} {}: {} g",
-        a.channel.name(),
+        a.channel,
         a.measure.name(),
         Sig(measured)
     );

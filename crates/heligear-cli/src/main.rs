@@ -17,7 +17,7 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use heligear_core::measures::Measure;
 use heligear_core::study::{OutputFormat, Shard};
-use heligear_core::{Channel, Config, ConfigError};
+use heligear_core::{Config, ConfigError};
 use run::ProgressMode;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -216,30 +216,6 @@ struct ReportArgs {
     format: FormatArg,
 }
 
-/// A channel of the core as a clap value (its column name).
-#[derive(Debug, Clone, Copy)]
-struct ChannelArg(Channel);
-
-impl clap::ValueEnum for ChannelArg {
-    fn value_variants<'a>() -> &'a [Self] {
-        const ALL: [ChannelArg; 5] = {
-            let c = Channel::ALL;
-            [
-                ChannelArg(c[0]),
-                ChannelArg(c[1]),
-                ChannelArg(c[2]),
-                ChannelArg(c[3]),
-                ChannelArg(c[4]),
-            ]
-        };
-        &ALL
-    }
-
-    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
-        Some(clap::builder::PossibleValue::new(self.0.name()).help(self.0.label()))
-    }
-}
-
 /// A measure of a channel as a clap value.
 #[derive(Debug, Clone, Copy)]
 struct MeasureArg(Measure);
@@ -268,9 +244,9 @@ impl clap::ValueEnum for MeasureArg {
 struct EstimateCliArgs {
     #[command(flatten)]
     config: ConfigArgs,
-    /// Channel measured.
-    #[arg(long, value_enum, default_value = "torsional")]
-    channel: ChannelArg,
+    /// Channel measured: a channel of the study's map (for a pair: pinion_y, gear_y, pinion_z, gear_z, torsional).
+    #[arg(long, default_value = "torsional")]
+    channel: String,
     /// Amplitude measure.
     #[arg(long, value_enum, default_value = "mesh1")]
     measure: MeasureArg,
@@ -557,7 +533,7 @@ fn estimate_cmd(args: &EstimateCliArgs) -> Result<ExitCode> {
     };
     estimate::estimate(&estimate::EstimateArgs {
         run: &run,
-        channel: args.channel.0,
+        channel: &args.channel,
         measure: args.measure.0,
         measured_g: args.measured_g,
         measured_csv: args.measured_csv.as_deref(),

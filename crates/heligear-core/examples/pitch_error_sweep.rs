@@ -5,7 +5,7 @@
 
 use heligear_core::study::report::parameter_report;
 use heligear_core::study::sweep::{run, RunOptions};
-use heligear_core::{Channel, Config};
+use heligear_core::Config;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Mutex;
@@ -32,7 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let scale = study.case(outcome.key.case).values[0].label().to_string();
             let line = match outcome.metrics() {
                 Some(m) => {
-                    let t = m.channel(Channel::Torsional);
+                    let t = m.channel(m.map.torsional(0));
                     format!("{scale:>8} {:>12.4} {:>14.4}", t.rms_g, t.mesh_g[0])
                 }
                 None => format!("{scale:>8} {}", outcome.status().text()),

@@ -125,6 +125,13 @@ pub enum SimulationError {
         /// Bytes asked for.
         bytes: f64,
     },
+    /// The system cannot be integrated as it is (before any step): its
+    /// elements do not make a system, or the RK4 grid cannot carry it.
+    #[error("the system cannot be integrated: {reason}")]
+    Unsupported {
+        /// What is missing or out of reach.
+        reason: String,
+    },
 }
 
 impl SimulationError {
@@ -134,7 +141,7 @@ impl SimulationError {
             SimulationError::NonFinite { time, .. }
             | SimulationError::DisplacementLimit { time, .. }
             | SimulationError::Interrupted { time, .. } => *time,
-            SimulationError::OutOfMemory { .. } => 0.0,
+            SimulationError::OutOfMemory { .. } | SimulationError::Unsupported { .. } => 0.0,
         }
     }
 }

@@ -9,7 +9,7 @@
 //! (`docs/README.md`). Everything inside is SI.
 //!
 //! ```
-//! use heligear_core::{Channel, Config, simulate};
+//! use heligear_core::{Config, simulate};
 //!
 //! // The baseline pair, from its gear geometry.
 //! let text = include_str!("../../../configs/baseline.toml");
@@ -19,7 +19,9 @@
 //! assert_eq!(study.case_count(), 7); // pitch-error scales 0, 1, 3, ..., 11
 //! let case = study.case(6); // scale 11: e_r = 11 x 6.5 um
 //! let sim = simulate(&case.pair, &case.solver).unwrap();
-//! let torsional = sim.amplitudes(Channel::Torsional);
+//! // The channels are the system's map's: the pair's torsional one is
+//! // that of its one mesh.
+//! let torsional = sim.amplitudes(sim.map.torsional(0));
 //! // With a large pitch error the mesh frequency dominates the torsional
 //! // spectrum (5.6 g at order 1 against 0.6 g at order 2).
 //! assert!(torsional.mesh_orders[0] > 5.0 * torsional.mesh_orders[1]);
@@ -29,7 +31,7 @@
 //!
 //! Each layer uses only the layers above it:
 //!
-//! 1. vocabulary: [`vocab`] (channels, state names, units), [`error`];
+//! 1. vocabulary: [`vocab`] (forms, units), [`error`];
 //! 2. parameters and model: [`params`] ([`GearPair`], [`Support`](params::Support)),
 //!    [`system`] (systems assembled from bodies, meshes, supports and
 //!    couplings, with their map of coordinates),
@@ -73,7 +75,7 @@ pub use params::{GearPair, Nondimensional};
 pub use solve::{simulate, simulate_from, InitialState, Simulation, SolverSettings};
 pub use study::config::Config;
 pub use study::{Case, CaseReport, Study};
-pub use vocab::{Channel, Form, STANDARD_GRAVITY};
+pub use vocab::{Form, STANDARD_GRAVITY};
 
 /// Version of heligear.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

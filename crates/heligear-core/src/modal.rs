@@ -8,9 +8,6 @@ use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
 use serde::Serialize;
 use std::f64::consts::PI;
 
-/// Coordinates of the mode shapes.
-pub use crate::vocab::COORDINATES;
-
 /// One natural mode.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Mode {

@@ -167,6 +167,48 @@ impl DampingScope {
 }
 
 impl GearPair {
+    /// A pair of unit values (1 kg, 1 kg m^2, 1 m, 1 N/m, one tooth), for
+    /// what depends on a pair's shape alone and not on its numbers: its map
+    /// of coordinates.
+    pub fn nominal() -> GearPair {
+        let spring = Support::Spring {
+            stiffness: 1.0,
+            damping: 0.0,
+        };
+        let body = Body {
+            teeth: 1,
+            mass: 1.0,
+            polar_inertia: 1.0,
+            base_radius: 1.0,
+            transverse: spring,
+            axial: spring,
+        };
+        GearPair {
+            pinion: body,
+            gear: body,
+            base_helix_angle: 0.0,
+            excitation: Excitation {
+                mesh_stiffness: MeshStiffness {
+                    mean: 1.0,
+                    cos: Vec::new(),
+                    sin: Vec::new(),
+                },
+                pitch_error: crate::excitation::PitchError {
+                    mean: 0.0,
+                    amplitude: 0.0,
+                    phase: 0.0,
+                    higher_harmonics: Vec::new(),
+                },
+                tooth_errors: None,
+            },
+            mesh_damping: 0.0,
+            mesh_damping_scope: DampingScope::Always,
+            half_backlash: 0.0,
+            pinion_torque: 1.0,
+            pinion_speed_rpm: 1.0,
+        }
+    }
+
     /// Equivalent mass of the relative rotation, `m_e = 1/(r_bp^2/I_p + r_bg^2/I_g)`, kg.
     pub fn equivalent_mass(&self) -> f64 {
         1.0 / (self.pinion.base_radius.powi(2) / self.pinion.polar_inertia

@@ -13,15 +13,15 @@ use heligear_core::model::{Model, State};
 use heligear_core::solve::StateNames;
 use heligear_core::solve::{
     check_state, plan_batches, simulate_batch, simulate_batch_in, simulate_from, BatchCase,
-    IncompatibleBatch, InitialState, Simulation, SolverSettings, LANES,
+    IncompatibleBatch, InitialState, MeshRecord, Simulation, SolverSettings, LANES,
 };
 use heligear_core::study::sweep::{for_each_case, for_each_case_summary};
-use heligear_core::{Case, Channel, Config, GearPair, SimulationError};
+use heligear_core::{Case, Config, GearPair, SimulationError};
 use std::sync::Mutex;
 
 /// The textbook path, as `simulate_from` was written before the batched
-/// kernel: `rk4_grid_step` on `GearPairModel`, outputs from
-/// `GearPairModel::mesh`. Kept here as the reference of the kernel.
+/// kernel: `rk4_grid_step` on the pair's `Model`, outputs from
+/// `Model::mesh`. Kept here as the reference of the kernel.
 fn reference(
     pair: &GearPair,
     solver: &SolverSettings,
@@ -34,7 +34,7 @@ fn reference(
     let limit = solver.divergence_limit();
     let mut y = match initial {
         InitialState::StaticEquilibrium => State::from_column_slice(&model.static_equilibrium()),
-        InitialState::Given(s) => State::from(s),
+        InitialState::Given(s) => State::from_column_slice(&s),
     };
     check_state(|i| y[i], &names, 0, h * 0.0, limit)?;
     let mut step: u64 = 0;
@@ -45,30 +45,27 @@ fn reference(
         step += spp as u64;
         check_state(|i| y[i], &names, period + 1, step as f64 * h, limit)?;
     }
+    let mut mesh = MeshRecord {
+        shaft_teeth: None,
+        static_normal_force: pair.static_normal_force(),
+        flank_contact_transmission_error: pair.flank_contact_transmission_error(),
+        ..MeshRecord::default()
+    };
     let mut sim = Simulation {
-        form: pair.form(),
+        map: model.map_arc(),
         mesh_frequency_hz: pair.mesh_frequency_hz(),
         steps_per_mesh_period: spp,
         recorded_mesh_periods: solver.recorded_mesh_periods,
         period_mesh_periods: 1,
         shaft_teeth: None,
         time: Vec::new(),
-        acceleration: Default::default(),
-        mesh_force: Vec::new(),
-        contact_force: Vec::new(),
-        mesh_deflection: Vec::new(),
-        transmission_error: Vec::new(),
-        pinion_angular_acceleration: Vec::new(),
-        gear_angular_acceleration: Vec::new(),
-        state: Default::default(),
-        separation_fraction: 0.0,
-        backside_fraction: 0.0,
-        pair_contact_fractions: Vec::new(),
+        acceleration: vec![Vec::new(); 5],
+        meshes: Vec::new(),
+        angular_acceleration: vec![Vec::new(); 2],
+        state: vec![Vec::new(); 10],
         poincare: Vec::new(),
-        final_state: [0.0; 10],
-        supports: heligear_core::solve::SupportLaw::of(model.coefficients()),
-        static_normal_force: pair.static_normal_force(),
-        flank_contact_transmission_error: pair.flank_contact_transmission_error(),
+        final_state: Vec::new(),
+        supports: heligear_core::solve::SupportLaw::of(&model),
     };
     let error_acc: Vec<f64> = (0..spp)
         .map(|p| model.table(0).error_acceleration(p))
@@ -76,32 +73,29 @@ fn reference(
     let b = pair.half_backlash;
     let (mut apart, mut back) = (0usize, 0usize);
     for period in 0..solver.recorded_mesh_periods {
-        sim.poincare.push(y.into());
+        sim.poincare.push(y.as_slice().to_vec());
         for p in 0..spp {
             let (next, dy) = rk4_grid_step(&model, 2 * p, h, &y);
             let ex = model.table(0).at(2 * p);
-            let mesh = model.mesh(0, &ex, y.as_slice());
+            let m = model.mesh(0, &ex, y.as_slice());
             sim.time.push((step + p as u64) as f64 * h);
             for c in 0..4 {
                 sim.acceleration[c].push(dy[5 + c]);
             }
             sim.acceleration[4].push(dy[9] - error_acc[p]);
-            sim.mesh_force.push(mesh.force);
-            sim.contact_force.push(mesh.contact_force);
-            sim.mesh_deflection.push(mesh.deflection);
-            sim.transmission_error.push(y[4] - ex.error);
-            let (ap, ag) = (
-                model.angular_acceleration(0, |_| mesh.force, |i| y[i]),
-                model.angular_acceleration(1, |_| mesh.force, |i| y[i]),
-            );
-            sim.pinion_angular_acceleration.push(ap);
-            sim.gear_angular_acceleration.push(ag);
+            mesh.force.push(m.force);
+            mesh.contact_force.push(m.contact_force);
+            mesh.deflection.push(m.deflection);
+            mesh.transmission_error.push(y[4] - ex.error);
+            for (body, series) in sim.angular_acceleration.iter_mut().enumerate() {
+                series.push(model.angular_acceleration(body, |_| m.force, |i| y[i]));
+            }
             for (i, s) in sim.state.iter_mut().enumerate() {
                 s.push(y[i]);
             }
-            if mesh.deflection.abs() <= b {
+            if m.deflection.abs() <= b {
                 apart += 1;
-            } else if mesh.deflection < -b {
+            } else if m.deflection < -b {
                 back += 1;
             }
             y = next;
@@ -116,9 +110,10 @@ fn reference(
         )?;
     }
     let n = sim.time.len();
-    sim.separation_fraction = apart as f64 / n as f64;
-    sim.backside_fraction = back as f64 / n as f64;
-    sim.final_state = y.into();
+    mesh.contact.separation_fraction = apart as f64 / n as f64;
+    mesh.contact.backside_fraction = back as f64 / n as f64;
+    sim.meshes.push(mesh);
+    sim.final_state = y.as_slice().to_vec();
     Ok(sim)
 }
 
@@ -129,9 +124,11 @@ fn bits(v: &[f64]) -> Vec<u64> {
 
 fn assert_same(a: &Simulation, b: &Simulation, what: &str) {
     assert_eq!(bits(&a.time), bits(&b.time), "{what}: time");
+    assert_eq!(a.state.len(), 10);
     for i in 0..10 {
         assert_eq!(bits(&a.state[i]), bits(&b.state[i]), "{what}: state {i}");
     }
+    assert_eq!(a.acceleration.len(), 5);
     for c in 0..5 {
         assert_eq!(
             bits(&a.acceleration[c]),
@@ -139,36 +136,30 @@ fn assert_same(a: &Simulation, b: &Simulation, what: &str) {
             "{what}: channel {c}"
         );
     }
+    let (ma, mb) = (&a.meshes[0], &b.meshes[0]);
+    assert_eq!(bits(&ma.force), bits(&mb.force), "{what}: mesh force");
     assert_eq!(
-        bits(&a.mesh_force),
-        bits(&b.mesh_force),
-        "{what}: mesh force"
-    );
-    assert_eq!(
-        bits(&a.contact_force),
-        bits(&b.contact_force),
+        bits(&ma.contact_force),
+        bits(&mb.contact_force),
         "{what}: contact force"
     );
     assert_eq!(
-        bits(&a.mesh_deflection),
-        bits(&b.mesh_deflection),
+        bits(&ma.deflection),
+        bits(&mb.deflection),
         "{what}: deflection"
     );
     assert_eq!(
-        bits(&a.transmission_error),
-        bits(&b.transmission_error),
+        bits(&ma.transmission_error),
+        bits(&mb.transmission_error),
         "{what}: transmission error"
     );
-    assert_eq!(
-        bits(&a.pinion_angular_acceleration),
-        bits(&b.pinion_angular_acceleration),
-        "{what}: pinion"
-    );
-    assert_eq!(
-        bits(&a.gear_angular_acceleration),
-        bits(&b.gear_angular_acceleration),
-        "{what}: gear"
-    );
+    for body in 0..2 {
+        assert_eq!(
+            bits(&a.angular_acceleration[body]),
+            bits(&b.angular_acceleration[body]),
+            "{what}: body {body}"
+        );
+    }
     assert_eq!(
         bits(&a.final_state),
         bits(&b.final_state),
@@ -178,13 +169,13 @@ fn assert_same(a: &Simulation, b: &Simulation, what: &str) {
     let pb: Vec<f64> = b.poincare.iter().flatten().copied().collect();
     assert_eq!(bits(&pa), bits(&pb), "{what}: poincare");
     assert_eq!(
-        a.separation_fraction.to_bits(),
-        b.separation_fraction.to_bits(),
+        ma.contact.separation_fraction.to_bits(),
+        mb.contact.separation_fraction.to_bits(),
         "{what}"
     );
     assert_eq!(
-        a.backside_fraction.to_bits(),
-        b.backside_fraction.to_bits(),
+        ma.contact.backside_fraction.to_bits(),
+        mb.contact.backside_fraction.to_bits(),
         "{what}"
     );
 }
@@ -207,7 +198,7 @@ fn lanes() -> (Vec<Case>, Vec<InitialState>) {
     let mut initial = vec![InitialState::StaticEquilibrium; cases.len()];
     let mut given = Model::of_pair(&cases[1].pair, 128).static_equilibrium();
     given[9] = 0.05;
-    initial[1] = InitialState::Given(given.try_into().unwrap());
+    initial[1] = InitialState::given(&given);
     (cases, initial)
 }
 
@@ -215,8 +206,8 @@ fn lanes() -> (Vec<Case>, Vec<InitialState>) {
 fn one_case_path_is_bit_identical_to_textbook_rk4() {
     let (cases, initial) = lanes();
     for (c, init) in cases.iter().zip(&initial) {
-        let fast = simulate_from(&c.pair, &c.solver, *init).unwrap();
-        let slow = reference(&c.pair, &c.solver, *init).unwrap();
+        let fast = simulate_from(&c.pair, &c.solver, init.clone()).unwrap();
+        let slow = reference(&c.pair, &c.solver, init.clone()).unwrap();
         assert_same(&fast, &slow, &c.name);
     }
 }
@@ -227,7 +218,7 @@ fn batched_lanes_are_bit_identical_to_one_case_path() {
     let one: Vec<Simulation> = cases
         .iter()
         .zip(&initial)
-        .map(|(c, i)| reference(&c.pair, &c.solver, *i).unwrap())
+        .map(|(c, i)| reference(&c.pair, &c.solver, i.clone()).unwrap())
         .collect();
     // Every kernel width (1, 2, 4 and 8 lanes, in the AVX2 and AVX-512
     // copies where the CPU has them) and the padded chunks (3 in the 4-lane
@@ -236,11 +227,9 @@ fn batched_lanes_are_bit_identical_to_one_case_path() {
         let batch: Vec<BatchCase> = cases
             .iter()
             .zip(&initial)
-            .map(|(c, &i)| BatchCase {
-                stop: None,
-                pair: &c.pair,
-                solver: &c.solver,
-                initial: i,
+            .map(|(c, i)| BatchCase {
+                initial: i.clone(),
+                ..BatchCase::new(&c.pair, &c.solver)
             })
             .collect();
         let got = simulate_batch_in(&batch, width).unwrap();
@@ -266,16 +255,14 @@ fn summary_metrics_are_bit_identical_to_full_metrics() {
     let batch: Vec<BatchCase> = cases
         .iter()
         .zip(&initial)
-        .map(|(c, &i)| BatchCase {
-            pair: &c.pair,
-            solver: &c.solver,
-            initial: i,
-            stop: None,
+        .map(|(c, i)| BatchCase {
+            initial: i.clone(),
+            ..BatchCase::new(&c.pair, &c.solver)
         })
         .collect();
     let summaries = summarize_batch(&batch).unwrap();
     for ((c, init), s) in cases.iter().zip(&initial).zip(&summaries) {
-        let full = reference(&c.pair, &c.solver, *init).unwrap();
+        let full = reference(&c.pair, &c.solver, init.clone()).unwrap();
         let s = s.as_ref().unwrap();
         assert_eq!(
             bits(&s.metrics().values()),
@@ -283,12 +270,12 @@ fn summary_metrics_are_bit_identical_to_full_metrics() {
             "{}",
             c.name
         );
-        let one = simulate_summary_from(&c.pair, &c.solver, *init).unwrap();
+        let one = simulate_summary_from(&c.pair, &c.solver, init.clone()).unwrap();
         assert_eq!(&one, s, "{}", c.name);
         assert_eq!(bits(&one.final_state), bits(&full.final_state));
         let all = full.all_amplitudes();
-        for (k, ch) in Channel::ALL.into_iter().enumerate() {
-            let (x, y, z) = (s.amplitudes(ch), full.amplitudes(ch), all[k]);
+        for (k, &z) in all.iter().enumerate() {
+            let (x, y) = (s.amplitudes(k), full.amplitudes(k));
             for (a, b) in [(x, y), (y, z)] {
                 assert_eq!(a.mean.to_bits(), b.mean.to_bits());
                 assert_eq!(a.rms.to_bits(), b.rms.to_bits());
@@ -300,7 +287,7 @@ fn summary_metrics_are_bit_identical_to_full_metrics() {
     // The lanes really differ: the separating and back-side cases.
     assert!(summaries
         .iter()
-        .any(|s| s.as_ref().unwrap().separation_fraction > 0.0));
+        .any(|s| s.as_ref().unwrap().contact[0].separation_fraction > 0.0));
 }
 
 #[test]
@@ -370,7 +357,7 @@ fn folded_mesh_orders_agree_with_the_fft_to_rounding() {
         let sim = simulate_from(&c.pair, &c.solver, InitialState::StaticEquilibrium).unwrap();
         let (spp, rec) = (sim.steps_per_mesh_period, sim.recorded_mesh_periods);
         let n = spp * rec;
-        for ch in Channel::ALL {
+        for ch in 0..sim.map.channels.len() {
             let a = sim.channel(ch);
             let fft = spectrum::amplitude_spectrum(a);
             let mean_abs = a.iter().map(|v| v.abs()).sum::<f64>() / n as f64;
@@ -380,7 +367,7 @@ fn folded_mesh_orders_agree_with_the_fft_to_rounding() {
                 let want = fft[k * rec];
                 assert!(
                     (got[k - 1] - want).abs() <= bound,
-                    "{} {ch:?} order {k}: {} vs {want}",
+                    "{} channel {ch} order {k}: {} vs {want}",
                     c.name,
                     got[k - 1]
                 );
@@ -407,7 +394,7 @@ fn batches_group_compatible_cases_in_case_order() {
         plan_batches(&cases, 4),
         vec![vec![0, 2, 3, 5], vec![1, 4], vec![6, 7]]
     );
-    let mixed = [cases[0], cases[1]];
+    let mixed = [cases[0].clone(), cases[1].clone()];
     assert_eq!(
         simulate_batch(&mixed).unwrap_err(),
         IncompatibleBatch { case: 1 }

@@ -25,7 +25,7 @@ fn rk4_error_falls_sixteenfold_when_steps_per_period_double() {
             .map(|i| (s[i] - reference[i]).abs() / scale(i, &reference))
             .fold(0.0, f64::max)
     };
-    fn scale(i: usize, r: &[f64; 10]) -> f64 {
+    fn scale(i: usize, r: &[f64]) -> f64 {
         // Displacements and velocities on their own scales.
         let group = if i < 5 { &r[..5] } else { &r[5..] };
         group.iter().map(|v| v.abs()).fold(0.0, f64::max)

@@ -4,8 +4,9 @@
 //! path.
 
 use crate::common::{baseline_case, rel};
-use heligear_core::measures::{simulate_summary, Dynamics};
+use heligear_core::measures::{simulate_summary, BearingMetrics, Dynamics};
 use heligear_core::modal::matrices;
+use heligear_core::system::CoordinateMap;
 use heligear_core::vocab::Form;
 use heligear_core::{simulate, Metrics, Simulation};
 use nalgebra::{Complex, SMatrix, SVector};
@@ -36,7 +37,7 @@ fn dte_and_bearing_forces_match_the_closed_form_linear_frequency_response() {
         ("solver.steps_per_mesh_period", "1024"),
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    assert_eq!(sim.separation_fraction, 0.0);
+    assert_eq!(sim.meshes[0].contact.separation_fraction, 0.0);
     let p = &case.pair;
     let (m, kb, g) = matrices(p);
     let damping = [
@@ -62,7 +63,8 @@ fn dte_and_bearing_forces_match_the_closed_form_linear_frequency_response() {
         )
     });
     let q = dyn_stiffness.lu().solve(&f).unwrap();
-    let d = sim.metrics().dynamics;
+    let metrics = sim.metrics();
+    let d = metrics.meshes[0].dynamics;
     // The DTE x - e, um: its amplitude at mesh order 1, its RMS (a pure
     // sinusoid: amplitude / sqrt 2), its peak-to-peak (twice the amplitude
     // to the sampling of 1024 points a period: 1 - cos(pi / 1024) = 4.7e-6).
@@ -86,7 +88,8 @@ fn dte_and_bearing_forces_match_the_closed_form_linear_frequency_response() {
     assert!(d.dte_mesh[1] < 1e-9 * dte && d.dte_mesh[2] < 1e-9 * dte);
     // The support forces k q + i w c q.
     let supports = p.supports();
-    for (i, b) in d.bearings.iter().enumerate() {
+    assert_eq!(metrics.bearings.len(), 4);
+    for (i, b) in metrics.bearings.iter().enumerate() {
         let want = (Complex::new(supports[i].stiffness(), w * supports[i].damping()) * q[i]).norm();
         assert!(
             rel(b.mesh_n[0], want) < tol,
@@ -142,7 +145,7 @@ fn the_dynamic_factors_tend_to_one_quasi_statically() {
         ("solver.recorded_mesh_periods", "8"),
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    let d = sim.metrics().dynamics;
+    let d = sim.metrics().meshes[0].dynamics;
     assert!((d.kv_peak - 1.0).abs() < 1e-6, "kv_peak {}", d.kv_peak);
     assert!((d.kv_rms - 1.0).abs() < 1e-6, "kv_rms {}", d.kv_rms);
     assert!(d.kv_peak >= d.kv_rms - 1e-12);
@@ -163,16 +166,18 @@ fn separating() -> Simulation {
 #[test]
 fn the_dynamics_summarise_the_time_series_they_name() {
     let sim = separating();
-    assert!(sim.separation_fraction > 0.0);
-    let d = sim.metrics().dynamics;
+    let mesh = &sim.meshes[0];
+    assert!(mesh.contact.separation_fraction > 0.0);
+    let metrics = sim.metrics();
+    let d = metrics.meshes[0].dynamics;
     let n = sim.time.len();
-    let fs = sim.static_normal_force;
-    let max_force = sim.contact_force.iter().copied().fold(f64::MIN, f64::max);
+    let fs = mesh.static_normal_force;
+    let max_force = mesh.contact_force.iter().copied().fold(f64::MIN, f64::max);
     assert!(rel(d.kv_peak, max_force / fs) < 1e-12);
-    let ms = sim.contact_force.iter().map(|f| f * f).sum::<f64>() / n as f64;
+    let ms = mesh.contact_force.iter().map(|f| f * f).sum::<f64>() / n as f64;
     assert!(rel(d.kv_rms, ms.sqrt() / fs) < 1e-9, "kv_rms {}", d.kv_rms);
     // The DTE of the time series (less its record mean), in um.
-    let dte: Vec<f64> = sim.dynamic_transmission_error(0..n);
+    let dte: Vec<f64> = mesh.dynamic_transmission_error(0..n);
     let (rms, _) = rms_peak(&dte);
     assert!(
         rel(d.dte_rms, rms * 1e6) < 1e-9,
@@ -184,8 +189,8 @@ fn the_dynamics_summarise_the_time_series_they_name() {
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
     assert!(rel(d.dte_pp, (hi - lo) * 1e6) < 1e-9);
-    let mean = sim.transmission_error.iter().sum::<f64>() / n as f64;
-    let contact = sim.flank_contact_transmission_error;
+    let mean = mesh.transmission_error.iter().sum::<f64>() / n as f64;
+    let contact = mesh.flank_contact_transmission_error;
     assert!(contact > 0.0);
     assert!(rel(d.static_te, (mean - contact) * 1e6) < 1e-12);
     // Mesh order k of the DTE is bin k * recorded of its spectrum.
@@ -199,7 +204,8 @@ fn the_dynamics_summarise_the_time_series_they_name() {
             d.dte_mesh[k]
         );
     }
-    for (i, b) in d.bearings.iter().enumerate() {
+    assert_eq!(metrics.bearings.len(), 4);
+    for (i, b) in metrics.bearings.iter().enumerate() {
         let f = sim.bearing_force(i, 0..n);
         let (rms, peak) = rms_peak(&f);
         assert!(
@@ -234,7 +240,10 @@ fn the_summary_path_gives_every_new_metric_of_the_full_path_to_the_bit() {
     let summary = simulate_summary(&case.pair, &case.solver)
         .unwrap()
         .metrics();
-    let columns = Dynamics::columns_in(Form::Physical);
+    let mut columns = Dynamics::columns_in(Form::Physical, "");
+    columns.extend(BearingMetrics::columns(&CoordinateMap::of_pair(
+        Form::Physical,
+    )));
     assert_eq!(columns.len(), 29);
     for c in &columns {
         let (a, b) = (full.get(&c.name).unwrap(), summary.get(&c.name).unwrap());

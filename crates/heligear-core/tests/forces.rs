@@ -10,6 +10,7 @@
 //! about 1e6 over double rounding).
 
 use crate::common::baseline_case;
+use heligear_core::params::Support;
 use heligear_core::{simulate, Config};
 
 #[test]
@@ -23,7 +24,8 @@ fn bearing_forces_from_the_record_equal_k_q_plus_c_q_dot_of_the_state() {
     let supports = case.pair.supports();
     let spp = sim.steps_per_mesh_period;
     let n = sim.time.len();
-    let scale = sim.mesh_force.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+    let mesh = &sim.meshes[0];
+    let scale = mesh.force.iter().fold(0.0f64, |m, f| m.max(f.abs()));
     let mut checked = 0;
     for i in 0..4 {
         let forces = sim.bearing_force(i, 0..n);
@@ -44,7 +46,7 @@ fn bearing_forces_from_the_record_equal_k_q_plus_c_q_dot_of_the_state() {
             -case.pair.base_helix_angle.cos(),
             -case.pair.base_helix_angle.sin(),
             case.pair.base_helix_angle.sin(),
-        ][i] * sim.mesh_force.iter().sum::<f64>()
+        ][i] * mesh.force.iter().sum::<f64>()
             / n as f64;
         assert!(
             (mean - component).abs() <= 1e-3 * scale,
@@ -54,20 +56,44 @@ fn bearing_forces_from_the_record_equal_k_q_plus_c_q_dot_of_the_state() {
     assert_eq!(checked, 4 * 16);
     // The dynamic transmission error has zero mean and adds back to the
     // transmission error.
-    let dte = sim.dynamic_transmission_error(0..n);
-    let mean_te = sim.transmission_error.iter().sum::<f64>() / n as f64;
+    let dte = mesh.dynamic_transmission_error(0..n);
+    let mean_te = mesh.transmission_error.iter().sum::<f64>() / n as f64;
     assert!(dte.iter().sum::<f64>().abs() / (n as f64) < 1e-12 * mean_te.abs());
     for k in [0, n / 3, n - 1] {
         assert!(
-            (dte[k] + mean_te - sim.transmission_error[k]).abs() <= 1e-15 * mean_te.abs() * 4.0
+            (dte[k] + mean_te - mesh.transmission_error[k]).abs() <= 1e-15 * mean_te.abs() * 4.0
         );
     }
 }
 
 #[test]
 fn a_rigid_support_carries_the_mesh_force_component() {
-    // The dimensionless form has rigid supports: each carries its component
-    // of the mesh force exactly (spur: cos = 1, sin = 0).
+    // Rigid supports: each carries its component of the mesh force exactly
+    // (`+-cos(beta_b)` transverse, `-+sin(beta_b)` axial, no inertia term).
+    let mut case = baseline_case(&[
+        ("solver.transient_mesh_periods", "20"),
+        ("solver.recorded_mesh_periods", "4"),
+    ]);
+    for body in [&mut case.pair.pinion, &mut case.pair.gear] {
+        body.transverse = Support::Rigid;
+        body.axial = Support::Rigid;
+    }
+    let sim = simulate(&case.pair, &case.solver).unwrap();
+    let n = sim.time.len();
+    let (cos, sin) = (
+        case.pair.base_helix_angle.cos(),
+        case.pair.base_helix_angle.sin(),
+    );
+    let force = &sim.meshes[0].force;
+    for (i, share) in [cos, -cos, -sin, sin].into_iter().enumerate() {
+        let expected: Vec<f64> = force.iter().map(|f| f * share).collect();
+        let got = sim.bearing_force(i, 0..n);
+        for (g, e) in got.iter().zip(&expected) {
+            assert!((g - e).abs() <= 1e-15 * e.abs(), "support {i}: {g} {e}");
+        }
+    }
+    // The dimensionless form is the torsional coordinate alone: its
+    // supports are rigid, and its map has no support forces to give.
     let text = include_str!("../../../configs/sdof-backlash.toml");
     let config = Config::from_toml_str(text, "sdof-backlash.toml").unwrap();
     let mut table = config.table().clone();
@@ -79,9 +105,5 @@ fn a_rigid_support_carries_the_mesh_force_component() {
         .into_cases()
         .remove(0);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    let n = sim.time.len();
-    assert_eq!(sim.bearing_force(0, 0..n), sim.mesh_force);
-    let opposite: Vec<f64> = sim.mesh_force.iter().map(|f| -f).collect();
-    assert_eq!(sim.bearing_force(1, 0..n), opposite);
-    assert!(sim.bearing_force(2, 0..n).iter().all(|f| *f == 0.0));
+    assert!(sim.map.supports.is_empty() && sim.supports.is_empty());
 }

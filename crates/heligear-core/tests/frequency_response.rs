@@ -3,7 +3,7 @@
 
 use crate::common::{baseline_case, rel};
 use heligear_core::modal::matrices;
-use heligear_core::{simulate, Channel};
+use heligear_core::simulate;
 use nalgebra::{Complex, SMatrix, SVector};
 
 #[test]
@@ -18,7 +18,7 @@ fn linear_limit_matches_closed_form_frequency_response_in_all_five_channels() {
         ("solver.steps_per_mesh_period", "1024"),
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    assert_eq!(sim.separation_fraction, 0.0);
+    assert_eq!(sim.meshes[0].contact.separation_fraction, 0.0);
     let p = &case.pair;
     let (m, kb, g) = matrices(p);
     let cb = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::<f64, 5>::from([
@@ -51,7 +51,8 @@ fn linear_limit_matches_closed_form_frequency_response_in_all_five_channels() {
         q[3].norm() * w * w,
         (q[4] - Complex::new(e, 0.0)).norm() * w * w,
     ];
-    for (ch, want) in Channel::ALL.into_iter().zip(expected) {
+    assert_eq!(sim.map.channels.len(), 5);
+    for (ch, want) in (0..sim.map.channels.len()).zip(expected) {
         let a = sim.amplitudes(ch);
         // RK4 error of the steady forced response, measured: 1.0e-3 at 256
         // steps per mesh period and 3.7e-6 at 1024 (a factor 265, the 4^4 of
@@ -62,7 +63,7 @@ fn linear_limit_matches_closed_form_frequency_response_in_all_five_channels() {
         assert!(
             rel(a.mesh_orders[0], want) < 2e-5,
             "{}: mesh1 {} vs closed form {}",
-            ch.name(),
+            sim.map.channels[ch].name,
             a.mesh_orders[0],
             want
         );
@@ -70,14 +71,14 @@ fn linear_limit_matches_closed_form_frequency_response_in_all_five_channels() {
         assert!(
             rel(a.rms, want / 2f64.sqrt()) < 2e-5,
             "{}: rms {} vs {}",
-            ch.name(),
+            sim.map.channels[ch].name,
             a.rms,
             want / 2f64.sqrt()
         );
         assert!(
             a.mesh_orders[1] < 1e-9 * want,
             "{}: mesh2 {}",
-            ch.name(),
+            sim.map.channels[ch].name,
             a.mesh_orders[1]
         );
     }

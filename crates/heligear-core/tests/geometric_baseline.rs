@@ -114,7 +114,7 @@ fn geometric_baseline_gives_every_derived_value_of_model_section_8() {
 fn left_hand_pinion_mirrors_the_axial_motion_and_keeps_every_amplitude() {
     // Symmetry: reversing the hand reverses the axial thrust; z changes sign,
     // every amplitude measure is the same to rounding.
-    use heligear_core::{simulate, Channel};
+    use heligear_core::simulate;
     let (right, _) = geometric(&[("solver.transient_mesh_periods", "40")]).unwrap();
     let (left, _) = geometric(&[
         ("solver.transient_mesh_periods", "40"),
@@ -125,19 +125,16 @@ fn left_hand_pinion_mirrors_the_axial_motion_and_keeps_every_amplitude() {
         simulate(&right.pair, &right.solver).unwrap(),
         simulate(&left.pair, &left.solver).unwrap(),
     );
-    for ch in Channel::ALL {
+    assert_eq!(a.map.channels.len(), 5);
+    for ch in 0..a.map.channels.len() {
         let (x, y) = (a.amplitudes(ch), b.amplitudes(ch));
-        assert!(rel(x.rms, y.rms) < 1e-12, "{}", ch.name());
+        assert!(rel(x.rms, y.rms) < 1e-12, "{}", a.map.channels[ch].name);
     }
+    let pinion_z = a.map.channel("pinion_z").unwrap();
+    let torsional = a.map.torsional(0);
     for i in 0..a.time.len() {
-        assert_eq!(
-            a.channel(Channel::PinionZ)[i],
-            -b.channel(Channel::PinionZ)[i]
-        );
-        assert_eq!(
-            a.channel(Channel::Torsional)[i],
-            b.channel(Channel::Torsional)[i]
-        );
+        assert_eq!(a.channel(pinion_z)[i], -b.channel(pinion_z)[i]);
+        assert_eq!(a.channel(torsional)[i], b.channel(torsional)[i]);
     }
 }
 

@@ -13,5 +13,6 @@ mod mesh_damping;
 mod modes;
 mod nondimensional;
 mod plans;
+mod systems;
 mod tooth_errors;
 mod tooth_inputs;

@@ -3,7 +3,7 @@
 use crate::common::baseline_case;
 use heligear_core::model::backlash;
 use heligear_core::solve::{simulate_batch, BatchCase};
-use heligear_core::{simulate, Channel, SimulationError};
+use heligear_core::{simulate, SimulationError};
 
 #[test]
 fn zero_helix_angle_gives_exactly_zero_axial_channels() {
@@ -13,14 +13,15 @@ fn zero_helix_angle_gives_exactly_zero_axial_channels() {
         ("pitch_error.scale", "5"),
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    for ch in [Channel::PinionZ, Channel::GearZ] {
+    let axial = ["pinion_z", "gear_z"].map(|name| sim.map.channel(name).unwrap());
+    for ch in axial {
         assert!(
             sim.channel(ch).iter().all(|&a| a == 0.0),
             "{} not zero",
-            ch.name()
+            sim.map.channels[ch].name
         );
     }
-    assert!(sim.amplitudes(Channel::Torsional).rms > 0.0);
+    assert!(sim.amplitudes(sim.map.torsional(0)).rms > 0.0);
 }
 
 #[test]
@@ -31,8 +32,13 @@ fn unloaded_perfect_gears_stay_at_rest() {
     let mut case = baseline_case(&[("pitch_error.scale", "0")]);
     case.pair.pinion_torque = 0.0;
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    for ch in Channel::ALL {
-        assert!(sim.channel(ch).iter().all(|&a| a == 0.0), "{}", ch.name());
+    assert_eq!(sim.map.channels.len(), 5);
+    for ch in 0..sim.map.channels.len() {
+        assert!(
+            sim.channel(ch).iter().all(|&a| a == 0.0),
+            "{}",
+            sim.map.channels[ch].name
+        );
     }
 }
 
@@ -47,36 +53,37 @@ fn contact_loss_fractions_match_the_recorded_mesh_deflection() {
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
     let b = case.pair.half_backlash;
-    let n = sim.mesh_deflection.len() as f64;
-    let apart = sim
-        .mesh_deflection
+    let mesh = &sim.meshes[0];
+    let n = mesh.deflection.len() as f64;
+    let apart = mesh
+        .deflection
         .iter()
         .filter(|d| backlash(**d, b) == 0.0)
         .count() as f64
         / n;
-    let back = sim
-        .mesh_deflection
+    let back = mesh
+        .deflection
         .iter()
         .filter(|d| backlash(**d, b) < 0.0)
         .count() as f64
         / n;
     assert!(
-        sim.separation_fraction > 0.01,
+        mesh.contact.separation_fraction > 0.01,
         "separation {}",
-        sim.separation_fraction
+        mesh.contact.separation_fraction
     );
     assert!(
-        sim.backside_fraction > 0.0,
+        mesh.contact.backside_fraction > 0.0,
         "backside {}",
-        sim.backside_fraction
+        mesh.contact.backside_fraction
     );
-    assert_eq!(sim.separation_fraction, apart);
-    assert_eq!(sim.backside_fraction, back);
+    assert_eq!(mesh.contact.separation_fraction, apart);
+    assert_eq!(mesh.contact.backside_fraction, back);
     // With the teeth apart only damping acts: |F_n| there is below the
     // elastic force of a deflection of b_n, and in contact the elastic part
     // has the sign of the contact side.
     let km = case.pair.excitation.mesh_stiffness.mean;
-    for (d, f) in sim.mesh_deflection.iter().zip(&sim.mesh_force) {
+    for (d, f) in mesh.deflection.iter().zip(&mesh.force) {
         if d.abs() <= b {
             assert!(f.abs() < km * b, "force {f} with teeth apart");
         }
@@ -88,8 +95,8 @@ fn full_load_baseline_never_separates() {
     // Static deflection 7.7 um against a pitch error of 6.5 um: contact holds.
     let case = baseline_case(&[]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    assert_eq!(sim.separation_fraction, 0.0);
-    assert_eq!(sim.backside_fraction, 0.0);
+    assert_eq!(sim.meshes[0].contact.separation_fraction, 0.0);
+    assert_eq!(sim.meshes[0].contact.backside_fraction, 0.0);
 }
 
 #[test]

@@ -24,7 +24,7 @@ fn separating(in_separation: &str) -> (Simulation, f64) {
 
 /// Samples with the teeth apart, and in contact.
 fn split(sim: &Simulation, b: f64) -> (Vec<usize>, Vec<usize>) {
-    (0..sim.time.len()).partition(|&i| sim.mesh_deflection[i].abs() <= b)
+    (0..sim.time.len()).partition(|&i| sim.meshes[0].deflection[i].abs() <= b)
 }
 
 #[test]
@@ -32,17 +32,20 @@ fn without_damping_in_separation_the_mesh_force_is_exactly_zero_while_apart() {
     let (sim, b) = separating("false");
     let (apart, contact) = split(&sim, b);
     assert!(
-        sim.separation_fraction > 0.1 && !contact.is_empty(),
+        sim.meshes[0].contact.separation_fraction > 0.1 && !contact.is_empty(),
         "the case must separate: {}",
-        sim.separation_fraction
+        sim.meshes[0].contact.separation_fraction
     );
     for &i in &apart {
-        assert_eq!(sim.mesh_force[i], 0.0, "sample {i}");
-        assert_eq!(sim.contact_force[i], 0.0, "sample {i}");
+        assert_eq!(sim.meshes[0].force[i], 0.0, "sample {i}");
+        assert_eq!(sim.meshes[0].contact_force[i], 0.0, "sample {i}");
     }
     for &i in &contact {
-        assert_eq!(sim.contact_force[i], sim.mesh_force[i], "sample {i}");
-        assert_ne!(sim.mesh_force[i], 0.0, "sample {i}");
+        assert_eq!(
+            sim.meshes[0].contact_force[i], sim.meshes[0].force[i],
+            "sample {i}"
+        );
+        assert_ne!(sim.meshes[0].force[i], 0.0, "sample {i}");
     }
 }
 
@@ -53,14 +56,20 @@ fn with_the_papers_damping_the_mesh_force_pulls_while_apart_and_the_contact_forc
     // contact force is zero there all the same.
     let (sim, b) = separating("true");
     let (apart, contact) = split(&sim, b);
-    assert!(sim.separation_fraction > 0.1);
-    let pulling = apart.iter().filter(|&&i| sim.mesh_force[i] < 0.0).count();
+    assert!(sim.meshes[0].contact.separation_fraction > 0.1);
+    let pulling = apart
+        .iter()
+        .filter(|&&i| sim.meshes[0].force[i] < 0.0)
+        .count();
     assert!(pulling > 0, "no negative mesh force while apart");
     for &i in &apart {
-        assert_eq!(sim.contact_force[i], 0.0, "sample {i}");
+        assert_eq!(sim.meshes[0].contact_force[i], 0.0, "sample {i}");
     }
     for &i in &contact {
-        assert_eq!(sim.contact_force[i], sim.mesh_force[i], "sample {i}");
+        assert_eq!(
+            sim.meshes[0].contact_force[i], sim.meshes[0].force[i],
+            "sample {i}"
+        );
     }
     // The default is the paper's model, and the two differ in their motion.
     let (off, _) = separating("false");
@@ -103,7 +112,7 @@ fn the_option_is_read_in_every_form_and_defaults_to_the_papers_model() {
     let sim = simulate(&case.pair, &case.solver).unwrap();
     let (apart, _) = split(&sim, case.pair.half_backlash);
     assert!(!apart.is_empty(), "the SDOF case must separate");
-    assert!(apart.iter().all(|&i| sim.mesh_force[i] == 0.0));
+    assert!(apart.iter().all(|&i| sim.meshes[0].force[i] == 0.0));
     // A value that is not a boolean names its key.
     let mut bad = Config::from_toml_str(
         include_str!("../../../configs/baseline-lumped.toml"),

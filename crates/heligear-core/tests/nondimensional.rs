@@ -158,13 +158,9 @@ fn rigid_supports_hold_in_both_forms() {
     let worst = worst_difference(&case.pair, &nd, 20, 5.0 * 6.5e-6);
     assert!(worst < 2e-6, "worst difference {worst:e}");
     let sim = heligear_core::simulate(&case.pair, &case.solver).unwrap();
-    for ch in [
-        heligear_core::Channel::PinionY,
-        heligear_core::Channel::GearY,
-        heligear_core::Channel::PinionZ,
-        heligear_core::Channel::GearZ,
-    ] {
-        assert!(sim.channel(ch).iter().all(|&a| a == 0.0), "{ch}");
+    for name in ["pinion_y", "gear_y", "pinion_z", "gear_z"] {
+        let ch = sim.map.channel(name).unwrap();
+        assert!(sim.channel(ch).iter().all(|&a| a == 0.0), "{name}");
     }
     assert!(sim.final_state[..4].iter().all(|&q| q == 0.0));
     // The linearised model keeps one mode, the mesh's own: the normal
@@ -209,8 +205,10 @@ fn the_dimensionless_study_form_is_the_physical_model_in_unit_scales() {
     solver.divergence_limit_nm = 10_000_000;
     let unit = heligear_core::simulate(&case.pair, &case.solver).unwrap();
     let phys = heligear_core::simulate(&physical, &solver).unwrap();
-    let torsional = heligear_core::Channel::Torsional;
-    let (u, p) = (unit.channel(torsional), phys.channel(torsional));
+    let (u, p) = (
+        unit.channel(unit.map.torsional(0)),
+        phys.channel(phys.map.torsional(0)),
+    );
     let peak = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let worst = u
         .iter()
@@ -219,8 +217,11 @@ fn the_dimensionless_study_form_is_the_physical_model_in_unit_scales() {
         .fold(0.0f64, f64::max);
     assert!(worst < 1e-9 * peak * b * wn * wn, "worst {worst:e}");
     assert!(
-        unit.separation_fraction > 0.0,
+        unit.meshes[0].contact.separation_fraction > 0.0,
         "the case exercises the backlash"
     );
-    assert_eq!(unit.separation_fraction, phys.separation_fraction);
+    assert_eq!(
+        unit.meshes[0].contact.separation_fraction,
+        phys.meshes[0].contact.separation_fraction
+    );
 }

@@ -12,7 +12,7 @@ use heligear_core::measures::ShaftMeasure;
 use heligear_core::modal::matrices;
 use heligear_core::model::{Model, State};
 use heligear_core::solve::BatchCase;
-use heligear_core::{simulate, simulate_summary, Channel, Config};
+use heligear_core::{simulate, simulate_summary, Config};
 use nalgebra::{Complex, SMatrix, SVector};
 use std::f64::consts::PI;
 
@@ -61,17 +61,19 @@ fn equal_deviations_on_every_tooth_are_a_constant_mean_error() {
     let b = simulate(&paper.pair, &paper.solver).unwrap();
     assert_eq!(a.acceleration[0].len(), b.acceleration[0].len());
     let mut worst: f64 = 0.0;
+    assert_eq!(b.acceleration.len(), 5);
     for c in 0..5 {
-        let rms = b.amplitudes(Channel::ALL[c]).rms;
+        let rms = b.amplitudes(c).rms;
         for (x, y) in a.acceleration[c].iter().zip(&b.acceleration[c]) {
             worst = worst.max((x - y).abs() / rms);
         }
     }
     assert!(worst < 1e-9, "largest difference {worst:e} of the RMS");
     // Every pair is in contact all the time, as the paper's mesh is.
-    assert_eq!(a.pair_contact_fractions.len(), 200);
-    assert!(a.pair_contact_fractions.iter().all(|&f| f == 1.0));
-    assert_eq!(a.separation_fraction, b.separation_fraction);
+    let (ca, cb) = (&a.meshes[0].contact, &b.meshes[0].contact);
+    assert_eq!(ca.pair_contact_fractions.len(), 200);
+    assert!(ca.pair_contact_fractions.iter().all(|&f| f == 1.0));
+    assert_eq!(ca.separation_fraction, cb.separation_fraction);
 }
 
 /// Cumulative deviations of a pinion and a gear with a runout and a few
@@ -128,8 +130,12 @@ fn shaft_order_error(spp: usize, p: &str, g: &str) -> f64 {
         ("solver.recorded_mesh_periods", "200"),
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    assert_eq!(sim.separation_fraction, 0.0);
-    assert!(sim.pair_contact_fractions.iter().all(|&f| f == 1.0));
+    assert_eq!(sim.meshes[0].contact.separation_fraction, 0.0);
+    assert!(sim.meshes[0]
+        .contact
+        .pair_contact_fractions
+        .iter()
+        .all(|&f| f == 1.0));
     let pair = &case.pair;
     let teeth = pair.excitation.tooth_errors.as_ref().unwrap();
     let cycle = 200usize;
@@ -164,6 +170,7 @@ fn shaft_order_error(spp: usize, p: &str, g: &str) -> f64 {
     let cosb = pair.base_helix_angle.cos();
     let wm = pair.mesh_frequency();
     let amplitudes = sim.all_amplitudes();
+    assert_eq!(amplitudes.len(), 5);
     // Expected amplitudes [measure][channel].
     let expected: Vec<[f64; 5]> = ShaftMeasure::ALL
         .iter()
@@ -181,14 +188,14 @@ fn shaft_order_error(spp: usize, p: &str, g: &str) -> f64 {
     let mut worst: f64 = 0.0;
     for (i, want) in expected.iter().enumerate() {
         let scale = want.iter().copied().fold(0.0, f64::max);
-        for (ch, a) in Channel::ALL.into_iter().zip(&amplitudes) {
+        for (ch, a) in amplitudes.iter().enumerate() {
             let got = a.shaft_orders.unwrap()[i];
-            let w = want[ch.index()];
+            let w = want[ch];
             if scale < 1e-9 * overall {
                 assert!(
                     got < 1e-9 * overall,
                     "{} {}: {got:e}",
-                    ch.name(),
+                    sim.map.channels[ch].name,
                     ShaftMeasure::ALL[i].name()
                 );
             } else {
@@ -267,16 +274,16 @@ fn per_pair_batches_of_every_width_give_the_same_bits() {
         let got = heligear_core::measures::summarize_batch_in(&batch, width).unwrap();
         for (g, o) in got.iter().zip(&one) {
             let g = g.as_ref().unwrap();
-            assert_eq!(
-                g.final_state.map(f64::to_bits),
-                o.final_state.map(f64::to_bits)
-            );
+            assert_eq!(bits(&g.final_state), bits(&o.final_state));
             assert_eq!(
                 bits(&g.metrics().values()),
                 bits(&o.metrics().values()),
                 "width {width}"
             );
-            assert_eq!(g.pair_contact_fractions, o.pair_contact_fractions);
+            assert_eq!(
+                g.contact[0].pair_contact_fractions,
+                o.contact[0].pair_contact_fractions
+            );
         }
     }
     // The summary path measures what the full record measures.
@@ -304,11 +311,12 @@ fn a_pure_shaft_order_lands_on_one_bin_of_a_whole_hunting_cycle() {
         ("solver.recorded_mesh_periods", "400"),
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    let spec = sim.spectrum_to_order(Channel::Torsional, 2.0);
+    let torsional = sim.map.torsional(0);
+    let spec = sim.spectrum_to_order(torsional, 2.0);
     // Bin of pinion order 1: 1/25 mesh order at 400 recorded periods.
     let bin = 400 / 25;
     let line = spec.amplitude[bin];
-    let a = sim.amplitudes(Channel::Torsional).shaft_orders.unwrap();
+    let a = sim.amplitudes(torsional).shaft_orders.unwrap();
     assert!(rel(line, a[0]) < 1e-9, "{line:e} against {:e}", a[0]);
     // Bins off the cycle's harmonics (odd bins: 2 records of the cycle).
     let leak = spec
@@ -346,8 +354,8 @@ fn a_tooth_far_behind_its_place_loses_contact_while_its_neighbours_carry_the_loa
         ("solver.recorded_mesh_periods", "200"),
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    assert_eq!(sim.separation_fraction, 0.0);
-    let f = &sim.pair_contact_fractions;
+    assert_eq!(sim.meshes[0].contact.separation_fraction, 0.0);
+    let f = &sim.meshes[0].contact.pair_contact_fractions;
     assert_eq!(f.len(), 200);
     for (k, &share) in f.iter().enumerate() {
         // Pair k meshes pinion tooth k mod 25 (0-based): tooth 5 is index 4.
@@ -360,7 +368,7 @@ fn a_tooth_far_behind_its_place_loses_contact_while_its_neighbours_carry_the_loa
             assert_eq!(share, 1.0, "pair {k}");
         }
     }
-    assert!(sim.metrics().min_pair_contact_fraction.unwrap() < 0.2);
+    assert!(sim.metrics().meshes[0].min_pair_contact_fraction.unwrap() < 0.2);
     // The opposite sign closes the pair: it carries more, and stays in contact.
     let p = list(25, |k| if k == 5.0 { 30.0 } else { 0.0 });
     let case = with_teeth(&[
@@ -370,7 +378,7 @@ fn a_tooth_far_behind_its_place_loses_contact_while_its_neighbours_carry_the_loa
         ("solver.recorded_mesh_periods", "200"),
     ]);
     let sim = simulate(&case.pair, &case.solver).unwrap();
-    assert_eq!(sim.pair_contact_fractions[4], 1.0);
+    assert_eq!(sim.meshes[0].contact.pair_contact_fractions[4], 1.0);
 }
 
 /// The lumped baseline's config text without its pitch-error sinusoid and

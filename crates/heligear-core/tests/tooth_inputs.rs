@@ -192,7 +192,7 @@ fn a_long_hunting_cycle_runs_with_its_memory_reported() {
         "{note}"
     );
     let summary = simulate_summary(&case.pair, &case.solver).unwrap();
-    assert_eq!(summary.pair_contact_fractions.len(), 3293);
+    assert_eq!(summary.contact[0].pair_contact_fractions.len(), 3293);
     assert_eq!(summary.poincare.len(), 1);
     assert_eq!(summary.regime().periodicity.to_string(), "undetermined");
     let m = summary.metrics();

@@ -11,7 +11,8 @@ use heligear_core::analysis::calibration::{calibrate, CalibrationError};
 use heligear_core::analysis::claims::{Findings, ScalePoint};
 use heligear_core::measures::Measure;
 use heligear_core::study::sweep::for_each_case;
-use heligear_core::{Channel, Study};
+use heligear_core::system::CoordinateMap;
+use heligear_core::{Form, Study};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Mutex;
@@ -57,12 +58,20 @@ pub(crate) fn estimate<'py>(
     measure: &str,
     jobs: Option<i64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let ch = Channel::from_name(channel).ok_or_else(|| {
+    // The channel is one of the pair's (`CHANNELS`); which of them the
+    // study has is known once it is validated (the dimensionless form has
+    // the torsional one alone).
+    let unknown = |map: &CoordinateMap| {
+        let names: Vec<&str> = map.channels.iter().map(|c| c.name.as_str()).collect();
         PyValueError::new_err(format!(
             "channel: expected one of {}, got {channel:?}",
-            Channel::ALL.map(|c| c.name()).join(", ")
+            names.join(", ")
         ))
-    })?;
+    };
+    let pair = CoordinateMap::of_pair(Form::Physical);
+    if pair.channel(channel).is_none() {
+        return Err(unknown(&pair));
+    }
     let me = Measure::ALL
         .into_iter()
         .find(|m| m.name() == measure)
@@ -79,6 +88,8 @@ pub(crate) fn estimate<'py>(
     }
     let jobs = jobs_arg(py, jobs)?;
     let study = validated_study(py, config, jobs)?;
+    let map = study.map();
+    let ch = map.channel(channel).ok_or_else(|| unknown(&map))?;
     let cal = interruptible(py, |stop| {
         calibrate(&study, ch, me, measured_g, jobs, Some(stop))
     })?;

@@ -26,7 +26,9 @@
 
 use config::{_config_from_state, load_config, PyConfig};
 use errors::{ConfigError, HeligearError, HeligearWarning, IntegrationError};
-use heligear_core::{Channel, Metrics};
+use heligear_core::layout::state_columns;
+use heligear_core::system::CoordinateMap;
+use heligear_core::{Form, Metrics};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use result::{_result_from_state, simulate, PyResult_};
@@ -48,21 +50,24 @@ mod sweep;
 fn _heligear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", heligear_core::VERSION)?;
+    // The names of the pair's map (physical form), the system the wheel
+    // runs: its channels, its summary's metric columns, its state columns.
+    let map = CoordinateMap::of_pair(Form::Physical);
     m.add(
         "CHANNELS",
-        PyTuple::new(py, Channel::ALL.iter().map(|c| c.name()))?,
+        PyTuple::new(py, map.channels.iter().map(|c| c.name.as_str()))?,
     )?;
-    m.add("METRICS", PyTuple::new(py, Metrics::names())?)?;
+    let metrics = Metrics::names(&map, false);
+    m.add("METRICS", PyTuple::new(py, &metrics)?)?;
     m.add(
         "STATE_COLUMNS",
-        PyTuple::new(py, heligear_core::vocab::STATE_COLUMNS)?,
+        PyTuple::new(py, state_columns(&map).into_iter().map(|(_, c)| c.name))?,
     )?;
     // The shaft block that follows METRICS in the summaries of cases with
     // per-tooth pitch deviations.
-    let base = Metrics::names().len();
     m.add(
         "SHAFT_METRICS",
-        PyTuple::new(py, &Metrics::names_for(true)[base..])?,
+        PyTuple::new(py, &Metrics::names(&map, true)[metrics.len()..])?,
     )?;
     m.add("HeligearError", py.get_type::<HeligearError>())?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;

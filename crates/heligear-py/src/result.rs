@@ -9,7 +9,9 @@ use crate::pickle::{
 use crate::run::{run_study, Finished};
 use heligear_core::layout::SummarySchema;
 use heligear_core::measures::ShaftMeasure;
-use heligear_core::{Case, Channel, STANDARD_GRAVITY};
+use heligear_core::solve::MeshRecord;
+use heligear_core::system::CoordinateMap;
+use heligear_core::{Case, Form, Simulation, STANDARD_GRAVITY};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -18,8 +20,9 @@ use pyo3::types::PyDict;
 /// A numpy float64 vector held by a Python object.
 pub(crate) type Array1 = Py<PyArray1<f64>>;
 
-/// Names of the non-acceleration series of a result, in storage order.
-pub(crate) const SERIES: [&str; 12] = [
+/// Names of the non-acceleration series of a result before its support
+/// forces, in storage order.
+const MESH_SERIES: [&str; 8] = [
     "time",
     "mesh_force",
     "mesh_deflection",
@@ -28,22 +31,26 @@ pub(crate) const SERIES: [&str; 12] = [
     "gear_angular_acceleration",
     "contact_force",
     "dynamic_transmission_error",
-    "pinion_y_bearing_force",
-    "gear_y_bearing_force",
-    "pinion_z_bearing_force",
-    "gear_z_bearing_force",
 ];
 
-/// The series added after the first states were pickled: a state without
-/// them gets NaN in their place.
-const LATER_SERIES: [&str; 6] = [
-    "contact_force",
-    "dynamic_transmission_error",
-    "pinion_y_bearing_force",
-    "gear_y_bearing_force",
-    "pinion_z_bearing_force",
-    "gear_z_bearing_force",
-];
+/// Names of the non-acceleration series of a result whose supports are
+/// `supports` (as the map names them), in storage order: [`MESH_SERIES`],
+/// then each support's force (`pinion_y_bearing_force`, ...).
+pub(crate) fn series_names(supports: &[String]) -> Vec<String> {
+    MESH_SERIES
+        .iter()
+        .map(|s| s.to_string())
+        .chain(supports.iter().map(|s| format!("{s}_bearing_force")))
+        .collect()
+}
+
+/// Whether a series was added after the first states were pickled (the
+/// contact force, the DTE, the support forces): a state without it gets
+/// NaN in its place.
+fn later_series(name: &str) -> bool {
+    matches!(name, "contact_force" | "dynamic_transmission_error")
+        || name.ends_with("_bearing_force")
+}
 
 /// The divisor of an acceleration unit: None for m/s^2, g for `"g"`.
 fn acceleration_unit(unit: &str) -> PyResult<Option<f64>> {
@@ -55,20 +62,6 @@ fn acceleration_unit(unit: &str) -> PyResult<Option<f64>> {
             py_str_repr(other)
         ))),
     }
-}
-
-pub(crate) fn channel_index(channel: &str) -> PyResult<usize> {
-    Channel::ALL
-        .iter()
-        .position(|c| c.name() == channel)
-        .ok_or_else(|| {
-            let names: Vec<&str> = Channel::ALL.iter().map(|c| c.name()).collect();
-            PyValueError::new_err(format!(
-                "unknown channel {}: expected one of {}",
-                py_str_repr(channel),
-                names.join(", ")
-            ))
-        })
 }
 
 /// The outcome of one simulated case: the recorded steady state as
@@ -91,10 +84,17 @@ pub(crate) struct PyResult_ {
     pub(crate) separation_fraction: f64,
     pub(crate) backside_fraction: f64,
     pub(crate) pair_contact_fractions: Py<PyArray1<f64>>,
+    /// The channels' names, in the order of `acceleration`, the spectra
+    /// and the amplitudes: the simulation's map's.
+    pub(crate) channels: Vec<String>,
+    /// The supports' names (the map's), in the order of their forces in
+    /// `series`.
+    pub(crate) supports: Vec<String>,
+    /// The series named by [`series_names`] of `supports`.
     pub(crate) series: Vec<Py<PyArray1<f64>>>,
     pub(crate) acceleration: Vec<Py<PyArray1<f64>>>,
     pub(crate) poincare: Py<PyArray2<f64>>,
-    /// The state at each sample, shape (samples, 10).
+    /// The state at each sample, shape (samples, state entries of the map).
     pub(crate) state: Py<PyArray2<f64>>,
     pub(crate) final_state: Py<PyArray1<f64>>,
     pub(crate) spectrum_frequency: Py<PyArray1<f64>>,
@@ -124,16 +124,64 @@ impl PyResult_ {
         let arr = |v: Vec<f64>| -> PyResult<Py<PyArray1<f64>>> {
             Ok(frozen(PyArray1::from_vec(py, v))?.unbind())
         };
-        let n_poincare = sim.poincare.len();
-        let flat: Vec<f64> = sim.poincare.iter().flatten().copied().collect();
-        let poincare = frozen(PyArray1::from_vec(py, flat).reshape([n_poincare, 10])?)?.unbind();
-        // Row-major (samples, 10), as the Poincaré section.
-        let samples = sim.time.len();
-        let mut flat = Vec::with_capacity(samples * 10);
-        for k in 0..samples {
-            flat.extend(sim.state.iter().map(|s| s[k]));
+        let map = sim.map.clone();
+        let n = sim.time.len();
+        let first = sim
+            .meshes
+            .first()
+            .ok_or_else(|| HeligearError::new_err("a simulation without a mesh"))?;
+        let dte = first.dynamic_transmission_error(0..n);
+        let bearings: Vec<Vec<f64>> = (0..map.supports.len())
+            .map(|i| sim.bearing_force(i, 0..n))
+            .collect();
+        // The pinion and the gear of the (first) mesh.
+        let body = |name: &str| {
+            map.bodies
+                .iter()
+                .position(|b| b.name == name)
+                .ok_or_else(|| HeligearError::new_err(format!("no body {name}")))
+        };
+        let [pinion, gear] = [
+            body(&map.meshes[0].bodies[0])?,
+            body(&map.meshes[0].bodies[1])?,
+        ];
+        let Simulation {
+            mesh_frequency_hz,
+            steps_per_mesh_period,
+            recorded_mesh_periods,
+            period_mesh_periods,
+            shaft_teeth,
+            time,
+            acceleration,
+            meshes,
+            mut angular_acceleration,
+            state: sim_state,
+            poincare: sim_poincare,
+            final_state,
+            ..
+        } = sim;
+        let MeshRecord {
+            force,
+            contact_force,
+            deflection,
+            transmission_error,
+            contact,
+            ..
+        } = meshes
+            .into_iter()
+            .next()
+            .ok_or_else(|| HeligearError::new_err("a simulation without a mesh"))?;
+        // The entries of the state: the map's coordinates and their rates.
+        let width = map.state_len();
+        let n_poincare = sim_poincare.len();
+        let flat: Vec<f64> = sim_poincare.iter().flatten().copied().collect();
+        let poincare = frozen(PyArray1::from_vec(py, flat).reshape([n_poincare, width])?)?.unbind();
+        // Row-major (samples, entries), as the Poincaré section.
+        let mut flat = Vec::with_capacity(n * width);
+        for k in 0..n {
+            flat.extend(sim_state.iter().map(|s| s[k]));
         }
-        let state = frozen(PyArray1::from_vec(py, flat).reshape([samples, 10])?)?.unbind();
+        let state = frozen(PyArray1::from_vec(py, flat).reshape([n, width])?)?.unbind();
         let mut spectrum_frequency = None;
         let mut spectrum_amplitude = Vec::with_capacity(spectra.len());
         for s in spectra {
@@ -145,13 +193,21 @@ impl PyResult_ {
         let parameters = pythonize::pythonize(py, &report)
             .map_err(|e| HeligearError::new_err(e.to_string()))?
             .unbind();
-        let n = sim.time.len();
-        let dte = sim.dynamic_transmission_error(0..n);
-        let bearings: Vec<Vec<f64>> = (0..4).map(|i| sim.bearing_force(i, 0..n)).collect();
-        let [b0, b1, b2, b3]: [Vec<f64>; 4] = bearings
-            .try_into()
-            .map_err(|_| HeligearError::new_err("four supports"))?;
-        let [a0, a1, a2, a3, a4] = sim.acceleration;
+        let gear_angular = std::mem::take(&mut angular_acceleration[gear]);
+        let pinion_angular = std::mem::take(&mut angular_acceleration[pinion]);
+        let mut series = vec![
+            arr(time)?,
+            arr(force)?,
+            arr(deflection)?,
+            arr(transmission_error)?,
+            arr(pinion_angular)?,
+            arr(gear_angular)?,
+            arr(contact_force)?,
+            arr(dte)?,
+        ];
+        for b in bearings {
+            series.push(arr(b)?);
+        }
         Ok(PyResult_ {
             case: name,
             values: case
@@ -162,32 +218,21 @@ impl PyResult_ {
             header: header.to_vec(),
             row,
             metrics,
-            mesh_frequency_hz: sim.mesh_frequency_hz,
-            steps_per_mesh_period: sim.steps_per_mesh_period,
-            recorded_mesh_periods: sim.recorded_mesh_periods,
-            period_mesh_periods: sim.period_mesh_periods,
-            shaft_teeth: sim.shaft_teeth,
-            separation_fraction: sim.separation_fraction,
-            backside_fraction: sim.backside_fraction,
-            pair_contact_fractions: arr(sim.pair_contact_fractions)?,
-            series: vec![
-                arr(sim.time)?,
-                arr(sim.mesh_force)?,
-                arr(sim.mesh_deflection)?,
-                arr(sim.transmission_error)?,
-                arr(sim.pinion_angular_acceleration)?,
-                arr(sim.gear_angular_acceleration)?,
-                arr(sim.contact_force)?,
-                arr(dte)?,
-                arr(b0)?,
-                arr(b1)?,
-                arr(b2)?,
-                arr(b3)?,
-            ],
-            acceleration: vec![arr(a0)?, arr(a1)?, arr(a2)?, arr(a3)?, arr(a4)?],
+            mesh_frequency_hz,
+            steps_per_mesh_period,
+            recorded_mesh_periods,
+            period_mesh_periods,
+            shaft_teeth,
+            separation_fraction: contact.separation_fraction,
+            backside_fraction: contact.backside_fraction,
+            pair_contact_fractions: arr(contact.pair_contact_fractions)?,
+            channels: map.channels.iter().map(|c| c.name.clone()).collect(),
+            supports: map.supports.iter().map(|s| s.name.clone()).collect(),
+            series,
+            acceleration: acceleration.into_iter().map(arr).collect::<PyResult<_>>()?,
             poincare,
             state,
-            final_state: arr(sim.final_state.to_vec())?,
+            final_state: arr(final_state)?,
             spectrum_frequency: spectrum_frequency
                 .ok_or_else(|| HeligearError::new_err("no spectrum"))?,
             spectrum_amplitude,
@@ -195,6 +240,21 @@ impl PyResult_ {
             shaft_amplitudes,
             parameters,
         })
+    }
+
+    /// The position of the channel named `channel`, or ValueError naming
+    /// this result's channels.
+    fn channel_index(&self, channel: &str) -> PyResult<usize> {
+        self.channels
+            .iter()
+            .position(|c| c == channel)
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "unknown channel {}: expected one of {}",
+                    py_str_repr(channel),
+                    self.channels.join(", ")
+                ))
+            })
     }
 
     pub(crate) fn series_at(&self, py: Python<'_>, i: usize) -> Py<PyArray1<f64>> {
@@ -271,13 +331,15 @@ impl PyResult_ {
     }
 
     /// Accelerations by channel (`pinion_y`, `gear_y`, `pinion_z`, `gear_z`,
-    /// `torsional`), m/s^2; `torsional` is the dynamic transmission-error
-    /// acceleration `(x - e)''` along the line of action.
+    /// `torsional`: `heligear.CHANNELS`; `torsional` alone in the
+    /// dimensionless form, whose supports are rigid), m/s^2; `torsional` is
+    /// the dynamic transmission-error acceleration `(x - e)''` along the
+    /// line of action.
     #[getter]
     fn acceleration<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (c, a) in Channel::ALL.iter().zip(&self.acceleration) {
-            d.set_item(c.name(), a.clone_ref(py))?;
+        for (c, a) in self.channels.iter().zip(&self.acceleration) {
+            d.set_item(c, a.clone_ref(py))?;
         }
         Ok(d)
     }
@@ -304,15 +366,13 @@ impl PyResult_ {
     }
 
     /// Dynamic bearing (support) forces `k q + c q'` by support, N:
-    /// `pinion_y`, `gear_y`, `pinion_z`, `gear_z`.
+    /// `pinion_y`, `gear_y`, `pinion_z`, `gear_z` (none in the
+    /// dimensionless form, whose supports are rigid).
     #[getter]
     fn bearing_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (k, name) in ["pinion_y", "gear_y", "pinion_z", "gear_z"]
-            .iter()
-            .enumerate()
-        {
-            d.set_item(name, self.series_at(py, 8 + k))?;
+        for (k, name) in self.supports.iter().enumerate() {
+            d.set_item(name, self.series_at(py, MESH_SERIES.len() + k))?;
         }
         Ok(d)
     }
@@ -448,7 +508,7 @@ impl PyResult_ {
     /// Mesh order k lies exactly on bin `k * recorded_mesh_periods`.
     #[pyo3(signature = (channel, unit = "m/s2"))]
     fn spectrum(&self, py: Python<'_>, channel: &str, unit: &str) -> PyResult<(Array1, Array1)> {
-        let i = channel_index(channel)?;
+        let i = self.channel_index(channel)?;
         let amplitude = match acceleration_unit(unit)? {
             None => self.spectrum_amplitude[i].clone_ref(py),
             Some(g) => {
@@ -473,7 +533,7 @@ impl PyResult_ {
         channel: &str,
         unit: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let i = channel_index(channel)?;
+        let i = self.channel_index(channel)?;
         let per = acceleration_unit(unit)?.unwrap_or(1.0);
         let a = self.amplitudes[i].map(|v| v / per);
         let d = PyDict::new(py);
@@ -541,7 +601,9 @@ impl PyResult_ {
             "pair_contact_fractions",
             self.pair_contact_fractions.clone_ref(py),
         )?;
-        for (name, a) in SERIES.iter().zip(&self.series) {
+        d.set_item("channels", self.channels.clone())?;
+        d.set_item("supports", self.supports.clone())?;
+        for (name, a) in series_names(&self.supports).iter().zip(&self.series) {
             d.set_item(name, a.clone_ref(py))?;
         }
         d.set_item(
@@ -590,11 +652,24 @@ impl PyResult_ {
 pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> PyResult<PyResult_> {
     let d = state;
     check_format(d)?;
+    // States of versions before the coordinate map hold no names: they hold
+    // every channel and support of the pair, in either form.
+    let pair = CoordinateMap::of_pair(Form::Physical);
+    let channels: Vec<String> = state_item_or(
+        d,
+        "channels",
+        pair.channels.iter().map(|c| c.name.clone()).collect(),
+    )?;
+    let supports: Vec<String> = state_item_or(
+        d,
+        "supports",
+        pair.supports.iter().map(|s| s.name.clone()).collect(),
+    )?;
     // States of versions before the contact force have none: NaN stands in.
-    let series = SERIES
+    let series = series_names(&supports)
         .iter()
-        .map(|k| match (*k, d.get_item(k)?) {
-            (name, None) if LATER_SERIES.contains(&name) => {
+        .map(|k| match d.get_item(k)? {
+            None if later_series(k) => {
                 let n = state_array(d, "time")?.bind(py).len();
                 Ok(numpy::PyArray1::from_vec(py, vec![f64::NAN; n]).unbind())
             }
@@ -602,7 +677,8 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         })
         .collect::<PyResult<Vec<_>>>()?;
     let n = series[0].bind(py).shape()[0];
-    let acceleration = state_arrays(d, "acceleration", Channel::ALL.len())?;
+    let acceleration = state_arrays(d, "acceleration", channels.len())?;
+    let spectrum_amplitude = state_arrays(d, "spectrum_amplitude", channels.len())?;
     let header: Vec<String> = state_item(d, "header")?;
     let values: Vec<(String, String)> = state_item(d, "values")?;
     let metrics: Vec<f64> = state_item(d, "metrics")?;
@@ -614,10 +690,13 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         None => frozen(PyArray1::<f64>::zeros(py, 0, false))?.unbind(),
     };
     let poincare: Bound<'_, PyArray2<f64>> = state_item(d, "poincare")?;
+    let final_state = state_array(d, "final_state")?;
+    // The entries of the state (10 for the pair).
+    let width = final_state.bind(py).len();
     // States of versions before the state series have none: NaN stands in.
     let state: Bound<'_, PyArray2<f64>> = match d.get_item("state")? {
         Some(_) => state_item(d, "state")?,
-        None => PyArray1::from_vec(py, vec![f64::NAN; n * 10]).reshape([n, 10])?,
+        None => PyArray1::from_vec(py, vec![f64::NAN; n * width]).reshape([n, width])?,
     };
     let recorded_mesh_periods: usize = state_item(d, "recorded_mesh_periods")?;
     // States before per-tooth errors: one Poincaré point per period.
@@ -644,13 +723,14 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         && header.len() == first + values.len() + metrics.len()
         && metrics.len() == names.len()
         && header[first + values.len()..] == names[..]
-        && amplitudes.len() == Channel::ALL.len()
+        && amplitudes.len() == channels.len()
         && shaft_amplitudes.is_some() == shaft
         && shaft_amplitudes
             .as_ref()
-            .is_none_or(|s| s.len() == Channel::ALL.len())
+            .is_none_or(|s| s.len() == channels.len())
         && (shaft || pair_contact_fractions.bind(py).len() == 0)
-        && state.shape() == [n, 10]
+        && state.shape() == [n, width]
+        && poincare.shape()[1] == width
         && period_mesh_periods >= 1;
     if !lengths_ok {
         return Err(PyValueError::new_err(
@@ -671,13 +751,15 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         separation_fraction: state_item(d, "separation_fraction")?,
         backside_fraction: state_item(d, "backside_fraction")?,
         pair_contact_fractions,
+        channels,
+        supports,
         series,
         acceleration,
         poincare: frozen(poincare)?.unbind(),
         state: frozen(state)?.unbind(),
-        final_state: state_array(d, "final_state")?,
+        final_state,
         spectrum_frequency: state_array(d, "spectrum_frequency_hz")?,
-        spectrum_amplitude: state_arrays(d, "spectrum_amplitude", Channel::ALL.len())?,
+        spectrum_amplitude,
         amplitudes,
         shaft_amplitudes,
         parameters: state_item::<Bound<'_, PyDict>>(d, "parameters")?

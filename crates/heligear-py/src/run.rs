@@ -12,8 +12,7 @@ use heligear_core::study::outcome::{Outcome, RunKey};
 use heligear_core::study::report::{parameter_report, ParameterReport};
 use heligear_core::study::sweep::{self, RunOptions};
 use heligear_core::{
-    Channel, Config as CoreConfig, ConfigError as CoreConfigError, Simulation, SimulationError,
-    Study,
+    Config as CoreConfig, ConfigError as CoreConfigError, Simulation, SimulationError, Study,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -42,7 +41,9 @@ pub(crate) struct Finished {
 
 impl Finished {
     fn new(study: &Study, case: usize, sim: Simulation) -> Self {
-        let spectra = Channel::ALL.iter().map(|&c| sim.spectrum(c)).collect();
+        let spectra = (0..sim.map.channels.len())
+            .map(|c| sim.spectrum(c))
+            .collect();
         let all = sim.all_amplitudes();
         let shaft_amplitudes = all.iter().map(|a| a.shaft_orders).collect();
         let amplitudes = all
@@ -268,7 +269,7 @@ pub(crate) fn run_study_of(
             let case = CaseOutcome {
                 row,
                 metrics: outcome.metrics().map(|m| m.values()),
-                summary: outcome.metrics().copied(),
+                summary: outcome.metrics().cloned(),
                 result: outcome.result.map(|m| {
                     m.record
                         .map(|sim| Box::new(Finished::new(&study, outcome.key.case, sim)))

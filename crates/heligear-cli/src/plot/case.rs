@@ -11,12 +11,13 @@ pub(super) fn case_figures(
 ) -> Result<(Vec<Figure>, Vec<Figure>, Figure)> {
     let form = run.form;
     let words = run.quantities();
-    let channels = form.channels();
+    let map = &*run.map;
+    let channels: Vec<usize> = (0..map.channels.len()).collect();
     let panels = |y_label: &str| -> Vec<Figure> {
         channels
             .iter()
             .map(|&c| Figure {
-                title: words.channel_title(c),
+                title: words.channel_title(map, c),
                 x_label: String::new(),
                 y_label: y_label.into(),
                 series: Vec::new(),
@@ -43,7 +44,7 @@ pub(super) fn case_figures(
         log_y: false,
         marks: Vec::new(),
     };
-    let time_column = layout::Series::Time.name(form);
+    let time_column = layout::Series::Time.name(map);
     let mut mesh_frequencies = Vec::new();
     let mut teeth = Vec::new();
     for case in cases {
@@ -84,8 +85,8 @@ pub(super) fn case_figures(
             .iter()
             .map(|v| (v - t0) * time_axis.factor)
             .collect();
-        for (fig, &c) in time.iter_mut().zip(channels) {
-            let y = ts.numbers(&layout::Series::Acceleration(c).name(form))?;
+        for (fig, &c) in time.iter_mut().zip(&channels) {
+            let y = ts.numbers(&layout::Series::Acceleration(c).name(map))?;
             fig.series.push(Series {
                 label: label.clone(),
                 x: x.clone(),
@@ -98,11 +99,11 @@ pub(super) fn case_figures(
         // transmission error less its record mean, in um or in b'); a
         // folder written before that column gives the transmission error
         // less its mean over the written window, in the same unit.
-        let dte = layout::Series::DynamicTransmissionError.name(form);
+        let dte = layout::Series::DynamicTransmissionError(0).name(map);
         let te = if ts.index(&dte).is_some() {
             ts.numbers(&dte)?
         } else {
-            let te = ts.numbers(&layout::Series::TransmissionError.name(form))?;
+            let te = ts.numbers(&layout::Series::TransmissionError(0).name(map))?;
             let finite: Vec<f64> = te.iter().copied().filter(|v| v.is_finite()).collect();
             let mean = finite.iter().sum::<f64>() / finite.len().max(1) as f64;
             let unit = if form == Form::Physical { 1e6 } else { 1.0 };
@@ -118,12 +119,12 @@ pub(super) fn case_figures(
 
         if let Some(sp) = &spectrum {
             teeth.push(run.teeth(sp));
-            let order = sp.numbers(&SpectrumColumn::MeshOrder.name(form))?;
+            let order = sp.numbers(&SpectrumColumn::MeshOrder.name(map))?;
             let keep: Vec<usize> = (0..order.len())
                 .filter(|&i| order[i] <= options.max_order * (1.0 + 1e-9))
                 .collect();
-            for (fig, &c) in spectra.iter_mut().zip(channels) {
-                let y = sp.numbers(&SpectrumColumn::Amplitude(c).name(form))?;
+            for (fig, &c) in spectra.iter_mut().zip(&channels) {
+                let y = sp.numbers(&SpectrumColumn::Amplitude(c).name(map))?;
                 fig.series.push(Series {
                     label: label.clone(),
                     x: keep.iter().map(|&i| order[i]).collect(),

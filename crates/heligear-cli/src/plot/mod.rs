@@ -83,7 +83,8 @@ use crate::BadInput;
 use anyhow::{anyhow, bail, Context, Result};
 use heligear_core::layout::{self, SpectrumColumn, SummarySchema};
 use heligear_core::measures::{Measure, ShaftMeasure};
-use heligear_core::{Channel, Form};
+use heligear_core::system::map::CoordinateMap;
+use heligear_core::Form;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -146,31 +147,38 @@ impl Default for PlotOptions {
 }
 
 /// The channels named in `--channel` (comma-separated), every channel of
-/// `form` without it; a channel the form does not have is bad input.
-fn chosen_channels(list: Option<&str>, form: Form) -> Result<Vec<Channel>> {
+/// the run's map without it; a channel the map does not have is bad input.
+fn chosen_channels(list: Option<&str>, map: &CoordinateMap) -> Result<Vec<usize>> {
+    let all = || (0..map.channels.len()).collect::<Vec<_>>();
     let Some(list) = list else {
-        return Ok(form.channels().to_vec());
+        return Ok(all());
+    };
+    let names = |m: &CoordinateMap| {
+        m.channels
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
     };
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim) {
-        let c = Channel::from_name(name).ok_or_else(|| {
-            BadInput(format!(
-                "--channel {name}: not a channel (expected one or more of {}, comma-separated)",
-                Channel::ALL.map(|c| c.name()).join(", ")
-            ))
-        })?;
-        if !form.channels().contains(&c) {
+        let Some(c) = map.channel(name) else {
+            // A channel of the physical form's map that this form drops.
+            let physical = CoordinateMap::of_pair(Form::Physical);
+            if map.form != Form::Physical && physical.channel(name).is_some() {
+                return Err(BadInput(format!(
+                    "--channel {name}: the {} form has no such channel (it has {})",
+                    map.form.name(),
+                    names(map)
+                ))
+                .into());
+            }
             return Err(BadInput(format!(
-                "--channel {name}: the {} form has no such channel (it has {})",
-                form.name(),
-                form.channels()
-                    .iter()
-                    .map(|c| c.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "--channel {name}: not a channel (expected one or more of {}, comma-separated)",
+                names(map)
             ))
             .into());
-        }
+        };
         if !out.contains(&c) {
             out.push(c);
         }
@@ -197,7 +205,7 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
         .into());
     }
     let run = Run::load(dir)?;
-    let channels = chosen_channels(options.channels.as_deref(), run.form)?;
+    let channels = chosen_channels(options.channels.as_deref(), &run.map)?;
     let words = run.quantities();
     let out = dir.join("plots");
     fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -208,7 +216,7 @@ pub fn plot_run_dir(dir: &Path, format: Format, options: &PlotOptions) -> Result
         let (time, spectra, phase) = case_figures(&run, &cases, options)?;
         let keep = |figs: Vec<Figure>| -> Vec<Figure> {
             figs.into_iter()
-                .zip(run.form.channels())
+                .zip(0..run.map.channels.len())
                 .filter(|(_, c)| channels.contains(c))
                 .map(|(f, _)| f)
                 .collect()

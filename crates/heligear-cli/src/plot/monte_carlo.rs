@@ -41,8 +41,8 @@ fn chosen_metrics(
             cols.push(m.clone());
         }
     }
-    for &c in run.form.channels() {
-        let name = Measure::Rms.column_in(run.form, c);
+    for c in 0..run.map.channels.len() {
+        let name = Measure::Rms.column(&run.map, c);
         if !cols.contains(&name) && run.metric_names.contains(&name) {
             cols.push(name);
         }

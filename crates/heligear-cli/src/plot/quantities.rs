@@ -59,9 +59,9 @@ impl Quantities {
     }
 
     /// The title of a channel's panel.
-    pub(super) fn channel_title(&self, c: Channel) -> String {
+    pub(super) fn channel_title(&self, map: &CoordinateMap, c: usize) -> String {
         match self.form {
-            Form::Physical => c.label().to_string(),
+            Form::Physical => map.channels[c].label.clone(),
             Form::Dimensionless => "δ″ of the torsional coordinate δ = (x − e)/b′".to_string(),
         }
     }

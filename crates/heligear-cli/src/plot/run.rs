@@ -98,6 +98,9 @@ pub(super) struct Run {
     /// The form of the run, read from its summary's columns: the names of
     /// every table's columns and the words of the figures.
     pub(super) form: Form,
+    /// The map of the run's system, read from its summary's columns: the
+    /// channels, meshes and supports every table's columns are named by.
+    pub(super) map: Arc<CoordinateMap>,
     pub(super) sweep_paths: Vec<String>,
     pub(super) cases: Vec<CaseRow>,
     /// The base case's mesh frequency in the unit of the spectra's
@@ -155,9 +158,10 @@ impl Run {
         let case_col = 0;
         let branch_col = schema.branches.then_some(2);
         let metric_names = schema.metric_names();
-        let sweep_paths = schema.sweep_paths;
         let shaft_orders = schema.shaft_orders;
-        let form = schema.form;
+        let form = schema.form();
+        let map = schema.map;
+        let sweep_paths = schema.sweep_paths;
 
         let run_json = dir.join(layout::RUN_JSON);
         let mut base_mesh_frequency = None;
@@ -210,6 +214,7 @@ impl Run {
             dir: dir.to_path_buf(),
             summary,
             form,
+            map,
             sweep_paths,
             cases,
             base_mesh_frequency,
@@ -326,7 +331,7 @@ impl Run {
     /// ratios of `pinion_order` and `gear_order` to `mesh_order` at the
     /// first bin above zero. `None` for a spectrum without those columns.
     pub(super) fn teeth(&self, spectrum: &Csv) -> Option<[usize; 2]> {
-        let name = |c: SpectrumColumn| c.name(self.form);
+        let name = |c: SpectrumColumn| c.name(&self.map);
         let (o, p, g) = (
             spectrum.index(&name(SpectrumColumn::MeshOrder))?,
             spectrum.index(&name(SpectrumColumn::PinionOrder))?,
@@ -350,7 +355,7 @@ impl Run {
     /// exact whatever parameter was swept), else the base case's.
     pub(super) fn mesh_frequency(&self, spectrum: Option<&Csv>) -> Option<f64> {
         if let Some(s) = spectrum {
-            let name = |c: SpectrumColumn| c.name(self.form);
+            let name = |c: SpectrumColumn| c.name(&self.map);
             if let (Some(f), Some(o)) = (
                 s.index(&name(SpectrumColumn::Frequency)),
                 s.index(&name(SpectrumColumn::MeshOrder)),

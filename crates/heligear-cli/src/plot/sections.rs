@@ -4,7 +4,7 @@ use super::*;
 
 /// The name of the state column of entry `index` in the run's form.
 fn state_column(run: &Run, index: usize) -> Result<String> {
-    layout::state_columns(run.form)
+    layout::state_columns(&run.map)
         .into_iter()
         .find(|(i, _)| *i == index)
         .map(|(_, c)| c.name)
@@ -16,7 +16,7 @@ fn state_column(run: &Run, index: usize) -> Result<String> {
 pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure>> {
     let (x, x_label) = parameter_values(run, param);
     let drawn = run.quantities().state_displacement();
-    let column = state_column(run, heligear_core::vocab::X)?;
+    let column = state_column(run, run.map.meshes[0].coordinate)?;
     let mut by_branch: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
     let mut any = false;
     for c in run.cases.iter().filter(|c| c.ok) {
@@ -82,8 +82,8 @@ pub(super) fn bifurcation_figure(run: &Run, param: &str) -> Result<Option<Figure
 pub(super) fn poincare_section_figure(run: &Run, cases: &[&CaseRow]) -> Result<Option<Figure>> {
     let words = run.quantities();
     let (x_drawn, v_drawn) = (words.state_displacement(), words.state_velocity());
-    let x_column = state_column(run, heligear_core::vocab::X)?;
-    let v_column = state_column(run, heligear_core::vocab::X + 5)?;
+    let x_column = state_column(run, run.map.meshes[0].coordinate)?;
+    let v_column = state_column(run, run.map.meshes[0].coordinate + run.map.len())?;
     let mut series = Vec::new();
     for c in cases {
         let Some(csv) = run.case_table(c, layout::POINCARE_FILE)? else {

@@ -46,38 +46,34 @@ pub(super) fn parameter_label(path: &str) -> String {
 
 /// Whether `column` is the summary column of measure `m` of a channel of
 /// `form` (the layout's names: `torsional_rms_g`, `delta_pp_rms`).
-fn is_measure(form: Form, column: &str, m: Measure) -> bool {
-    form.channels()
-        .iter()
-        .any(|&c| m.column_in(form, c) == column)
+fn is_measure(map: &CoordinateMap, column: &str, m: Measure) -> bool {
+    (0..map.channels.len()).any(|c| m.column(map, c) == column)
 }
 
 /// Whether `column` is a shaft-order or sideband column of `form`.
-fn is_shaft_measure(form: Form, column: &str) -> bool {
-    ShaftMeasure::ALL.iter().any(|&m| {
-        form.channels()
-            .iter()
-            .any(|&c| m.column_in(form, c) == column)
-    })
+fn is_shaft_measure(map: &CoordinateMap, column: &str) -> bool {
+    ShaftMeasure::ALL
+        .iter()
+        .any(|&m| (0..map.channels.len()).any(|c| m.column(map, c) == column))
 }
 
 /// The vertical axis label of summary columns of a run in `form`: their
 /// common measure, read from the column names of the layout
 /// (`<channel>_<measure>_g`, `delta_pp_<measure>`).
-pub(super) fn column_unit_label(form: Form, columns: &[String]) -> String {
-    let words = Quantities::of(form);
+pub(super) fn column_unit_label(map: &CoordinateMap, columns: &[String]) -> String {
+    let words = Quantities::of(map.form);
     let all = |f: &dyn Fn(&str) -> bool| columns.iter().all(|c| f(c));
     let mesh = |c: &str| {
         [Measure::Mesh1, Measure::Mesh2, Measure::Mesh3]
             .into_iter()
-            .any(|m| is_measure(form, c, m))
+            .any(|m| is_measure(map, c, m))
     };
     // The shaft block (per-tooth errors): shaft orders and the sidebands of
     // the mesh frequency, which also name `mesh1` but are not harmonics.
-    let shaft = |c: &str| is_shaft_measure(form, c);
-    let measured = if all(&|c| is_measure(form, c, Measure::Rms)) {
+    let shaft = |c: &str| is_shaft_measure(map, c);
+    let measured = if all(&|c| is_measure(map, c, Measure::Rms)) {
         Some(Measured::Rms)
-    } else if all(&|c| is_measure(form, c, Measure::Peak)) {
+    } else if all(&|c| is_measure(map, c, Measure::Peak)) {
         Some(Measured::Peak)
     } else if all(&mesh) {
         Some(Measured::Mesh)
@@ -85,7 +81,7 @@ pub(super) fn column_unit_label(form: Form, columns: &[String]) -> String {
         Some(Measured::Shaft)
     } else if all(&|c| mesh(c) || shaft(c)) {
         Some(Measured::Spectral)
-    } else if all(&|c| shaft(c) || Measure::ALL.iter().any(|&m| is_measure(form, c, m))) {
+    } else if all(&|c| shaft(c) || Measure::ALL.iter().any(|&m| is_measure(map, c, m))) {
         Some(Measured::Any)
     } else {
         None
@@ -145,14 +141,12 @@ pub(super) fn summary_figures(
         }
         None => {
             // Every channel's RMS, and the torsional mesh-order-1 amplitude.
-            let form = run.form;
-            let rms: Vec<String> = form
-                .channels()
-                .iter()
-                .map(|&c| Measure::Rms.column_in(form, c))
+            let map = &*run.map;
+            let rms: Vec<String> = (0..map.channels.len())
+                .map(|c| Measure::Rms.column(map, c))
                 .filter(|c| run.summary.index(c).is_some())
                 .collect();
-            let mesh1 = Measure::Mesh1.column_in(form, Channel::Torsional);
+            let mesh1 = Measure::Mesh1.column(map, map.torsional(0));
             let mut g = Vec::new();
             if !rms.is_empty() {
                 g.push(rms);
@@ -164,7 +158,7 @@ pub(super) fn summary_figures(
                 bail!(
                     "{}: none of the usual metric columns ({}, {mesh1})",
                     run.summary.path.display(),
-                    Measure::Rms.column_in(form, Channel::Torsional)
+                    Measure::Rms.column(map, map.torsional(0))
                 );
             }
             g
@@ -230,7 +224,7 @@ pub(super) fn summary_figures(
     };
     // Several channels' RMS: one figure of the RMS accelerations.
     let all_rms = |cols: &[String]| {
-        cols.len() > 1 && cols.iter().all(|c| is_measure(run.form, c, Measure::Rms))
+        cols.len() > 1 && cols.iter().all(|c| is_measure(&run.map, c, Measure::Rms))
     };
     let mut figs = Vec::new();
     for cols in groups {
@@ -329,7 +323,7 @@ pub(super) fn summary_figures(
                 format!("{} against {param}", cols.join(", "))
             },
             x_label: x_label.clone(),
-            y_label: column_unit_label(run.form, &cols),
+            y_label: column_unit_label(&run.map, &cols),
             series,
             log_y: false,
             marks: Vec::new(),

@@ -241,7 +241,7 @@ fn unit_labels_tell_shaft_orders_and_sidebands_from_mesh_harmonics() {
     let cols = |c: &[&str]| c.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     assert_eq!(
         column_unit_label(
-            Form::Physical,
+            &CoordinateMap::of_pair(Form::Physical),
             &cols(&["torsional_mesh1_g", "pinion_y_mesh3_g"])
         ),
         "amplitude at the mesh harmonic (g)"
@@ -249,7 +249,7 @@ fn unit_labels_tell_shaft_orders_and_sidebands_from_mesh_harmonics() {
     // `mesh1_minus_pinion1` names mesh1 but is a sideband.
     assert_eq!(
         column_unit_label(
-            Form::Physical,
+            &CoordinateMap::of_pair(Form::Physical),
             &cols(&[
                 "torsional_mesh1_minus_pinion1_g",
                 "torsional_mesh1_plus_gear1_g",
@@ -260,25 +260,26 @@ fn unit_labels_tell_shaft_orders_and_sidebands_from_mesh_harmonics() {
     );
     assert_eq!(
         column_unit_label(
-            Form::Physical,
+            &CoordinateMap::of_pair(Form::Physical),
             &cols(&["torsional_mesh1_g", "torsional_gear1_g"])
         ),
         "spectral amplitude (g)"
     );
     assert_eq!(
         column_unit_label(
-            Form::Physical,
+            &CoordinateMap::of_pair(Form::Physical),
             &cols(&["separation_fraction", "backside_fraction"])
         ),
         "fraction of the recorded time (–)"
     );
-    assert!(
-        column_unit_label(Form::Physical, &cols(&["min_pair_contact_fraction"]))
-            .contains("tooth pair")
-    );
+    assert!(column_unit_label(
+        &CoordinateMap::of_pair(Form::Physical),
+        &cols(&["min_pair_contact_fraction"])
+    )
+    .contains("tooth pair"));
     assert_eq!(
         column_unit_label(
-            Form::Physical,
+            &CoordinateMap::of_pair(Form::Physical),
             &cols(&["separation_fraction", "min_pair_contact_fraction"])
         ),
         "share (–)"

@@ -37,10 +37,12 @@ pub(super) fn waterfall_svg(run: &Run, options: &PlotOptions) -> Result<Option<S
         return Ok(None);
     }
     let channels = match &options.channels {
-        Some(list) => chosen_channels(Some(list), run.form)?,
-        None => vec![Channel::Torsional],
+        Some(list) => chosen_channels(Some(list), &run.map)?,
+        None => (0..run.map.meshes.len())
+            .map(|m| run.map.torsional(m))
+            .collect(),
     };
-    let form = run.form;
+    let map = &*run.map;
     let mut columns: Vec<Column> = Vec::new();
     for case in run.cases.iter().filter(|c| c.ok) {
         let Some(speed) = case
@@ -60,7 +62,7 @@ pub(super) fn waterfall_svg(run: &Run, options: &PlotOptions) -> Result<Option<S
         let Some(sp) = run.case_table(case, layout::SPECTRUM_FILE)? else {
             continue;
         };
-        let order = sp.numbers(&SpectrumColumn::MeshOrder.name(form))?;
+        let order = sp.numbers(&SpectrumColumn::MeshOrder.name(map))?;
         let keep: Vec<usize> = (0..order.len())
             .filter(|&i| order[i] > 0.0 && order[i] <= options.max_order * (1.0 + 1e-9))
             .collect();
@@ -69,7 +71,7 @@ pub(super) fn waterfall_svg(run: &Run, options: &PlotOptions) -> Result<Option<S
         }
         let mut amplitudes = Vec::new();
         for &c in &channels {
-            let y = sp.numbers(&SpectrumColumn::Amplitude(c).name(form))?;
+            let y = sp.numbers(&SpectrumColumn::Amplitude(c).name(map))?;
             amplitudes.push(keep.iter().map(|&i| y[i]).collect());
         }
         columns.push(Column {
@@ -144,7 +146,7 @@ pub(super) fn waterfall_svg(run: &Run, options: &PlotOptions) -> Result<Option<S
     let figs: Vec<Figure> = channels
         .iter()
         .map(|&c| Figure {
-            title: words.channel_title(c),
+            title: words.channel_title(&run.map, c),
             x_label: "pinion speed (rpm)".into(),
             y_label: "mesh order".into(),
             series: Vec::new(),

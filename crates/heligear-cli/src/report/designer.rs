@@ -4,7 +4,7 @@
 //! (the `kv_*`, `dte_*`, `static_te_um` and `*_bearing_*_n` columns).
 
 use heligear_core::analysis::claims::{PointDynamics, ScalePoint};
-use heligear_core::Channel;
+use heligear_core::system::map::CoordinateMap;
 use std::fmt::Write as _;
 
 fn number(v: Option<f64>, decimals: usize) -> String {
@@ -16,7 +16,7 @@ fn number(v: Option<f64>, decimals: usize) -> String {
 
 /// The report's section, empty without points that have the dynamics
 /// (the dimensionless form's have none).
-pub(super) fn section(points: &[ScalePoint]) -> String {
+pub(super) fn section(map: &CoordinateMap, points: &[ScalePoint]) -> String {
     let mut s = String::new();
     let points: Vec<(f64, &PointDynamics)> = points
         .iter()
@@ -48,7 +48,7 @@ pub(super) fn section(points: &[ScalePoint]) -> String {
             number(Some(p.dte_mesh1_um), 3),
             number(Some(p.static_te_um), 2),
             number(Some(rms), 1),
-            Channel::ALL[k].name()
+            map.supports[k].name
         );
     }
     let _ = writeln!(s);
@@ -67,13 +67,12 @@ pub(super) fn section(points: &[ScalePoint]) -> String {
             s,
             "| support | RMS (N) | peak (N) | mesh-1 (N) |\n|---|---|---|---|"
         );
-        // The supports are the first four channels, in the order of the
-        // bearing arrays.
-        for (i, c) in Channel::ALL[..4].iter().enumerate() {
+        // The supports of the map, in the order of the bearing arrays.
+        for (i, support) in map.supports.iter().enumerate() {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} |",
-                c.name(),
+                support.name,
                 number(Some(p.bearing_rms_n[i]), 1),
                 number(Some(p.bearing_peak_n[i]), 1),
                 number(Some(p.bearing_mesh1_n[i]), 1)

@@ -15,7 +15,8 @@ use heligear_core::analysis::claims::{
 };
 use heligear_core::measures::Impact;
 use heligear_core::study::outcome::{Outcome, RunKey};
-use heligear_core::{Case, Channel, Simulation, Study, STANDARD_GRAVITY};
+use heligear_core::system::map::CoordinateMap;
+use heligear_core::{Case, Simulation, Study, STANDARD_GRAVITY};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs;
@@ -28,9 +29,9 @@ use std::sync::Mutex;
 struct Kept {
     label: String,
     time_ms: Vec<f64>,
-    acc: [Vec<f64>; 5],
+    acc: Vec<Vec<f64>>,
     order: Vec<f64>,
-    spec_g: [Vec<f64>; 5],
+    spec_g: Vec<Vec<f64>>,
     /// `(z_p, z_g)` with per-tooth errors: the spectra mark the shaft orders.
     shaft_teeth: Option<[usize; 2]>,
 }
@@ -44,7 +45,9 @@ fn keep(case: &Case, sim: &Simulation, periods: usize, max_order: usize) -> Kept
     let n = sim.time.len();
     let m = (periods * spp).min(n);
     let t0 = sim.time[n - m];
-    let spec: Vec<_> = Channel::ALL.iter().map(|&c| sim.spectrum(c)).collect();
+    let spec: Vec<_> = (0..sim.map.channels.len())
+        .map(|c| sim.spectrum(c))
+        .collect();
     let bins = (max_order * sim.recorded_mesh_periods + 1).min(spec[0].amplitude.len());
     Kept {
         label: format!(
@@ -52,23 +55,31 @@ fn keep(case: &Case, sim: &Simulation, periods: usize, max_order: usize) -> Kept
             scale_of(case).map_or("?".into(), |s| s.to_string())
         ),
         time_ms: sim.time[n - m..].iter().map(|t| (t - t0) * 1e3).collect(),
-        acc: std::array::from_fn(|c| sim.acceleration[c][n - m..].to_vec()),
+        acc: sim
+            .acceleration
+            .iter()
+            .map(|a| a[n - m..].to_vec())
+            .collect(),
         order: (0..bins)
             .map(|k| k as f64 / sim.recorded_mesh_periods as f64)
             .collect(),
-        spec_g: std::array::from_fn(|c| {
-            spec[c].amplitude[..bins]
-                .iter()
-                .map(|v| v / STANDARD_GRAVITY)
-                .collect()
-        }),
+        spec_g: spec
+            .iter()
+            .map(|s| {
+                s.amplitude[..bins]
+                    .iter()
+                    .map(|v| v / STANDARD_GRAVITY)
+                    .collect()
+            })
+            .collect(),
         shaft_teeth: case.pair.shaft_teeth(),
     }
 }
 
 /// A channel's panel title: what it is and the acceleration it records.
-fn label(c: Channel) -> String {
-    format!("{} {}", c.kind(), c.symbol())
+fn label(map: &CoordinateMap, c: usize) -> String {
+    let c = &map.channels[c];
+    format!("{} {}", c.kind, c.symbol)
 }
 
 pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
@@ -112,8 +123,9 @@ pub fn report(args: &RunArgs, format: Format) -> Result<ExitCode> {
     let findings = Findings::of(points.into_inner().unwrap().into_values().collect());
     let (pts, claims) = (&findings.points, &findings.claims);
     let kept: Vec<Kept> = kept.into_inner().unwrap().into_values().collect();
-    let plots = draw(&dir, pts, &kept, format)?;
-    let text = markdown(&study, pts, claims, &plots, &dir);
+    let map = study.map();
+    let plots = draw(&dir, &map, pts, &kept, format)?;
+    let text = markdown(&study, &map, pts, claims, &plots, &dir);
     fs::write(dir.join("report.md"), text)
         .with_context(|| format!("writing {}", dir.join("report.md").display()))?;
     fs::write(
@@ -160,6 +172,7 @@ fn spans_decades(fig: &Figure) -> bool {
 
 fn draw(
     dir: &Path,
+    map: &CoordinateMap,
     pts: &[ScalePoint],
     kept: &[Kept],
     format: Format,
@@ -173,9 +186,9 @@ fn draw(
         .filter(|k| k.label.ends_with(" 0") || k.label.ends_with(" 1"))
         .collect();
     if !two.is_empty() {
-        let figs: Vec<Figure> = (0..5)
+        let figs: Vec<Figure> = (0..map.channels.len())
             .map(|c| Figure {
-                title: label(Channel::ALL[c]),
+                title: label(map, c),
                 x_label: "time (ms), last 4 mesh periods".into(),
                 y_label: "acceleration (m/s^2)".into(),
                 series: two
@@ -205,9 +218,9 @@ fn draw(
             }
             _ => Vec::new(),
         };
-        let figs: Vec<Figure> = (0..5)
+        let figs: Vec<Figure> = (0..map.channels.len())
             .map(|c| Figure {
-                title: label(Channel::ALL[c]),
+                title: label(map, c),
                 x_label: "mesh order (multiple of the mesh frequency)".into(),
                 y_label: "amplitude (g)".into(),
                 series: two
@@ -247,9 +260,9 @@ fn draw(
         } else {
             "mesh-order-1 amplitude (g)".into()
         },
-        series: (0..5)
+        series: (0..map.channels.len())
             .map(|c| Series {
-                label: Channel::ALL[c].name().into(),
+                label: map.channels[c].name.clone(),
                 x: x.clone(),
                 y: pts
                     .iter()
@@ -284,13 +297,16 @@ fn draw(
 
 fn markdown(
     study: &heligear_core::Study,
+    map: &CoordinateMap,
     pts: &[ScalePoint],
     claims: &[claims::Claim],
     plots: &[(String, String)],
     dir: &Path,
 ) -> String {
     let mut s = String::new();
-    let names = Channel::ALL.map(|c| c.name());
+    let names: Vec<&str> = map.channels.iter().map(|c| c.name.as_str()).collect();
+    let channels = names.len();
+    let torsional = map.torsional(0);
     let base = &study.case(0);
     let _ = writeln!(
         s,
@@ -351,17 +367,21 @@ fn markdown(
     let _ = writeln!(s, "| channel | paper experiment (g) | paper model (g) | heligear RMS (g) | heligear mesh-order-1 (g) | heligear RMS / paper model | heligear mesh-order-1 / paper model |\n|---|---|---|---|---|---|---|");
     let nominal = pts.iter().find(|q| q.scale == 1.0);
     if let Some(q) = nominal {
-        for c in 0..5 {
+        // The paper's channels are the pair's, in the order of its tables.
+        for (k, name) in claims::pair_channels().iter().enumerate() {
+            let Some(c) = map.channel(name) else {
+                continue;
+            };
             let _ = writeln!(
                 s,
                 "| {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.0} | {:.1} |",
-                names[c],
-                PAPER_EXPERIMENT_G[c],
-                PAPER_MODEL_G[c],
+                name,
+                PAPER_EXPERIMENT_G[k],
+                PAPER_MODEL_G[k],
                 q.rms_g[c],
                 q.mesh1_g[c],
-                q.rms_g[c] / PAPER_MODEL_G[c],
-                q.mesh1_g[c] / PAPER_MODEL_G[c]
+                q.rms_g[c] / PAPER_MODEL_G[k],
+                q.mesh1_g[c] / PAPER_MODEL_G[k]
             );
         }
     }
@@ -369,7 +389,7 @@ fn markdown(
     let _ = writeln!(
         s,
         "**What the channels are.** The torsional channel is the relative acceleration along the line of action: the pinion's base circle against the gear's, the second derivative of the dynamic transmission error `(x - e)''`. It is not the acceleration of any material point, and not what an accelerometer on the housing reads. The transverse and axial channels are absolute accelerations of the gear bodies. heligear models no housing; what excites a housing is the dynamic bearing forces. {}\n",
-        bearing_forces_note(dir)
+        bearing_forces_note(dir, map)
     );
 
     let _ = writeln!(s, "## The paper's claims and the verdicts of this run\n");
@@ -430,24 +450,24 @@ fn markdown(
 
     let _ = writeln!(s, "## Every case\n");
     let _ = write!(s, "| scale | e_r (um) |");
-    for n in names {
+    for n in &names {
         let _ = write!(s, " {n} RMS (g) |");
     }
     let _ = writeln!(s, " torsional mesh-1 (g) | periodicity | contact |");
-    let _ = writeln!(s, "|{}", "---|".repeat(5 + 5));
+    let _ = writeln!(s, "|{}", "---|".repeat(channels + 5));
     for q in pts {
         let _ = write!(s, "| {} | {:.3} |", q.scale, q.amplitude_um);
-        for c in 0..5 {
+        for c in 0..channels {
             let _ = write!(s, " {:.4} |", q.rms_g[c]);
         }
         let _ = writeln!(
             s,
             " {:.4} | {} | {} |",
-            q.mesh1_g[4], q.periodicity, q.impact
+            q.mesh1_g[torsional], q.periodicity, q.impact
         );
     }
     let _ = writeln!(s);
-    s.push_str(&designer::section(pts));
+    s.push_str(&designer::section(map, pts));
 
     let _ = writeln!(s, "## Plots\n");
     for (caption, path) in plots {
@@ -462,15 +482,18 @@ fn markdown(
 const NEAR_RESONANCE: f64 = 0.05;
 
 /// Where the run's dynamic bearing forces are, in words for the report.
-fn bearing_forces_note(dir: &Path) -> String {
-    use heligear_core::layout::{BEARING_FORCE_COLUMNS, CASES_DIR, TIMESERIES_FILE};
-    let columns = BEARING_FORCE_COLUMNS
+fn bearing_forces_note(dir: &Path, map: &CoordinateMap) -> String {
+    use heligear_core::layout::{bearing_force_column, CASES_DIR, TIMESERIES_FILE};
+    let names: Vec<String> = (0..map.supports.len())
+        .map(|i| bearing_force_column(map, i))
+        .collect();
+    let columns = names
         .iter()
         .map(|c| format!("`{c}`"))
         .collect::<Vec<_>>()
         .join(", ");
     let has_columns = |header: &str| {
-        BEARING_FORCE_COLUMNS
+        names
             .iter()
             .all(|c| header.split(',').any(|h| h.trim() == *c))
     };

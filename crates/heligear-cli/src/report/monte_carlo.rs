@@ -27,7 +27,10 @@ pub(super) fn report(args: &RunArgs, study: &Study, format: Format) -> Result<Ex
     let metrics: Mutex<BTreeMap<RunKey, Metrics>> = Mutex::new(BTreeMap::new());
     let observer = |_: &Study, outcome: &Outcome| {
         if let Ok(m) = &outcome.result {
-            metrics.lock().unwrap().insert(outcome.key, m.metrics);
+            metrics
+                .lock()
+                .unwrap()
+                .insert(outcome.key, m.metrics.clone());
         }
     };
     let mut run_args = args.clone();
@@ -100,16 +103,10 @@ fn distribution(d: &Distribution) -> String {
 /// channel's RMS and the torsional mesh-order-1 level.
 fn shown_metrics(study: &Study, mc: &MonteCarlo, s: &MonteCarloSummary) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
-    let form = study.form();
-    let usual = form
-        .channels()
-        .iter()
-        .map(|&c| Measure::Rms.column_in(form, c))
-        .chain(
-            form.channels()
-                .last()
-                .map(|&c| Measure::Mesh1.column_in(form, c)),
-        );
+    let map = study.map();
+    let usual = (0..map.channels.len())
+        .map(|c| Measure::Rms.column(&map, c))
+        .chain((0..map.meshes.len()).map(|m| Measure::Mesh1.column(&map, map.torsional(m))));
     for name in mc.limits.iter().map(|(n, _)| n.clone()).chain(usual) {
         if !out.contains(&name) && s.statistics.iter().any(|(n, _)| *n == name) {
             out.push(name);

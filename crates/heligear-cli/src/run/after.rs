@@ -30,7 +30,7 @@ pub(crate) fn derived_tables(
 ) -> Result<()> {
     let metrics: BTreeMap<RunKey, Metrics> = records
         .iter()
-        .filter_map(|(k, r)| r.metrics.map(|m| (*k, m)))
+        .filter_map(|(k, r)| r.metrics.clone().map(|m| (*k, m)))
         .collect();
     if let Some(summary) = heligear_core::analysis::monte_carlo::summarize(study, &metrics) {
         sink.monte_carlo(&summary)?;

@@ -8,7 +8,8 @@ use anyhow::{anyhow, Result};
 use heligear_core::layout::{self, csv, SummarySchema};
 use heligear_core::study::outcome::RunKey;
 use heligear_core::study::{OutputFormat, Shard};
-use heligear_core::{Form, Study};
+use heligear_core::system::map::CoordinateMap;
+use heligear_core::Study;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -488,7 +489,7 @@ pub(crate) fn read_back(
     let state_lines = if study.continuation.is_some() {
         take(
             layout::FINAL_STATES,
-            &layout::final_states_header(schema.form),
+            &layout::final_states_header(&schema.map),
         )?
         .rows
     } else {
@@ -513,7 +514,7 @@ pub(crate) fn read_back(
                     || match format {
                         OutputFormat::Csv => case_folder_complete(
                             &dir.join(layout::CASES_DIR).join(&r.name),
-                            schema.form,
+                            &schema.map,
                         ),
                         OutputFormat::Parquet => {
                             packed.as_ref().is_some_and(|p| p.complete(&r.name))
@@ -537,7 +538,7 @@ pub(crate) fn read_back(
         }
     }
     for (key, line) in &state_lines {
-        if let Ok((_, s)) = csv::parse_final_state_line(schema.form, line) {
+        if let Ok((_, s)) = csv::parse_final_state_line(&schema.map, line) {
             resumed.states.insert(*key, s);
         }
     }
@@ -557,7 +558,7 @@ pub(crate) fn read_back(
     if continuation {
         let candidates = keep
             .iter()
-            .map(|k| (*k, resumed.states.get(k).copied().flatten()))
+            .map(|k| (*k, resumed.states.get(k).cloned().flatten()))
             .collect();
         keep = heligear_core::study::continuation::finished_prefixes(study, &candidates)
             .into_keys()
@@ -578,11 +579,11 @@ pub(crate) fn read_back(
 /// line (of the study's form) first and a newline last (a file cut or
 /// emptied by hand is not; a folder is renamed into place only once all
 /// three are written).
-fn case_folder_complete(dir: &Path, form: Form) -> bool {
+fn case_folder_complete(dir: &Path, map: &CoordinateMap) -> bool {
     [
-        (layout::TIMESERIES_FILE, layout::timeseries_header(form)),
-        (layout::SPECTRUM_FILE, layout::spectrum_header(form)),
-        (layout::POINCARE_FILE, layout::poincare_header(form)),
+        (layout::TIMESERIES_FILE, layout::timeseries_header(map)),
+        (layout::SPECTRUM_FILE, layout::spectrum_header(map)),
+        (layout::POINCARE_FILE, layout::poincare_header(map)),
     ]
     .iter()
     .all(|(f, header)| whole_table_file(&dir.join(f), &csv::header_line(header)))

@@ -164,7 +164,7 @@ pub fn run_observed(
                 resumed
                     .states
                     .get(k)
-                    .copied()
+                    .cloned()
                     .flatten()
                     .filter(|_| r.is_ok()),
             )

@@ -4,7 +4,6 @@ use anyhow::Result;
 use heligear_core::layout::{SummaryRecord, SummarySchema};
 use heligear_core::measures::{Measure, ShaftMeasure};
 use heligear_core::study::outcome::RunKey;
-use heligear_core::Channel;
 use heligear_core::Study;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -19,17 +18,20 @@ pub(crate) fn print_summary(
     dir: &Path,
     wall: f64,
 ) -> Result<()> {
-    // The torsional RMS and mesh-order-1 amplitude, the pinion's transverse
-    // and axial RMS where the form has them, the separation share.
+    // The first mesh's torsional RMS and mesh-order-1 amplitude, its
+    // driving gear's transverse and axial RMS where the form has them, the
+    // separation share.
     let schema = SummarySchema::of(study);
-    let form = schema.form;
+    let map = &*schema.map;
+    let torsional = map.torsional(0);
     let mut picks = vec![
-        Measure::Rms.column_in(form, Channel::Torsional),
-        Measure::Mesh1.column_in(form, Channel::Torsional),
+        Measure::Rms.column(map, torsional),
+        Measure::Mesh1.column(map, torsional),
     ];
-    for c in [Channel::PinionY, Channel::PinionZ] {
-        if form.channels().contains(&c) {
-            picks.push(Measure::Rms.column_in(form, c));
+    let pinion = &map.meshes[0].bodies[0];
+    for direction in ["y", "z"] {
+        if let Some(c) = map.channel(&format!("{pinion}_{direction}")) {
+            picks.push(Measure::Rms.column(map, c));
         }
     }
     picks.push("separation_fraction".into());
@@ -37,7 +39,7 @@ pub(crate) fn print_summary(
     // least contact share.
     if schema.shaft_orders {
         for m in [ShaftMeasure::Pinion1, ShaftMeasure::Gear1] {
-            picks.push(m.column_in(form, Channel::Torsional));
+            picks.push(m.column(map, torsional));
         }
         picks.push("min_pair_contact_fraction".into());
     }
@@ -76,7 +78,7 @@ pub(crate) fn print_summary(
             line.push_str(&format!(" {:>18}", v));
         }
         for p in &picks {
-            line.push_str(&match r.metrics.and_then(|m| m.get(p)) {
+            line.push_str(&match r.metrics.as_ref().and_then(|m| m.get(p)) {
                 Some(v) => format!(" {:>19.6}", v),
                 None => format!(" {:>19}", "-"),
             });

@@ -104,13 +104,13 @@ pub(crate) fn check_size(
     let mut memory = study.memory_estimate_of(cases.clone(), args.jobs, keep);
     if !args.summary_only && format == OutputFormat::Parquet {
         // The footers of the datasets, formed once every run is in.
-        memory.bytes += crate::sink::parquet::footer_bytes(study.form(), memory.runs);
+        memory.bytes += crate::sink::parquet::footer_bytes(&study.map(), memory.runs);
     }
     let memory_limit = heligear_core::memory::available_bytes().unwrap_or((
         FALLBACK_MEMORY_BYTES,
         "a fixed 16 GB (the available memory is unknown here)",
     ));
-    let form = study.form();
+    let map = study.map();
     for i in cases.clone() {
         let s = study.shape(i);
         steps +=
@@ -126,9 +126,9 @@ pub(crate) fn check_size(
                 + 1;
             let poincare = s.recorded_mesh_periods / s.period_mesh_periods;
             numbers += runs_per_case
-                * (ts as f64 * layout::timeseries_header(form).len() as f64
-                    + sp as f64 * layout::spectrum_header(form).len() as f64
-                    + poincare as f64 * layout::poincare_header(form).len() as f64);
+                * (ts as f64 * layout::timeseries_header(&map).len() as f64
+                    + sp as f64 * layout::spectrum_header(&map).len() as f64
+                    + poincare as f64 * layout::poincare_header(&map).len() as f64);
         }
     }
     let estimate = OutputEstimate { numbers };

@@ -67,12 +67,17 @@ impl<'a> CsvSink<'a> {
                 let rows = resumed
                     .states
                     .iter()
-                    .map(|(k, s)| (*k, csv::final_state_line(schema.form, &name(k), s.as_ref())))
+                    .map(|(k, s)| {
+                        (
+                            *k,
+                            csv::final_state_line(&schema.map, &name(k), s.as_deref()),
+                        )
+                    })
                     .collect();
                 Some(Stream::open(
                     dir,
                     layout::FINAL_STATES,
-                    &layout::final_states_header(schema.form),
+                    &layout::final_states_header(&schema.map),
                     rows,
                 )?)
             }
@@ -135,7 +140,7 @@ impl Sink for CsvSink<'_> {
         if let Some(states) = &self.states {
             states.push(
                 key,
-                csv::final_state_line(self.schema.form, &name, outcome.final_state()),
+                csv::final_state_line(&self.schema.map, &name, outcome.final_state()),
             )?;
         }
         let analysis = AnalysisRecord::of(outcome);

@@ -50,7 +50,7 @@ pub struct Resumed {
     /// Analysis rows (`None` for a failed run).
     pub analysis: BTreeMap<RunKey, Option<AnalysisRecord>>,
     /// Final states of a continuation (`None` after a failed run).
-    pub states: BTreeMap<RunKey, Option<[f64; 10]>>,
+    pub states: BTreeMap<RunKey, Option<Vec<f64>>>,
 }
 
 /// What a sink writes besides the tables.

@@ -41,7 +41,8 @@ use heligear_core::analysis::{Band, Jump};
 use heligear_core::layout::tables::{self, Table, Values};
 use heligear_core::layout::{self, SummaryRecord, SummarySchema};
 use heligear_core::study::outcome::{Outcome, RunKey};
-use heligear_core::{Form, Study};
+use heligear_core::system::map::CoordinateMap;
+use heligear_core::Study;
 use parquet::arrow::arrow_writer::ArrowWriterOptions;
 use parquet::arrow::{add_encoded_arrow_schema_to_metadata, ArrowSchemaConverter, ArrowWriter};
 use parquet::basic::Compression;
@@ -71,11 +72,11 @@ pub const FOOTER_BYTES_PER_COLUMN_CHUNK: f64 = 940.0;
 /// The memory that forming the datasets' footers adds to a run's peak, for
 /// `runs` runs with data of `form`: the footers are formed one dataset after
 /// the other, so the widest one sets it.
-pub fn footer_bytes(form: Form, runs: usize) -> f64 {
+pub fn footer_bytes(map: &CoordinateMap, runs: usize) -> f64 {
     let widest = [
-        layout::timeseries_header(form).len(),
-        layout::spectrum_header(form).len(),
-        layout::poincare_header(form).len(),
+        layout::timeseries_header(map).len(),
+        layout::spectrum_header(map).len(),
+        layout::poincare_header(map).len(),
     ]
     .into_iter()
     .max()
@@ -144,8 +145,8 @@ impl<'a> ParquetSink<'a> {
         {
             let _ = fs::remove_file(dir.join(f));
         }
-        let form = study.form();
-        let [a, b, c] = TABLES.map(|t| PartFormat::of(&options.config_hash, t, form));
+        let map = study.map();
+        let [a, b, c] = TABLES.map(|t| PartFormat::of(&options.config_hash, t, &map));
         Ok(ParquetSink {
             formats: [a?, b?, c?],
             clock: DataClock::default(),
@@ -177,7 +178,7 @@ impl<'a> ParquetSink<'a> {
         let mut bytes = Vec::new();
         let writer = ArrowWriter::try_new(
             &mut bytes,
-            table_schema(table, self.schema.form),
+            table_schema(table, &self.schema.map),
             Some(self.properties(table)),
         )?;
         writer.close()?;
@@ -225,8 +226,12 @@ impl<'a> ParquetSink<'a> {
             fields.push(Field::new(&c.name, DataType::Float64, true).with_metadata(unit));
             columns.push(Arc::new(Float64Array::from_iter(
                 // A metric without a value (an empty CSV field) is null.
-                rows.iter()
-                    .map(|(_, r)| r.metrics.map(|m| m.values()[j]).filter(|v| !v.is_nan())),
+                rows.iter().map(|(_, r)| {
+                    r.metrics
+                        .as_ref()
+                        .map(|m| m.values()[j])
+                        .filter(|v| !v.is_nan())
+                }),
             )));
         }
         let batch = RecordBatch::try_new(Arc::new(Schema::new(fields)), columns)?;
@@ -354,8 +359,8 @@ struct PartFormat {
 }
 
 impl PartFormat {
-    fn of(config_hash: &str, table: &str, form: Form) -> Result<PartFormat> {
-        let schema = table_schema(table, form);
+    fn of(config_hash: &str, table: &str, map: &CoordinateMap) -> Result<PartFormat> {
+        let schema = table_schema(table, map);
         let mut props = properties(config_hash, table);
         add_encoded_arrow_schema_to_metadata(&schema, &mut props);
         let descr = ArrowSchemaConverter::new().convert(&schema)?;
@@ -414,11 +419,11 @@ fn column_type(name: &str) -> DataType {
 
 /// The schema of a per-run dataset of a study in `form`: `case`, then the
 /// table's columns with their units.
-fn table_schema(table: &str, form: Form) -> SchemaRef {
+fn table_schema(table: &str, map: &CoordinateMap) -> SchemaRef {
     let columns = match table {
-        "timeseries" => layout::timeseries_columns(form),
-        "spectrum" => layout::spectrum_columns(form),
-        _ => layout::poincare_columns(form),
+        "timeseries" => layout::timeseries_columns(map),
+        "spectrum" => layout::spectrum_columns(map),
+        _ => layout::poincare_columns(map),
     };
     let mut fields = vec![Field::new(
         "case",
@@ -457,12 +462,13 @@ fn case_batch(schema: &SchemaRef, name: &str, t: Table) -> Result<RecordBatch> {
 mod tests {
     use super::*;
     use heligear_core::layout::tables::Column;
+    use heligear_core::Form;
 
     /// A table of `rows` rows in `table`'s columns: counts for
     /// `mesh_period`, doubles of every kind (signs, zeros, NaN, infinities,
     /// subnormals) for the others.
-    fn table(table: &str, form: Form, rows: usize) -> Table {
-        let schema = table_schema(table, form);
+    fn table(table: &str, map: &CoordinateMap, rows: usize) -> Table {
+        let schema = table_schema(table, map);
         let specials = [
             0.0,
             -0.0,
@@ -503,15 +509,17 @@ mod tests {
     #[test]
     fn parts_are_the_arrow_writers_bytes() {
         for form in [Form::Physical, Form::Dimensionless] {
+            let map = CoordinateMap::of_pair(form);
+            let map = &map;
             for t in TABLES {
-                let format = PartFormat::of("0123abcd", t, form).unwrap();
+                let format = PartFormat::of("0123abcd", t, map).unwrap();
                 for rows in [1, 2, 129, 4096, 24_576, 24_577, 60_000] {
                     for name in ["case-000", "case-0042-up"] {
-                        let direct = part::encode(&format.template, name, table(t, form, rows))
+                        let direct = part::encode(&format.template, name, table(t, map, rows))
                             .unwrap()
                             .slices()
                             .concat();
-                        let arrow = format.arrow_part(name, table(t, form, rows)).unwrap();
+                        let arrow = format.arrow_part(name, table(t, map, rows)).unwrap();
                         if direct != arrow {
                             let at = direct
                                 .iter()

@@ -10,7 +10,6 @@ use crate::measures::Measure;
 use crate::study::config::{Member, PitchTolerance};
 use crate::study::sweep::for_each_case_summary;
 use crate::study::Study;
-use crate::Channel;
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;
 use std::sync::Mutex;
@@ -21,7 +20,7 @@ pub struct Calibration {
     /// The measured level, in the unit of the measure (g).
     pub measured_g: f64,
     /// The channel measured.
-    pub channel: &'static str,
+    pub channel: String,
     /// The amplitude measure.
     pub measure: &'static str,
     /// The inverse of the simulated amplitude-error relation.
@@ -60,7 +59,7 @@ pub enum CalibrationError {
         /// The config.
         source_name: String,
         /// The channel measured.
-        channel: &'static str,
+        channel: String,
         /// The measure.
         measure: &'static str,
         /// The level, g.
@@ -74,10 +73,11 @@ pub enum CalibrationError {
 }
 
 /// Runs the calibration sweep of `study` (summaries only, on `threads`) and
-/// inverts its `channel` `measure` against the amplitude at `measured_g`.
+/// inverts the `measure` of its channel `channel` (an index of the study's
+/// map) against the amplitude at `measured_g`.
 pub fn calibrate(
     study: &Study,
-    channel: Channel,
+    channel: usize,
     measure: Measure,
     measured_g: f64,
     threads: Option<usize>,
@@ -116,7 +116,7 @@ pub fn calibrate(
     let estimate =
         estimate_error(&points, measured_g).map_err(|error| CalibrationError::Estimate {
             source_name: study.source_name.clone(),
-            channel: channel.name(),
+            channel: study.map().channels[channel].name.clone(),
             measure: measure.name(),
             measured: crate::vocab::Sig(measured_g),
             error,
@@ -132,7 +132,7 @@ pub fn calibrate(
         });
     Ok(Calibration {
         measured_g,
-        channel: channel.name(),
+        channel: study.map().channels[channel].name.clone(),
         measure: measure.name(),
         estimate,
         iso_1328,

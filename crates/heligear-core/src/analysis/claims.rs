@@ -2,15 +2,45 @@
 //! finished pitch-error study with a verdict computed from the numbers.
 
 use super::{estimate_error, steps, Step};
-use crate::measures::{Dynamics, Impact, Periodicity};
-use crate::vocab::{Channel, Form};
+use crate::measures::{BearingMetrics, Dynamics, Impact, Periodicity};
+use crate::system::CoordinateMap;
+use crate::vocab::Form;
 use crate::{Case, Simulation, STANDARD_GRAVITY};
 use serde::Serialize;
 
-/// The paper's validation table, g: `[pinion_y, gear_y, pinion_z, gear_z, torsional]`.
+/// The paper's validation table, g, in the order of the pair's channels
+/// ([`pair_channels`]): `[pinion_y, gear_y, pinion_z, gear_z, torsional]`.
 pub const PAPER_EXPERIMENT_G: [f64; 5] = [0.0066, 0.0061, 0.0163, 0.0149, 0.0579];
 /// The paper's model values, g, same order.
 pub const PAPER_MODEL_G: [f64; 5] = [0.0070, 0.0067, 0.0170, 0.0161, 0.0640];
+
+/// Where the paper's claims find the pair's channels among a point's.
+struct PairIndex {
+    torsional: usize,
+    transverse: [usize; 2],
+    axial: [usize; 2],
+}
+
+impl PairIndex {
+    fn new() -> Self {
+        let names = pair_channels();
+        let at = |n: &str| names.iter().position(|c| c == n).expect("a pair channel");
+        PairIndex {
+            torsional: at("torsional"),
+            transverse: [at("pinion_y"), at("gear_y")],
+            axial: [at("pinion_z"), at("gear_z")],
+        }
+    }
+}
+
+/// The names of the pair's channels, the paper's table's order.
+pub fn pair_channels() -> Vec<String> {
+    CoordinateMap::of_pair(Form::Physical)
+        .channels
+        .into_iter()
+        .map(|c| c.name)
+        .collect()
+}
 
 /// Torsional over the largest other channel from which "orders of magnitude" holds.
 pub const ORDERS_OF_MAGNITUDE_RATIO: f64 = 10.0;
@@ -32,12 +62,12 @@ pub struct ScalePoint {
     pub scale: f64,
     /// Pitch-error amplitude after scaling, um.
     pub amplitude_um: f64,
-    /// RMS per channel, g, in [`Channel::ALL`] order.
-    pub rms_g: [f64; 5],
+    /// RMS per channel of the map, g, in its order.
+    pub rms_g: Vec<f64>,
     /// Spectral amplitude at mesh order 1 per channel, g.
-    pub mesh1_g: [f64; 5],
+    pub mesh1_g: Vec<f64>,
     /// Whether mesh order 1 is the largest non-zero-frequency line of each channel's spectrum.
-    pub mesh1_dominant: [bool; 5],
+    pub mesh1_dominant: Vec<bool>,
     /// Periodicity of the response.
     pub periodicity: Periodicity,
     /// Contact regime.
@@ -68,19 +98,19 @@ pub struct PointDynamics {
     pub dte_mesh1_um: f64,
     /// The static transmission error under load, um.
     pub static_te_um: f64,
-    /// RMS of the fluctuating support forces, N: pinion y, gear y, pinion
-    /// z, gear z.
-    pub bearing_rms_n: [f64; 4],
+    /// RMS of the fluctuating support forces, N, in the order of the map's
+    /// supports (pinion y, gear y, pinion z, gear z for the pair).
+    pub bearing_rms_n: Vec<f64>,
     /// `max |F - mean|` of the support forces, N, same order.
-    pub bearing_peak_n: [f64; 4],
+    pub bearing_peak_n: Vec<f64>,
     /// The support forces at mesh order 1, N, same order.
-    pub bearing_mesh1_n: [f64; 4],
+    pub bearing_mesh1_n: Vec<f64>,
 }
 
 impl PointDynamics {
-    /// The engineering view of `d`, with the ISO `K_v` of the case when `d`
-    /// has none; `None` in the dimensionless form.
-    pub fn of(form: Form, d: &Dynamics, iso_kv: Option<f64>) -> Option<Self> {
+    /// The engineering view of `d` and the bearings `b`, with the ISO `K_v`
+    /// of the case when `d` has none; `None` in the dimensionless form.
+    pub fn of(form: Form, d: &Dynamics, b: &[BearingMetrics], iso_kv: Option<f64>) -> Option<Self> {
         (form == Form::Physical).then(|| PointDynamics {
             kv_peak: d.kv_peak,
             kv_rms: d.kv_rms,
@@ -89,9 +119,9 @@ impl PointDynamics {
             dte_pp_um: d.dte_pp,
             dte_mesh1_um: d.dte_mesh[0],
             static_te_um: d.static_te,
-            bearing_rms_n: d.bearings.map(|b| b.rms_n),
-            bearing_peak_n: d.bearings.map(|b| b.peak_n),
-            bearing_mesh1_n: d.bearings.map(|b| b.mesh_n[0]),
+            bearing_rms_n: b.iter().map(|b| b.rms_n).collect(),
+            bearing_peak_n: b.iter().map(|b| b.peak_n).collect(),
+            bearing_mesh1_n: b.iter().map(|b| b.mesh_n[0]).collect(),
         })
     }
 }
@@ -100,10 +130,12 @@ impl ScalePoint {
     /// The point of one finished case of the study, whose ISO 6336-1 `K_v`
     /// is `iso_kv` ([`Study::iso_dynamic_factor`](crate::Study::iso_dynamic_factor)).
     pub fn of(case: &Case, sim: &Simulation, iso_kv: Option<f64>) -> Self {
-        let mut rms = [0.0; 5];
-        let mut mesh1 = [0.0; 5];
-        let mut dom = [false; 5];
-        for (c, ch) in Channel::ALL.into_iter().enumerate() {
+        let channels = sim.map.channels.len();
+        let mut rms = vec![0.0; channels];
+        let mut mesh1 = vec![0.0; channels];
+        let mut dom = vec![false; channels];
+        for ch in 0..channels {
+            let c = ch;
             let a = sim.amplitudes(ch);
             rms[c] = a.rms / STANDARD_GRAVITY;
             mesh1[c] = a.mesh_orders[0] / STANDARD_GRAVITY;
@@ -131,7 +163,10 @@ impl ScalePoint {
             mesh1_dominant: dom,
             periodicity: regime.periodicity,
             impact: regime.impact,
-            dynamics: PointDynamics::of(sim.form, &sim.dynamics(), iso_kv),
+            dynamics: {
+                let (d, b) = sim.dynamics();
+                PointDynamics::of(sim.form(), &d[0], &b, iso_kv)
+            },
         }
     }
 }
@@ -206,10 +241,11 @@ pub struct Claim {
 
 /// Increments of the torsional amplitude between successive scales, with jumps flagged.
 pub fn torsional_steps(points: &[ScalePoint], rms: bool) -> Vec<Step> {
+    let t = PairIndex::new().torsional;
     let x: Vec<f64> = points.iter().map(|p| p.scale).collect();
     let y: Vec<f64> = points
         .iter()
-        .map(|p| if rms { p.rms_g[4] } else { p.mesh1_g[4] })
+        .map(|p| if rms { p.rms_g[t] } else { p.mesh1_g[t] })
         .collect();
     steps(&x, &y)
 }
@@ -232,10 +268,11 @@ fn list(v: &[f64]) -> String {
 }
 
 /// Ratios of heligear's levels at the nominal error to the paper's table,
-/// per channel in [`Channel::ALL`] order: `(measure, [over model, over
-/// experiment] per channel)` for the RMS and the mesh-order-1 amplitude.
+/// per channel in the order of [`pair_channels`]: `(measure, [over model,
+/// over experiment] per channel)` for the RMS and the mesh-order-1
+/// amplitude.
 pub fn level_ratios(p: &ScalePoint) -> [(&'static str, [[f64; 2]; 5]); 2] {
-    let of = |v: &[f64; 5]| {
+    let of = |v: &[f64]| {
         std::array::from_fn(|c| [v[c] / PAPER_MODEL_G[c], v[c] / PAPER_EXPERIMENT_G[c]])
     };
     [("RMS", of(&p.rms_g)), ("mesh-order-1", of(&p.mesh1_g))]
@@ -246,7 +283,7 @@ pub fn level_ratios(p: &ScalePoint) -> [(&'static str, [[f64; 2]; 5]); 2] {
 /// It holds when, in the RMS or in the mesh-order-1 amplitude, every
 /// channel lies within [`LEVEL_FACTOR`] of both paper values.
 fn validation_level(p: &ScalePoint) -> Claim {
-    let names = Channel::ALL.map(|c| c.name());
+    let names = pair_channels();
     let within = |r: f64| r.is_finite() && r > 0.0 && (r.ln().abs() <= LEVEL_FACTOR.ln());
     let mut parts = Vec::new();
     let mut ranges = Vec::new();
@@ -263,7 +300,7 @@ fn validation_level(p: &ScalePoint) -> Claim {
         any_measure |= flat().all(within);
         parts.push(format!(
             "{measure} {}",
-            (0..5)
+            (0..r.len())
                 .map(|c| format!("{} {} / {}", names[c], ratio(r[c][0]), ratio(r[c][1])))
                 .collect::<Vec<_>>()
                 .join(", ")
@@ -300,7 +337,9 @@ fn ratio(r: f64) -> String {
 /// scale 0 is the perfect pair and scale 1 the nominal error).
 pub fn paper_claims(points: &[ScalePoint]) -> Vec<Claim> {
     let mut out = Vec::new();
-    let names = Channel::ALL.map(|c| c.name());
+    let names = pair_channels();
+    let ix = PairIndex::new();
+    let t = ix.torsional;
 
     // 1. Periodicity and mesh-frequency dominance.
     let periodic: Vec<&ScalePoint> = points
@@ -312,9 +351,9 @@ pub fn paper_claims(points: &[ScalePoint]) -> Vec<Claim> {
         .map(|p| {
             (
                 p.scale,
-                (0..5)
+                (0..names.len())
                     .filter(|&c| !p.mesh1_dominant[c])
-                    .map(|c| names[c])
+                    .map(|c| names[c].as_str())
                     .collect::<Vec<_>>(),
             )
         })
@@ -335,13 +374,16 @@ pub fn paper_claims(points: &[ScalePoint]) -> Vec<Claim> {
             points.len(),
             if all_dominant { "in every channel of every case".to_string() } else { format!("except in {}", not_dominated.join("; ")) }
         ),
-        verdict: verdict_of(all_periodic && all_dominant, !periodic.is_empty() && dominated.iter().any(|(_, v)| v.len() < 5)),
+        verdict: verdict_of(all_periodic && all_dominant, !periodic.is_empty() && dominated.iter().any(|(_, v)| v.len() < names.len())),
     });
 
     // 2. Torsional orders of magnitude above the others.
     let ratios: Vec<f64> = points
         .iter()
-        .map(|p| p.rms_g[4] / p.rms_g[..4].iter().copied().fold(0.0, f64::max))
+        .map(|p| {
+            let others = (0..p.rms_g.len()).filter(|&c| c != t);
+            p.rms_g[t] / others.map(|c| p.rms_g[c]).fold(0.0, f64::max)
+        })
         .collect();
     let min_ratio = ratios.iter().copied().fold(f64::INFINITY, f64::min);
     let max_ratio = ratios.iter().copied().fold(0.0, f64::max);
@@ -374,18 +416,20 @@ pub fn paper_claims(points: &[ScalePoint]) -> Vec<Claim> {
         let mut ordered = Vec::new();
         let mut detail = Vec::new();
         for p in points.iter().filter(|p| p.scale > 0.0) {
-            let d: Vec<f64> = (0..5).map(|c| p.rms_g[c] - base.rms_g[c]).collect();
-            let transverse = 0.5 * (d[0] + d[1]);
-            let axial = 0.5 * (d[2] + d[3]);
+            let d: Vec<f64> = (0..names.len())
+                .map(|c| p.rms_g[c] - base.rms_g[c])
+                .collect();
+            let transverse = 0.5 * (d[ix.transverse[0]] + d[ix.transverse[1]]);
+            let axial = 0.5 * (d[ix.axial[0]] + d[ix.axial[1]]);
             if d.iter().all(|v| *v > 0.0) {
                 raised_all.push(p.scale);
             }
-            if d[4] > axial && axial > transverse {
+            if d[t] > axial && axial > transverse {
                 ordered.push(p.scale);
             }
             detail.push(format!(
                 "scale {}: torsional {:+.4}, axial {:+.4}, transverse {:+.4} g",
-                p.scale, d[4], axial, transverse
+                p.scale, d[t], axial, transverse
             ));
         }
         let n = points.iter().filter(|p| p.scale > 0.0).count();
@@ -506,17 +550,22 @@ pub fn paper_claims(points: &[ScalePoint]) -> Vec<Claim> {
     // 5. The validation table at the nominal error (scale 1): the ranking of
     // the channels, and their absolute levels.
     if let Some(p) = points.iter().find(|p| p.scale == 1.0) {
-        let order = |v: &[f64; 5]| {
-            let mut idx: Vec<usize> = (0..5).collect();
+        let order = |v: &[f64]| {
+            let mut idx: Vec<usize> = (0..PAPER_MODEL_G.len()).collect();
             idx.sort_by(|&a, &b| v[b].total_cmp(&v[a]));
             idx
         };
         let paper = order(&PAPER_MODEL_G);
         let ours_rms = order(&p.rms_g);
         let ours_mesh1 = order(&p.mesh1_g);
-        let fmt = |o: &[usize]| o.iter().map(|&i| names[i]).collect::<Vec<_>>().join(" > ");
+        let fmt = |o: &[usize]| {
+            o.iter()
+                .map(|&i| names[i].as_str())
+                .collect::<Vec<_>>()
+                .join(" > ")
+        };
         let same = ours_rms == paper || ours_mesh1 == paper;
-        let top = ours_rms[0] == 4 || ours_mesh1[0] == 4;
+        let top = ours_rms[0] == t || ours_mesh1[0] == t;
         out.push(Claim {
             id: "validation_ranking",
             claim: "Validation table, channel ranking: torsional > axial > transverse, pinion above gear in each direction (paper's model and experiment). The order alone, not the levels.".into(),
@@ -542,7 +591,7 @@ pub fn paper_claims(points: &[ScalePoint]) -> Vec<Claim> {
     let pts: Vec<(f64, f64)> = points
         .iter()
         .filter(|p| p.scale >= 1.0)
-        .map(|p| (p.amplitude_um, p.mesh1_g[4]))
+        .map(|p| (p.amplitude_um, p.mesh1_g[t]))
         .collect();
     let mut errors = Vec::new();
     let mut refused = None;
@@ -570,10 +619,10 @@ pub fn paper_claims(points: &[ScalePoint]) -> Vec<Claim> {
         points.iter().find(|p| p.scale == 0.0),
         points.iter().find(|p| p.scale == 1.0),
     ) {
-        if p1.mesh1_g[4] <= p0.mesh1_g[4] {
+        if p1.mesh1_g[t] <= p0.mesh1_g[t] {
             note = format!(
                 " Below scale 1 the relation is not monotonic: the torsional mesh-order-1 amplitude falls from {:.4} g (perfect gears) to {:.4} g at scale 1, where the error and the stiffness variation partly cancel; the inversion applies from scale 1 up.",
-                p0.mesh1_g[4], p1.mesh1_g[4]
+                p0.mesh1_g[t], p1.mesh1_g[t]
             );
         }
     }
@@ -606,9 +655,9 @@ mod tests {
         ScalePoint {
             scale,
             amplitude_um: 6.5 * scale,
-            rms_g,
-            mesh1_g,
-            mesh1_dominant: [true; 5],
+            rms_g: rms_g.to_vec(),
+            mesh1_g: mesh1_g.to_vec(),
+            mesh1_dominant: vec![true; 5],
             periodicity: Periodicity::Period(1),
             impact: Impact::NoImpact,
             dynamics: None,

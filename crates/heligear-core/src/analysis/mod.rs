@@ -14,7 +14,8 @@ pub mod statistics;
 use crate::measures::{Measure, Metrics};
 use crate::study::outcome::{Branch, RunKey};
 use crate::study::Study;
-use crate::vocab::{Channel, Form, Sig};
+use crate::system::CoordinateMap;
+use crate::vocab::Sig;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -142,11 +143,11 @@ pub fn hysteresis_bands(x: &[f64], up: &[f64], down: &[f64]) -> Vec<HysteresisBa
 }
 
 /// Summary columns checked for jumps and hysteresis after a sweep of a
-/// study in `form`: the torsional channel's RMS and mesh-order-1 amplitude,
-/// `torsional_rms_g` and `torsional_mesh1_g` (`delta_pp_rms` and
-/// `delta_pp_mesh1` in the dimensionless form).
-pub fn sweep_columns(form: Form) -> [String; 2] {
-    [Measure::Rms, Measure::Mesh1].map(|m| m.column_in(form, Channel::Torsional))
+/// study of `map`: the first mesh's torsional channel's RMS and
+/// mesh-order-1 amplitude, `torsional_rms_g` and `torsional_mesh1_g`
+/// (`delta_pp_rms` and `delta_pp_mesh1` in the dimensionless form).
+pub fn sweep_columns(map: &CoordinateMap) -> [String; 2] {
+    [Measure::Rms, Measure::Mesh1].map(|m| m.column(map, map.torsional(0)))
 }
 
 /// What a steep step is: a jump of the response, or a steep stretch of a
@@ -281,7 +282,7 @@ pub fn sweep_analysis(
         return (jumps, bands);
     }
     let paths = &study.sweep_paths;
-    let columns = sweep_columns(study.form());
+    let columns = sweep_columns(&study.map());
     // Per run: its swept values (as numbers) and the checked metrics.
     struct Row {
         values: Vec<Option<f64>>,

@@ -78,9 +78,8 @@ impl MonteCarloSummary {
 /// samples (by run); `None` when the study is no Monte Carlo study.
 pub fn summarize(study: &Study, metrics: &BTreeMap<RunKey, Metrics>) -> Option<MonteCarloSummary> {
     let mc = study.monte_carlo.as_ref()?;
-    let form = study.form();
     let shaft = study.has_shaft_orders();
-    let names = Metrics::names_in(form, shaft);
+    let names = Metrics::names(&study.map(), shaft);
     // Columns of metric values and of inputs, over the finished samples in
     // case order.
     let rows: Vec<(usize, Vec<f64>)> = metrics.iter().map(|(k, m)| (k.case, m.values())).collect();

@@ -228,7 +228,7 @@ pub fn refine_jumps(
                 let Some(x) = x else { continue };
                 let others = super::others_label(paths, &values, k);
                 if let Some(&case) = curves.get(&(k, others)) {
-                    points.insert((Curve { k, case }, x.to_bits()), Some(*m));
+                    points.insert((Curve { k, case }, x.to_bits()), Some(m.clone()));
                 }
             }
         }
@@ -253,8 +253,7 @@ pub fn refine_jumps(
     let value = |points: &HashMap<Point, Option<Metrics>>, curve: Curve, x: f64, column: &str| {
         points
             .get(&(curve, x.to_bits()))
-            .copied()
-            .flatten()
+            .and_then(|m| m.as_ref())
             .and_then(|m| m.get(column))
     };
     let mut chains: Vec<Option<Bisection>> = keys

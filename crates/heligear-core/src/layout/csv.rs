@@ -8,7 +8,7 @@ use super::{AnalysisRecord, SummaryRecord, SummarySchema};
 use crate::analysis::{Band, Jump};
 use crate::measures::{Metrics, Regime};
 use crate::study::outcome::Branch;
-use crate::vocab::Form;
+use crate::system::CoordinateMap;
 use std::borrow::Cow;
 
 /// Quotes a CSV field when it holds a comma, a quote or a newline.
@@ -87,7 +87,7 @@ pub fn summary_line(schema: &SummarySchema, r: &SummaryRecord) -> String {
     }
     match &r.metrics {
         Some(m) => {
-            debug_assert_eq!(m.form, schema.form, "metrics of another form");
+            debug_assert_eq!(m.map, schema.map, "metrics of another map");
             let mut b = zmij::Buffer::new();
             for v in m.values() {
                 // A metric without a value (Metrics::may_be_absent) is
@@ -194,7 +194,7 @@ pub fn parse_summary_line(schema: &SummarySchema, line: &str) -> Result<SummaryR
                 }
             })
             .collect::<Result<Vec<f64>, _>>()?;
-        Some(Metrics::from_values_in(schema.form, &v).expect("one value per metric column"))
+        Some(Metrics::from_values(schema.map.clone(), &v).expect("one value per metric column"))
     } else {
         if let Some((t, c)) = f[i..].iter().zip(&header[i..]).find(|(t, _)| !t.is_empty()) {
             return Err(bad(c, t, "empty in the row of a failed run"));
@@ -270,13 +270,13 @@ pub fn parse_analysis_line(line: &str) -> Result<AnalysisLine, RowError> {
 }
 
 /// One line of `final_states.csv` (with its newline): the state entries of
-/// `form` ([`state_columns`](super::state_columns)) in shortest round-trip
+/// `map` ([`state_columns`](super::state_columns)) in shortest round-trip
 /// form (so that a resumed successor starts from the same doubles), empty
 /// after a failed run.
-pub fn final_state_line(form: Form, name: &str, state: Option<&[f64; 10]>) -> String {
+pub fn final_state_line(map: &CoordinateMap, name: &str, state: Option<&[f64]>) -> String {
     let mut row = name.to_string();
     let mut b = zmij::Buffer::new();
-    for (k, _) in super::state_columns(form) {
+    for (k, _) in super::state_columns(map) {
         match state {
             Some(s) => push_number(&mut row, &mut b, s[k]),
             None => row.push(','),
@@ -286,19 +286,19 @@ pub fn final_state_line(form: Form, name: &str, state: Option<&[f64; 10]>) -> St
     row
 }
 
-/// Reads a `final_states.csv` line of `form` back: the run's name and its
+/// Reads a `final_states.csv` line of `map` back: the run's name and its
 /// state (`None` after a failed run); the entries the form's table does not
 /// hold (held at zero) are zero.
 pub fn parse_final_state_line(
-    form: Form,
+    map: &CoordinateMap,
     line: &str,
-) -> Result<(String, Option<[f64; 10]>), RowError> {
-    let columns = super::state_columns(form);
+) -> Result<(String, Option<Vec<f64>>), RowError> {
+    let columns = super::state_columns(map);
     let f = line_fields(line, 1 + columns.len())?;
     if f[1..].iter().all(String::is_empty) {
         return Ok((f[0].clone(), None));
     }
-    let mut s = [0.0; 10];
+    let mut s = vec![0.0; map.state_len()];
     for ((k, c), t) in columns.iter().zip(&f[1..]) {
         s[*k] = finite(&c.name, t)?;
     }
@@ -360,16 +360,24 @@ mod tests {
         assert_eq!(field("plain"), "plain");
     }
 
+    fn pair(form: crate::vocab::Form) -> std::sync::Arc<CoordinateMap> {
+        std::sync::Arc::new(CoordinateMap::of_pair(form))
+    }
+
     #[test]
     fn summary_lines_read_back_into_their_records_and_bad_fields_are_refused() {
+        use crate::vocab::Form;
         let schema = SummarySchema {
-            form: Form::Physical,
+            map: pair(Form::Physical),
             sweep_paths: vec!["pitch_error.scale".into()],
             branches: true,
             shaft_orders: false,
         };
-        let n = Metrics::columns().len();
-        let metrics = Metrics::from_values(&(0..n).map(|k| k as f64 * 0.37).collect::<Vec<_>>());
+        let n = Metrics::columns(&schema.map, false).len();
+        let metrics = Metrics::from_values(
+            schema.map.clone(),
+            &(0..n).map(|k| k as f64 * 0.37).collect::<Vec<_>>(),
+        );
         let ok = SummaryRecord {
             name: "case-002-down".into(),
             status: "ok".into(),
@@ -405,47 +413,50 @@ mod tests {
 
     #[test]
     fn dimensionless_summary_and_final_state_lines_read_back() {
+        use crate::vocab::Form;
+        let d = pair(Form::Dimensionless);
         let schema = SummarySchema {
-            form: Form::Dimensionless,
+            map: d.clone(),
             sweep_paths: vec!["dimensionless.omega".into()],
             branches: true,
             shaft_orders: false,
         };
-        let n = Metrics::columns_in(Form::Dimensionless, false).len();
+        let n = Metrics::columns(&d, false).len();
         let values: Vec<f64> = (0..n).map(|k| k as f64 * 0.37).collect();
         let ok = SummaryRecord {
             name: "case-002-down".into(),
             status: "ok".into(),
             branch: Some(Branch::Down),
             values: vec!["0.8".into()],
-            metrics: Metrics::from_values_in(Form::Dimensionless, &values),
+            metrics: Metrics::from_values(d.clone(), &values),
         };
         let line = summary_line(&schema, &ok);
         assert_eq!(line.split(',').count(), schema.header().len());
         assert_eq!(parse_summary_line(&schema, &line).unwrap(), ok);
         assert_eq!(SummarySchema::from_header(&schema.header()), Some(schema));
         // The state of the torsional coordinate alone; the others are zero.
-        let mut state = [0.0; 10];
-        state[crate::vocab::X] = 1.0977876105456987;
-        state[crate::vocab::X + 5] = -0.06659292257513526;
-        let line = final_state_line(Form::Dimensionless, "case-001-up", Some(&state));
+        let x = d.meshes[0].coordinate;
+        let mut state = vec![0.0; d.state_len()];
+        state[x] = 1.0977876105456987;
+        state[x + d.len()] = -0.06659292257513526;
+        let line = final_state_line(&d, "case-001-up", Some(&state));
         assert_eq!(
             line,
             "case-001-up,1.0977876105456987,-0.06659292257513526\n"
         );
         assert_eq!(
-            parse_final_state_line(Form::Dimensionless, &line).unwrap(),
-            ("case-001-up".to_string(), Some(state))
+            parse_final_state_line(&d, &line).unwrap(),
+            ("case-001-up".to_string(), Some(state.clone()))
         );
-        let failed = final_state_line(Form::Dimensionless, "case-001-up", None);
+        let failed = final_state_line(&d, "case-001-up", None);
         assert_eq!(failed, "case-001-up,,\n");
         assert_eq!(
-            parse_final_state_line(Form::Dimensionless, &failed).unwrap(),
+            parse_final_state_line(&d, &failed).unwrap(),
             ("case-001-up".to_string(), None)
         );
         // A physical line is not a dimensionless one.
-        let physical = final_state_line(Form::Physical, "case-001-up", Some(&state));
-        assert!(parse_final_state_line(Form::Dimensionless, &physical).is_err());
+        let physical = final_state_line(&pair(Form::Physical), "case-001-up", Some(&state));
+        assert!(parse_final_state_line(&d, &physical).is_err());
     }
 
     #[test]

@@ -1,12 +1,14 @@
 //! The layout of a run folder: its file names, the column schema of each
 //! table, and typed records of their rows.
 //!
-//! This is the one place that names a file or a column. The names depend
-//! on the study's [`Form`]: a physical study's columns carry their SI unit
-//! in the name (`time_s`, `torsional_m_s2`, `torsional_rms_g`); the
-//! dimensionless form's are dimensionless and hold its one channel only
-//! (`tau`, `delta_pp`, `delta_pp_rms`). [`SummarySchema`] carries the form,
-//! so that a folder read back knows it from its summary's header.
+//! This is the one place that names a file or a column. The names come
+//! from the study's map of coordinates ([`CoordinateMap`]: its channels,
+//! meshes, bodies, supports and state) in its [`Form`]: a physical study's
+//! columns carry their SI unit in the name (`time_s`, `torsional_m_s2`,
+//! `torsional_rms_g`); the dimensionless form's are dimensionless and hold
+//! its one channel only (`tau`, `delta_pp`, `delta_pp_rms`).
+//! [`SummarySchema`] carries the map, so that a folder read back knows it
+//! from its summary's header.
 //!
 //! The CSV encoding of the records is in [`csv`], used only where text
 //! meets a file: the CLI's CSV sink, the readers of a finished folder
@@ -39,7 +41,9 @@ use crate::measures::metrics::MetricColumn;
 use crate::measures::{Impact, Metrics, Periodicity, Regime};
 use crate::study::outcome::{Branch, Outcome, RunKey};
 use crate::study::Study;
-use crate::vocab::{Channel, Form, DIMENSIONLESS, STATE_COLUMNS, X};
+use crate::system::CoordinateMap;
+use crate::vocab::{Form, DIMENSIONLESS};
+use std::sync::Arc;
 
 /// Stem of the summary table (`summary.csv`, `summary.partial.csv`).
 pub const SUMMARY: &str = "summary";
@@ -149,139 +153,156 @@ fn names(columns: Vec<ColumnSpec>) -> Vec<String> {
 pub enum Series {
     /// Time from the start of the integration: `time_s`, or `tau`.
     Time,
-    /// A channel's acceleration: `<channel>_m_s2`, or `delta_pp` (`delta''`)
-    /// for the torsional channel of the dimensionless form.
-    Acceleration(Channel),
-    /// The normal mesh force: `mesh_force_n`, or `mesh_force` (in units of
-    /// `m_e b' omega_n^2 = k_m b'`).
-    MeshForce,
-    /// The contact force: `contact_force_n`, or `contact_force`.
-    ContactForce,
-    /// The normal mesh deflection, `mesh_deflection_m` (physical form only:
-    /// in the dimensionless form it is `delta` itself).
-    MeshDeflection,
-    /// The transmission error `x - e`: `transmission_error_m`, or `delta`
-    /// (`delta_5 = (x - e) / b'`).
-    TransmissionError,
-    /// `theta_p''`, `pinion_angular_acceleration_rad_s2` (physical form only).
-    PinionAngularAcceleration,
-    /// `theta_g''`, `gear_angular_acceleration_rad_s2` (physical form only).
-    GearAngularAcceleration,
-    /// The transmission error less its record mean:
+    /// Channel `c`'s acceleration: `<channel>_m_s2`, or `delta_pp`
+    /// (`delta''`) for the torsional channel of the dimensionless form.
+    Acceleration(usize),
+    /// Mesh `m`'s normal force: `mesh_force_n`, or `mesh_force` (in units
+    /// of `m_e b' omega_n^2 = k_m b'`).
+    MeshForce(usize),
+    /// Mesh `m`'s contact force: `contact_force_n`, or `contact_force`.
+    ContactForce(usize),
+    /// Mesh `m`'s normal deflection, `mesh_deflection_m` (physical form
+    /// only: in the dimensionless form it is `delta` itself).
+    MeshDeflection(usize),
+    /// Mesh `m`'s transmission error `x - e`: `transmission_error_m`, or
+    /// `delta` (`delta_5 = (x - e) / b'`).
+    TransmissionError(usize),
+    /// Body `b`'s angular acceleration, `<body>_angular_acceleration_rad_s2`
+    /// (physical form only).
+    AngularAcceleration(usize),
+    /// Mesh `m`'s transmission error less its record mean:
     /// `dynamic_transmission_error_um`, or `delta_dynamic` (in `b'`).
-    DynamicTransmissionError,
-    /// The force of support `0..4` (pinion y, gear y, pinion z, gear z),
-    /// [`BEARING_FORCE_COLUMNS`] (physical form only: the dimensionless
-    /// form's supports are rigid).
+    DynamicTransmissionError(usize),
+    /// Support `i`'s force `k q + c q'`, `<support>_bearing_force_n`
+    /// (physical form only: the dimensionless form's supports are rigid).
     BearingForce(usize),
-    /// Entry `0..10` of the state at the sample, named as in
+    /// Entry `i` of the state at the sample, named as in
     /// [`state_columns`]: `y_p_m` .. `x_m`, `y_p_m_s` .. `x_m_s`; in the
     /// dimensionless form `x` and `dx_dtau` alone.
     State(usize),
 }
 
 impl Series {
-    /// The series of `timeseries.csv` in `form`, in column order.
-    pub fn all(form: Form) -> Vec<Series> {
-        let accelerations = form.channels().iter().map(|&c| Series::Acceleration(c));
-        let mut s: Vec<Series> = std::iter::once(Series::Time).chain(accelerations).collect();
-        match form {
+    /// The series of `timeseries.csv` of `map`, in column order: time, the
+    /// channels, each mesh's force, contact force, deflection and
+    /// transmission error, each body's angular acceleration, each mesh's
+    /// DTE, each support's force, the state.
+    pub fn all(map: &CoordinateMap) -> Vec<Series> {
+        let meshes = 0..map.meshes.len();
+        let mut s: Vec<Series> = std::iter::once(Series::Time)
+            .chain((0..map.channels.len()).map(Series::Acceleration))
+            .collect();
+        match map.form {
             Form::Physical => {
-                s.extend([
-                    Series::MeshForce,
-                    Series::ContactForce,
-                    Series::MeshDeflection,
-                    Series::TransmissionError,
-                    Series::PinionAngularAcceleration,
-                    Series::GearAngularAcceleration,
-                    Series::DynamicTransmissionError,
-                ]);
-                s.extend((0..4).map(Series::BearingForce));
+                for m in meshes.clone() {
+                    s.extend([
+                        Series::MeshForce(m),
+                        Series::ContactForce(m),
+                        Series::MeshDeflection(m),
+                        Series::TransmissionError(m),
+                    ]);
+                }
+                s.extend((0..map.bodies.len()).map(Series::AngularAcceleration));
+                s.extend(meshes.map(Series::DynamicTransmissionError));
+                s.extend((0..map.supports.len()).map(Series::BearingForce));
             }
-            Form::Dimensionless => s.extend([
-                Series::MeshForce,
-                Series::ContactForce,
-                Series::TransmissionError,
-                Series::DynamicTransmissionError,
-            ]),
+            Form::Dimensionless => {
+                for m in meshes.clone() {
+                    s.extend([
+                        Series::MeshForce(m),
+                        Series::ContactForce(m),
+                        Series::TransmissionError(m),
+                    ]);
+                }
+                s.extend(meshes.map(Series::DynamicTransmissionError));
+            }
         }
         s.extend(
-            state_columns(form)
+            state_columns(map)
                 .into_iter()
                 .map(|(i, _)| Series::State(i)),
         );
         s
     }
 
-    /// The column of the series in `form` (a series the form does not
-    /// have, see [`all`](Self::all), is named as in the physical form).
-    pub fn column(self, form: Form) -> ColumnSpec {
-        let physical = match self {
-            Series::Time => ColumnSpec::new("time_s", "s"),
-            Series::Acceleration(c) => ColumnSpec::new(format!("{}_m_s2", c.name()), "m/s^2"),
-            Series::MeshForce => ColumnSpec::new("mesh_force_n", "N"),
-            Series::ContactForce => ColumnSpec::new("contact_force_n", "N"),
-            Series::MeshDeflection => ColumnSpec::new("mesh_deflection_m", "m"),
-            Series::TransmissionError => ColumnSpec::new("transmission_error_m", "m"),
-            Series::PinionAngularAcceleration => {
-                ColumnSpec::new("pinion_angular_acceleration_rad_s2", "rad/s^2")
+    /// The column of the series in `map`'s form.
+    pub fn column(self, map: &CoordinateMap) -> ColumnSpec {
+        let prefix = |m: usize| map.meshes[m].prefix.as_str();
+        let dimensionless = |name: String| ColumnSpec::new(name, DIMENSIONLESS);
+        match (map.form, self) {
+            (Form::Physical, Series::Time) => ColumnSpec::new("time_s", "s"),
+            (Form::Dimensionless, Series::Time) => dimensionless("tau".into()),
+            (Form::Physical, Series::Acceleration(c)) => {
+                ColumnSpec::new(format!("{}_m_s2", map.channels[c].stem), "m/s^2")
             }
-            Series::GearAngularAcceleration => {
-                ColumnSpec::new("gear_angular_acceleration_rad_s2", "rad/s^2")
+            (Form::Dimensionless, Series::Acceleration(c)) => {
+                dimensionless(map.channels[c].stem.clone())
             }
-            Series::DynamicTransmissionError => {
-                ColumnSpec::new("dynamic_transmission_error_um", "um")
+            (Form::Physical, Series::MeshForce(m)) => {
+                ColumnSpec::new(format!("{}mesh_force_n", prefix(m)), "N")
             }
-            Series::BearingForce(i) => ColumnSpec::new(BEARING_FORCE_COLUMNS[i], "N"),
-            Series::State(i) => state_columns(Form::Physical).swap_remove(i).1,
-        };
-        let dimensionless = |name: &str| ColumnSpec::new(name, DIMENSIONLESS);
-        match (form, self) {
-            (Form::Physical, _) => physical,
-            (Form::Dimensionless, Series::Time) => dimensionless("tau"),
-            (Form::Dimensionless, Series::Acceleration(c)) => dimensionless(form.channel_stem(c)),
-            (Form::Dimensionless, Series::MeshForce) => dimensionless("mesh_force"),
-            (Form::Dimensionless, Series::ContactForce) => dimensionless("contact_force"),
-            (Form::Dimensionless, Series::TransmissionError) => dimensionless("delta"),
-            (Form::Dimensionless, Series::DynamicTransmissionError) => {
-                dimensionless("delta_dynamic")
+            (Form::Dimensionless, Series::MeshForce(m)) => {
+                dimensionless(format!("{}mesh_force", prefix(m)))
             }
-            (Form::Dimensionless, Series::State(i)) => state_columns(form)
+            (Form::Physical, Series::ContactForce(m)) => {
+                ColumnSpec::new(format!("{}contact_force_n", prefix(m)), "N")
+            }
+            (Form::Dimensionless, Series::ContactForce(m)) => {
+                dimensionless(format!("{}contact_force", prefix(m)))
+            }
+            (_, Series::MeshDeflection(m)) => {
+                ColumnSpec::new(format!("{}mesh_deflection_m", prefix(m)), "m")
+            }
+            (Form::Physical, Series::TransmissionError(m)) => {
+                ColumnSpec::new(format!("{}transmission_error_m", prefix(m)), "m")
+            }
+            (Form::Dimensionless, Series::TransmissionError(m)) => {
+                dimensionless(format!("{}delta", prefix(m)))
+            }
+            (_, Series::AngularAcceleration(b)) => ColumnSpec::new(
+                format!("{}_angular_acceleration_rad_s2", map.bodies[b].name),
+                "rad/s^2",
+            ),
+            (Form::Physical, Series::DynamicTransmissionError(m)) => {
+                ColumnSpec::new(format!("{}dynamic_transmission_error_um", prefix(m)), "um")
+            }
+            (Form::Dimensionless, Series::DynamicTransmissionError(m)) => {
+                dimensionless(format!("{}delta_dynamic", prefix(m)))
+            }
+            (_, Series::BearingForce(i)) => ColumnSpec::new(bearing_force_column(map, i), "N"),
+            (_, Series::State(i)) => state_columns(map)
                 .into_iter()
                 .find(|(j, _)| *j == i)
-                .map_or(physical, |(_, c)| c),
-            (Form::Dimensionless, _) => physical,
+                .map(|(_, c)| c)
+                .unwrap_or_else(|| ColumnSpec::new(map.state_names()[i].clone(), "")),
         }
     }
 
-    /// The column's name in `form`.
-    pub fn name(self, form: Form) -> String {
-        self.column(form).name
+    /// The column's name in `map`.
+    pub fn name(self, map: &CoordinateMap) -> String {
+        self.column(map).name
     }
 }
 
-/// The columns of `timeseries.csv` in `form`, in order.
-pub fn timeseries_columns(form: Form) -> Vec<ColumnSpec> {
-    Series::all(form)
+/// The columns of `timeseries.csv` of `map`, in order.
+pub fn timeseries_columns(map: &CoordinateMap) -> Vec<ColumnSpec> {
+    Series::all(map)
         .into_iter()
-        .map(|s| s.column(form))
+        .map(|s| s.column(map))
         .collect()
 }
 
 /// The series of `timeseries.csv`, in order: with their units in the name
 /// in the physical form, dimensionless in the dimensionless one.
-pub fn timeseries_header(form: Form) -> Vec<String> {
-    names(timeseries_columns(form))
+pub fn timeseries_header(map: &CoordinateMap) -> Vec<String> {
+    names(timeseries_columns(map))
 }
 
-/// The support force columns of `timeseries.csv`, in support order (pinion
-/// y, gear y, pinion z, gear z): `k q + c q'`, N.
-pub const BEARING_FORCE_COLUMNS: [&str; 4] = [
-    "pinion_y_bearing_force_n",
-    "gear_y_bearing_force_n",
-    "pinion_z_bearing_force_n",
-    "gear_z_bearing_force_n",
-];
+/// The force column of support `i` of `map` in `timeseries.csv`: `k q + c
+/// q'`, N (`pinion_y_bearing_force_n`).
+pub fn bearing_force_column(map: &CoordinateMap, i: usize) -> String {
+    format!("{}_bearing_force_n", map.supports[i].name)
+}
 
 /// A column of `spectrum.csv`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -291,20 +312,20 @@ pub enum SpectrumColumn {
     Frequency,
     /// The bin in mesh orders, `mesh_order`.
     MeshOrder,
-    /// The bin in pinion shaft orders, `pinion_order = mesh_order z_p`
-    /// (physical form only).
+    /// The bin in shaft orders of the first mesh's pinion, `pinion_order =
+    /// mesh_order z_p` (physical form only).
     PinionOrder,
-    /// The bin in gear shaft orders, `gear_order = mesh_order z_g`
-    /// (physical form only).
+    /// The bin in shaft orders of the first mesh's gear, `gear_order =
+    /// mesh_order z_g` (physical form only).
     GearOrder,
-    /// A channel's single-sided amplitude: `<channel>_g`, or `delta_pp`.
-    Amplitude(Channel),
+    /// Channel `c`'s single-sided amplitude: `<channel>_g`, or `delta_pp`.
+    Amplitude(usize),
 }
 
 impl SpectrumColumn {
-    /// The columns of `spectrum.csv` in `form`, in order.
-    pub fn all(form: Form) -> Vec<SpectrumColumn> {
-        let mut s = match form {
+    /// The columns of `spectrum.csv` of `map`, in order.
+    pub fn all(map: &CoordinateMap) -> Vec<SpectrumColumn> {
+        let mut s = match map.form {
             Form::Physical => vec![
                 SpectrumColumn::Frequency,
                 SpectrumColumn::MeshOrder,
@@ -313,43 +334,43 @@ impl SpectrumColumn {
             ],
             Form::Dimensionless => vec![SpectrumColumn::Frequency, SpectrumColumn::MeshOrder],
         };
-        s.extend(
-            form.channels()
-                .iter()
-                .map(|&c| SpectrumColumn::Amplitude(c)),
-        );
+        s.extend((0..map.channels.len()).map(SpectrumColumn::Amplitude));
         s
     }
 
-    /// The column in `form` (one the form does not have is named as in the
-    /// physical form).
-    pub fn column(self, form: Form) -> ColumnSpec {
+    /// The column in `map`.
+    pub fn column(self, map: &CoordinateMap) -> ColumnSpec {
+        let form = map.form;
         match (form, self) {
             (Form::Physical, SpectrumColumn::Frequency) => ColumnSpec::new("frequency_hz", "Hz"),
             (Form::Dimensionless, SpectrumColumn::Frequency) => {
                 ColumnSpec::new("frequency_ratio", DIMENSIONLESS)
             }
             (_, SpectrumColumn::MeshOrder) => ColumnSpec::new("mesh_order", "1"),
-            (_, SpectrumColumn::PinionOrder) => ColumnSpec::new("pinion_order", "1"),
-            (_, SpectrumColumn::GearOrder) => ColumnSpec::new("gear_order", "1"),
+            (_, SpectrumColumn::PinionOrder) => {
+                ColumnSpec::new(format!("{}_order", map.meshes[0].bodies[0]), "1")
+            }
+            (_, SpectrumColumn::GearOrder) => {
+                ColumnSpec::new(format!("{}_order", map.meshes[0].bodies[1]), "1")
+            }
             (_, SpectrumColumn::Amplitude(c)) => ColumnSpec::new(
-                format!("{}{}", form.channel_stem(c), form.acceleration_suffix()),
+                format!("{}{}", map.channels[c].stem, form.acceleration_suffix()),
                 form.acceleration_unit(),
             ),
         }
     }
 
-    /// The column's name in `form`.
-    pub fn name(self, form: Form) -> String {
-        self.column(form).name
+    /// The column's name in `map`.
+    pub fn name(self, map: &CoordinateMap) -> String {
+        self.column(map).name
     }
 }
 
-/// The columns of `spectrum.csv` in `form`, in order.
-pub fn spectrum_columns(form: Form) -> Vec<ColumnSpec> {
-    SpectrumColumn::all(form)
+/// The columns of `spectrum.csv` of `map`, in order.
+pub fn spectrum_columns(map: &CoordinateMap) -> Vec<ColumnSpec> {
+    SpectrumColumn::all(map)
         .into_iter()
-        .map(|c| c.column(form))
+        .map(|c| c.column(map))
         .collect()
 }
 
@@ -359,55 +380,49 @@ pub fn spectrum_columns(form: Form) -> Vec<ColumnSpec> {
 /// channel in g. In the dimensionless form: `frequency_ratio`
 /// (`omega / omega_n`), `mesh_order`, and the amplitude of `delta''`,
 /// `delta_pp`.
-pub fn spectrum_header(form: Form) -> Vec<String> {
-    names(spectrum_columns(form))
+pub fn spectrum_header(map: &CoordinateMap) -> Vec<String> {
+    names(spectrum_columns(map))
 }
 
-/// The entries of the state that a form's state tables (`poincare.csv`,
-/// `final_states.csv`) hold, as `(index in the state, column)`: all ten
-/// with their units in the physical form; `x` (`x / b'`, that is `delta +
-/// e_bar`) and `dx_dtau` in the dimensionless form, whose other entries
-/// are held at zero by the rigid supports.
-pub fn state_columns(form: Form) -> Vec<(usize, ColumnSpec)> {
-    match form {
-        Form::Physical => STATE_COLUMNS
-            .iter()
-            .enumerate()
-            .map(|(i, &name)| (i, ColumnSpec::new(name, if i < 5 { "m" } else { "m/s" })))
-            .collect(),
-        Form::Dimensionless => vec![
-            (X, ColumnSpec::new("x", DIMENSIONLESS)),
-            (X + 5, ColumnSpec::new("dx_dtau", DIMENSIONLESS)),
-        ],
-    }
-}
-
-/// Columns of `final_states.csv`: the run, then the state.
-pub fn final_states_header(form: Form) -> Vec<String> {
-    std::iter::once("case".to_string())
-        .chain(state_columns(form).into_iter().map(|(_, c)| c.name))
+/// The entries of the state that the state tables of `map` (`poincare.csv`,
+/// `final_states.csv`) hold, as `(index in the state, column)`: every
+/// entry with its unit in the physical form; `x` (`x / b'`, that is
+/// `delta + e_bar`) and `dx_dtau` in the dimensionless form, whose other
+/// entries are held at zero by the rigid supports.
+pub fn state_columns(map: &CoordinateMap) -> Vec<(usize, ColumnSpec)> {
+    map.state_columns()
+        .into_iter()
+        .map(|(i, name, unit)| (i, ColumnSpec::new(name, unit)))
         .collect()
 }
 
-/// The columns of `poincare.csv` in `form`: the period index, then the state.
-pub fn poincare_columns(form: Form) -> Vec<ColumnSpec> {
+/// Columns of `final_states.csv`: the run, then the state.
+pub fn final_states_header(map: &CoordinateMap) -> Vec<String> {
+    std::iter::once("case".to_string())
+        .chain(state_columns(map).into_iter().map(|(_, c)| c.name))
+        .collect()
+}
+
+/// The columns of `poincare.csv` of `map`: the period index, then the
+/// state.
+pub fn poincare_columns(map: &CoordinateMap) -> Vec<ColumnSpec> {
     std::iter::once(ColumnSpec::new("mesh_period", "1"))
-        .chain(state_columns(form).into_iter().map(|(_, c)| c))
+        .chain(state_columns(map).into_iter().map(|(_, c)| c))
         .collect()
 }
 
 /// Columns of `poincare.csv`: the period index, then the state.
-pub fn poincare_header(form: Form) -> Vec<String> {
-    names(poincare_columns(form))
+pub fn poincare_header(map: &CoordinateMap) -> Vec<String> {
+    names(poincare_columns(map))
 }
 
 /// The columns of a study's summary table: `case, status, [branch,]` the
-/// swept paths, the metrics of the study's form.
+/// swept paths, the metrics of the study's map.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SummarySchema {
-    /// The form of the study: the names and units of every column of its
-    /// folder (the per-run tables' too).
-    pub form: Form,
+    /// The map of the study: the names and units of every column of its
+    /// folder (the per-run tables' too), in its form.
+    pub map: Arc<CoordinateMap>,
     /// The swept paths, in config order.
     pub sweep_paths: Vec<String>,
     /// Whether rows carry a continuation branch.
@@ -421,21 +436,26 @@ impl SummarySchema {
     /// The schema of a study's summary.
     pub fn of(study: &Study) -> Self {
         SummarySchema {
-            form: study.form(),
+            map: study.map(),
             sweep_paths: study.sweep_paths.clone(),
             branches: study.continuation.is_some(),
             shaft_orders: study.has_shaft_orders(),
         }
     }
 
+    /// The form of the study's units.
+    pub fn form(&self) -> Form {
+        self.map.form
+    }
+
     /// The metric columns of this schema, with their units.
     pub fn metric_columns(&self) -> Vec<MetricColumn> {
-        Metrics::columns_in(self.form, self.shaft_orders)
+        Metrics::columns(&self.map, self.shaft_orders)
     }
 
     /// The names of the metric columns of this schema.
     pub fn metric_names(&self) -> Vec<String> {
-        Metrics::names_in(self.form, self.shaft_orders)
+        Metrics::names(&self.map, self.shaft_orders)
     }
 
     /// The column names.
@@ -449,11 +469,11 @@ impl SummarySchema {
         h
     }
 
-    /// The schema of a header read back from a file: the form is the one
-    /// whose metric columns end it, the swept paths are the columns between
-    /// `status` (or `branch`) and the first metric. `None` when the header
-    /// is not a summary's.
-    pub fn from_header(header: &[String]) -> Option<Self> {
+    /// The schema of a header read back from a file, of one of `maps`: the
+    /// map is the one whose metric columns end it, the swept paths are the
+    /// columns between `status` (or `branch`) and the first metric. `None`
+    /// when the header is not a summary's of any of them.
+    pub fn from_header_of(maps: &[Arc<CoordinateMap>], header: &[String]) -> Option<Self> {
         if header.first().map(String::as_str) != Some("case")
             || header.get(1).map(String::as_str) != Some("status")
         {
@@ -462,19 +482,25 @@ impl SummarySchema {
         let branches = header.get(2).map(String::as_str) == Some("branch");
         let first = 2 + usize::from(branches);
         // With the shaft block the header ends in its last column.
-        let shaft_orders = header.last().map(String::as_str) == Some("min_pair_contact_fraction");
-        [Form::Physical, Form::Dimensionless]
-            .into_iter()
-            .find_map(|form| {
-                let metrics = Metrics::names_in(form, shaft_orders);
-                let paths = header.len().checked_sub(metrics.len())?;
-                (paths >= first && header[paths..] == metrics[..]).then(|| SummarySchema {
-                    form,
-                    sweep_paths: header[first..paths].to_vec(),
-                    branches,
-                    shaft_orders,
-                })
+        let shaft_orders = header
+            .last()
+            .is_some_and(|h| h.ends_with("min_pair_contact_fraction"));
+        maps.iter().find_map(|map| {
+            let metrics = Metrics::names(map, shaft_orders);
+            let paths = header.len().checked_sub(metrics.len())?;
+            (paths >= first && header[paths..] == metrics[..]).then(|| SummarySchema {
+                map: map.clone(),
+                sweep_paths: header[first..paths].to_vec(),
+                branches,
+                shaft_orders,
             })
+        })
+    }
+
+    /// [`from_header_of`](Self::from_header_of) the pair's maps, physical
+    /// and dimensionless: the schema of a pair's summary.
+    pub fn from_header(header: &[String]) -> Option<Self> {
+        Self::from_header_of(&pair_maps(), header)
     }
 
     /// For a header that is not a summary's of this heligear
@@ -484,10 +510,10 @@ impl SummarySchema {
     /// were added). `None` otherwise.
     pub fn missing_metrics(header: &[String]) -> Option<Vec<String>> {
         let shaft_orders = header.last().map(String::as_str) == Some("min_pair_contact_fraction");
-        [Form::Physical, Form::Dimensionless]
+        pair_maps()
             .into_iter()
-            .filter_map(|form| {
-                let metrics = Metrics::names_in(form, shaft_orders);
+            .filter_map(|map| {
+                let metrics = Metrics::names(&map, shaft_orders);
                 let at = header.iter().position(|h| *h == metrics[0])?;
                 let tail = &header[at..];
                 let known = tail.iter().all(|h| metrics.contains(h));
@@ -500,6 +526,13 @@ impl SummarySchema {
             })
             .min_by_key(Vec::len)
     }
+}
+
+/// The maps of every pair, physical and dimensionless.
+fn pair_maps() -> Vec<Arc<CoordinateMap>> {
+    [Form::Physical, Form::Dimensionless]
+        .map(|f| Arc::new(CoordinateMap::of_pair(f)))
+        .to_vec()
 }
 
 /// One row of the summary table.
@@ -529,7 +562,7 @@ impl SummaryRecord {
                 .iter()
                 .map(|v| v.label().to_string())
                 .collect(),
-            metrics: outcome.metrics().copied(),
+            metrics: outcome.metrics().cloned(),
         }
     }
 
@@ -557,8 +590,8 @@ impl AnalysisRecord {
         let m = outcome.result.as_ref().ok()?;
         Some(AnalysisRecord {
             regime: m.regime,
-            separation_fraction: m.metrics.separation_fraction,
-            backside_fraction: m.metrics.backside_fraction,
+            separation_fraction: m.metrics.meshes[0].separation_fraction,
+            backside_fraction: m.metrics.meshes[0].backside_fraction,
         })
     }
 }
@@ -632,7 +665,7 @@ mod form_tests {
             "sdof-backlash.toml",
         );
         let schema = SummarySchema::of(&sdof);
-        assert_eq!(schema.form, Form::Dimensionless);
+        assert_eq!(schema.form(), Form::Dimensionless);
         assert_eq!(
             schema.header()[2..5],
             ["branch", "dimensionless.omega", "delta_pp_rms"]
@@ -643,8 +676,11 @@ mod form_tests {
             "baseline-lumped.toml",
         );
         let schema = SummarySchema::of(&lumped);
-        assert_eq!(schema.form, Form::Physical);
-        assert_eq!(schema.metric_names(), Metrics::names());
+        assert_eq!(schema.form(), Form::Physical);
+        assert_eq!(
+            schema.metric_names(),
+            Metrics::names(&CoordinateMap::of_pair(Form::Physical), false)
+        );
         assert_eq!(SummarySchema::from_header(&schema.header()), Some(schema));
         // The same pair scaled to physical units is a physical pair.
         let pair = &sdof.case(0).pair;

@@ -5,7 +5,7 @@
 //! Each column carries its name (as in the CSV headers: the unit in the
 //! name in the physical form, none in the dimensionless one) and its unit
 //! as text, for formats that store units as metadata. The columns are the
-//! layout's for the record's [`Form`].
+//! layout's for the record's map of coordinates.
 
 use super::{
     poincare_columns, spectrum_columns, state_columns, timeseries_columns, ColumnSpec, Series,
@@ -82,13 +82,14 @@ fn table(columns: Vec<ColumnSpec>, values: Vec<Values>) -> Table {
 
 /// The last `output.timeseries_mesh_periods` recorded mesh periods (the
 /// whole record when shorter): the series of [`Series::all`] for the
-/// record's form (time, the accelerations, mesh and contact force,
-/// deflection, transmission error, the two angular accelerations, the
-/// dynamic transmission error in um, the support forces; in the
-/// dimensionless form `tau`, `delta''`, the forces, `delta` and `delta`
-/// less its mean).
+/// record's map (time, the accelerations, each mesh's force, contact force,
+/// deflection and transmission error, each body's angular acceleration,
+/// each mesh's dynamic transmission error in um, the support forces, the
+/// state; in the dimensionless form `tau`, `delta''`, the forces, `delta`
+/// and `delta` less its mean).
 pub fn timeseries(sim: &Simulation, output: &OutputSettings) -> Table {
-    let form = sim.form;
+    let map = &*sim.map;
+    let form = map.form;
     let n = sim.time.len();
     let keep = (output
         .timeseries_mesh_periods
@@ -97,20 +98,19 @@ pub fn timeseries(sim: &Simulation, output: &OutputSettings) -> Table {
         .min(n);
     let window = |v: &[f64]| Values::Real(v[v.len() - keep.min(v.len())..].to_vec());
     let range = n - keep.min(n)..n;
-    let series = Series::all(form);
+    let series = Series::all(map);
     let values = series
         .iter()
         .map(|s| match *s {
             Series::Time => window(&sim.time),
             Series::Acceleration(c) => window(sim.channel(c)),
-            Series::MeshForce => window(&sim.mesh_force),
-            Series::ContactForce => window(&sim.contact_force),
-            Series::MeshDeflection => window(&sim.mesh_deflection),
-            Series::TransmissionError => window(&sim.transmission_error),
-            Series::PinionAngularAcceleration => window(&sim.pinion_angular_acceleration),
-            Series::GearAngularAcceleration => window(&sim.gear_angular_acceleration),
-            Series::DynamicTransmissionError => {
-                let dte = sim.dynamic_transmission_error(range.clone());
+            Series::MeshForce(m) => window(&sim.meshes[m].force),
+            Series::ContactForce(m) => window(&sim.meshes[m].contact_force),
+            Series::MeshDeflection(m) => window(&sim.meshes[m].deflection),
+            Series::TransmissionError(m) => window(&sim.meshes[m].transmission_error),
+            Series::AngularAcceleration(b) => window(&sim.angular_acceleration[b]),
+            Series::DynamicTransmissionError(m) => {
+                let dte = sim.meshes[m].dynamic_transmission_error(range.clone());
                 Values::Real(match form {
                     // In um.
                     Form::Physical => dte.into_iter().map(|x| x * 1e6).collect(),
@@ -122,22 +122,21 @@ pub fn timeseries(sim: &Simulation, output: &OutputSettings) -> Table {
             Series::State(i) => window(&sim.state[i]),
         })
         .collect();
-    table(timeseries_columns(form), values)
+    table(timeseries_columns(map), values)
 }
 
 /// The spectrum's bins from 0 Hz up to mesh order
 /// `output.spectrum_max_order` (or Nyquist): frequency, mesh order, the
-/// shaft orders of the bin for `teeth = (z_p, z_g)`, the five channels'
-/// single-sided amplitudes in g. In the dimensionless form: the bin's
+/// shaft orders of the bin for `teeth = (z_p, z_g)`, each channel's
+/// single-sided amplitude in g. In the dimensionless form: the bin's
 /// `omega / omega_n` (`2 pi` times its cycles per unit of `tau`), mesh
 /// order, and the amplitude of `delta''`.
 pub fn spectrum(sim: &Simulation, teeth: [usize; 2], output: &OutputSettings) -> Table {
-    let form = sim.form;
+    let map = &*sim.map;
+    let form = map.form;
     let max_order = output.spectrum_max_order;
-    let spectra: Vec<_> = form
-        .channels()
-        .iter()
-        .map(|&c| sim.spectrum_to_order(c, max_order as f64))
+    let spectra: Vec<_> = (0..map.channels.len())
+        .map(|c| sim.spectrum_to_order(c, max_order as f64))
         .collect();
     let bins = (max_order * sim.recorded_mesh_periods + 1).min(spectra[0].amplitude.len());
     let periods = sim.recorded_mesh_periods as f64;
@@ -145,7 +144,7 @@ pub fn spectrum(sim: &Simulation, teeth: [usize; 2], output: &OutputSettings) ->
     let mut amplitudes = spectra
         .iter()
         .map(|s| Values::Real(s.amplitude[..bins].iter().map(|a| a / g).collect()));
-    let values = SpectrumColumn::all(form)
+    let values = SpectrumColumn::all(map)
         .into_iter()
         .map(|c| match c {
             SpectrumColumn::Frequency => Values::Real(match form {
@@ -169,18 +168,18 @@ pub fn spectrum(sim: &Simulation, teeth: [usize; 2], output: &OutputSettings) ->
             SpectrumColumn::Amplitude(_) => amplitudes.next().expect("one per channel"),
         })
         .collect();
-    table(spectrum_columns(form), values)
+    table(spectrum_columns(map), values)
 }
 
 /// The Poincaré section: the period index, then the state once per period
 /// of the excitation (the entries of [`state_columns`] for the record's
-/// form).
+/// map).
 pub fn poincare(sim: &Simulation) -> Table {
     let mut values = vec![Values::Index((0..sim.poincare.len() as u64).collect())];
-    for (i, _) in state_columns(sim.form) {
+    for (i, _) in state_columns(&sim.map) {
         values.push(Values::Real(sim.poincare.iter().map(|p| p[i]).collect()));
     }
-    table(poincare_columns(sim.form), values)
+    table(poincare_columns(&sim.map), values)
 }
 
 #[cfg(test)]
@@ -191,10 +190,15 @@ mod tests {
         columns.iter().map(|c| c.unit).collect()
     }
 
+    fn pair(form: Form) -> crate::system::CoordinateMap {
+        crate::system::CoordinateMap::of_pair(form)
+    }
+
     #[test]
     fn physical_units_follow_the_names() {
+        let p = pair(Form::Physical);
         assert_eq!(
-            units(timeseries_columns(Form::Physical)),
+            units(timeseries_columns(&p)),
             [
                 "s", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "N", "N", "m", "m", "rad/s^2",
                 "rad/s^2", "um", "N", "N", "N", "N", "m", "m", "m", "m", "m", "m/s", "m/s", "m/s",
@@ -202,18 +206,18 @@ mod tests {
             ]
         );
         assert_eq!(
-            units(spectrum_columns(Form::Physical)),
+            units(spectrum_columns(&p)),
             ["Hz", "1", "1", "1", "g", "g", "g", "g", "g"]
         );
         assert_eq!(
-            units(poincare_columns(Form::Physical)),
+            units(poincare_columns(&p)),
             ["1", "m", "m", "m", "m", "m", "m/s", "m/s", "m/s", "m/s", "m/s"]
         );
     }
 
     #[test]
     fn the_dimensionless_form_names_its_own_columns_without_units() {
-        let d = Form::Dimensionless;
+        let d = &pair(Form::Dimensionless);
         let names = |c: Vec<ColumnSpec>| c.into_iter().map(|c| c.name).collect::<Vec<_>>();
         assert_eq!(
             names(timeseries_columns(d)),

@@ -28,8 +28,8 @@ pub struct ColumnUnit {
 /// `statistics`, `exceedance` and `sensitivity` for a Monte Carlo study,
 /// whose values are in the unit of the metric of their row).
 pub fn units(study: &Study) -> Vec<(&'static str, Vec<ColumnUnit>)> {
-    let form = study.form();
     let schema = SummarySchema::of(study);
+    let map = &*schema.map;
     let unit = |column: &str, unit: &str| ColumnUnit {
         column: column.to_string(),
         unit: unit.to_string(),
@@ -48,9 +48,9 @@ pub fn units(study: &Study) -> Vec<(&'static str, Vec<ColumnUnit>)> {
     let specs = |v: Vec<super::ColumnSpec>| v.iter().map(|c| unit(&c.name, c.unit)).collect();
     let mut tables = vec![
         ("summary", summary),
-        ("timeseries", specs(timeseries_columns(form))),
-        ("spectrum", specs(spectrum_columns(form))),
-        ("poincare", specs(poincare_columns(form))),
+        ("timeseries", specs(timeseries_columns(map))),
+        ("spectrum", specs(spectrum_columns(map))),
+        ("poincare", specs(poincare_columns(map))),
     ];
     // A jump's values are in the unit of its column (a metric) and of its
     // parameter (a swept input).
@@ -79,7 +79,7 @@ pub fn units(study: &Study) -> Vec<(&'static str, Vec<ColumnUnit>)> {
         ));
         let mut states = vec![unit("case", "text")];
         states.extend(
-            state_columns(form)
+            state_columns(map)
                 .iter()
                 .map(|(_, c)| unit(&c.name, c.unit)),
         );

@@ -1,29 +1,27 @@
 //! What a gearbox engineer reads first: the dynamic factor from the contact
 //! force, the dynamic transmission error, and the dynamic bearing forces.
 //!
-//! Both paths measure the same six response signals through the same online
+//! Both paths measure the same response signals through the same online
 //! measures (`RecordStats`, folded over one mesh period), one sample at a
-//! time: the transmission error `x - e` (its mean is the static
-//! transmission error under load, its fluctuation the DTE), the contact
-//! force, and the force of each of the four supports, `k q + c q'`
+//! time: for each mesh its transmission error `x - e` (its mean is the
+//! static transmission error under load, its fluctuation the DTE) and its
+//! contact force, then the force of each support, `k q + c q'`
 //! ([`SupportLaw::force`](crate::solve::SupportLaw::force)). The summary
 //! path feeds them as the integration runs; the full path replays its
 //! record; so both give the same bits.
 //!
-//! [`Dynamics`] holds the metrics in the units of the summary columns: the
-//! DTE in um (in `b'` in the dimensionless form), forces in N, the dynamic
-//! factors as ratios. As with the other metrics, a new one is one field,
-//! one column and one value, side by side here.
+//! [`Dynamics`] holds one mesh's metrics in the units of the summary
+//! columns: the DTE in um (in `b'` in the dimensionless form), the dynamic
+//! factors as ratios; [`BearingMetrics`] one support's, in N. As with the
+//! other metrics, a new one is one field, one column and one value, side by
+//! side here.
 
 use super::metrics::MetricColumn;
 use super::orders::{Bases, RecordPlan};
 use super::stats::RecordStats;
-use crate::vocab::{Channel, Form, DIMENSIONLESS};
+use crate::system::CoordinateMap;
+use crate::vocab::{Form, DIMENSIONLESS};
 use serde::Serialize;
-
-/// The response signals measured, in order: transmission error, contact
-/// force, the four support forces (pinion y, gear y, pinion z, gear z).
-pub(crate) const RESPONSES: usize = 6;
 
 /// The measures of one support's dynamic force, N.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -36,7 +34,7 @@ pub struct BearingMetrics {
     pub mesh_n: [f64; 3],
 }
 
-/// Dynamic factor, dynamic transmission error and bearing forces of a case.
+/// Dynamic factor and dynamic transmission error of one mesh of a case.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Dynamics {
     /// `max F_c / F_static`: the largest contact force over the static
@@ -46,7 +44,7 @@ pub struct Dynamics {
     /// (not of its fluctuation) over the static normal force, 1 when the
     /// force is static.
     pub kv_rms: f64,
-    /// ISO 6336-1 method B `K_v` of the pair at its speed, `None` (`NaN`
+    /// ISO 6336-1 method B `K_v` of the mesh at its speed, `None` (`NaN`
     /// in its column) where it cannot be computed (a config without the
     /// geometric form); set by the study ([`Metrics::with_iso_dynamic_factor`](super::Metrics::with_iso_dynamic_factor)).
     pub kv_iso6336: Option<f64>,
@@ -63,9 +61,6 @@ pub struct Dynamics {
     /// [`GearPair::flank_contact_transmission_error`](crate::GearPair::flank_contact_transmission_error)):
     /// the mesh deflection and the supports' give along the line of action.
     pub static_te: f64,
-    /// The four supports, pinion y, gear y, pinion z, gear z (zero in the
-    /// dimensionless form, whose supports are rigid and have no columns).
-    pub bearings: [BearingMetrics; 4],
 }
 
 /// The columns of the DTE measures, without the form's suffix.
@@ -82,49 +77,33 @@ const DTE: [&str; 6] = [
 const BEARING: [&str; 5] = ["rms", "peak", "mesh1", "mesh2", "mesh3"];
 
 impl Dynamics {
-    /// All zero and no ISO factor: the channels a form does not have.
-    pub(crate) fn zero() -> Self {
-        let b = BearingMetrics {
-            rms_n: 0.0,
-            peak_n: 0.0,
-            mesh_n: [0.0; 3],
-        };
-        Dynamics {
-            kv_peak: 0.0,
-            kv_rms: 0.0,
-            kv_iso6336: None,
-            dte_rms: 0.0,
-            dte_pp: 0.0,
-            dte_mesh: [0.0; 3],
-            static_te: 0.0,
-            bearings: [b; 4],
-        }
-    }
-
-    /// The metrics of lane `l` of the response measures `stats` (of
-    /// [`RecordPlan::mesh_only`]), with the spectral `amplitudes` of every
-    /// lane from [`RecordPlan::amplitudes`], in `form`, for a pair whose
-    /// static normal force is `static_force` and whose transmission error
-    /// with the flanks touching unloaded is `contact_te`.
+    /// The metrics of mesh `m` in lane `l` of the response measures `stats`
+    /// (of [`RecordPlan::mesh_only`]: its transmission error in channel `2
+    /// m`, its contact force in `2 m + 1`), with the spectral `amplitudes`
+    /// of every lane from [`RecordPlan::amplitudes`], in `form`, for a mesh
+    /// whose static normal force is `static_force` and whose transmission
+    /// error with the flanks touching unloaded is `contact_te`.
     pub(crate) fn of<const L: usize>(
         form: Form,
-        stats: &RecordStats<RESPONSES, L>,
-        amplitudes: &[[super::Amplitudes; RESPONSES]],
+        stats: &RecordStats<L>,
+        amplitudes: &[Vec<super::Amplitudes>],
+        m: usize,
         l: usize,
         static_force: f64,
         contact_te: f64,
     ) -> Self {
         let a = &amplitudes[l];
+        let (te, f) = (2 * m, 2 * m + 1);
         // The transmission error in um, or in b'.
         let scale = match form {
             Form::Physical => 1e6,
             Form::Dimensionless => 1.0,
         };
-        let (te_min, te_max) = stats.extremes(0, l);
-        let force = &a[1];
+        let (te_min, te_max) = stats.extremes(te, l);
+        let force = &a[f];
         // The largest force in the direction of the load (the smallest
         // for a negative torque, which presses the other flanks).
-        let (force_min, force_max) = stats.extremes(1, l);
+        let (force_min, force_max) = stats.extremes(f, l);
         let largest = if static_force < 0.0 {
             force_min
         } else {
@@ -143,54 +122,51 @@ impl Dynamics {
             kv_peak: ratio(largest),
             kv_rms: ratio(mean_square.sqrt()).abs(),
             kv_iso6336: None,
-            dte_rms: a[0].rms * scale,
+            dte_rms: a[te].rms * scale,
             dte_pp: (te_max - te_min) * scale,
-            dte_mesh: a[0].mesh_orders.map(|m| m * scale),
-            static_te: (a[0].mean - contact_te) * scale,
-            bearings: std::array::from_fn(|i| BearingMetrics {
-                rms_n: a[2 + i].rms,
-                peak_n: a[2 + i].peak,
-                mesh_n: a[2 + i].mesh_orders,
-            }),
+            dte_mesh: a[te].mesh_orders.map(|m| m * scale),
+            static_te: (a[te].mean - contact_te) * scale,
         }
     }
 
-    /// The columns of `form`: `kv_peak, kv_rms, kv_iso6336, dte_rms_um,
-    /// dte_pp_um, dte_mesh1_um .. dte_mesh3_um, static_te_um`, then per
-    /// support `S` (`pinion_y`, `gear_y`, `pinion_z`, `gear_z`)
-    /// `S_bearing_rms_n, S_bearing_peak_n, S_bearing_mesh1_n ..
-    /// S_bearing_mesh3_n`. The dimensionless form has `kv_peak, kv_rms` and
-    /// the DTE columns without the `_um` (in `b'`): no ISO factor (no
-    /// geometry) and no support forces (rigid supports).
-    pub fn columns_in(form: Form) -> Vec<MetricColumn> {
+    /// The columns of a mesh whose columns start with `prefix`, in `form`:
+    /// `kv_peak, kv_rms, kv_iso6336, dte_rms_um, dte_pp_um, dte_mesh1_um ..
+    /// dte_mesh3_um, static_te_um`. The dimensionless form has `kv_peak,
+    /// kv_rms` and the DTE columns without the `_um` (in `b'`): no ISO
+    /// factor (no geometry).
+    pub fn columns_in(form: Form, prefix: &str) -> Vec<MetricColumn> {
         let col = |name: String, unit: &'static str| MetricColumn { name, unit };
-        let mut out = vec![col("kv_peak".into(), "1"), col("kv_rms".into(), "1")];
+        let mut out = vec![
+            col(format!("{prefix}kv_peak"), "1"),
+            col(format!("{prefix}kv_rms"), "1"),
+        ];
         match form {
             Form::Physical => {
-                out.push(col("kv_iso6336".into(), "1"));
-                out.extend(DTE.map(|n| col(format!("{n}_um"), "um")));
-                for c in &Channel::ALL[..4] {
-                    for m in BEARING {
-                        out.push(col(format!("{}_bearing_{m}_n", c.name()), "N"));
-                    }
-                }
+                out.push(col(format!("{prefix}kv_iso6336"), "1"));
+                out.extend(DTE.map(|n| col(format!("{prefix}{n}_um"), "um")));
             }
-            Form::Dimensionless => out.extend(DTE.map(|n| col(n.into(), DIMENSIONLESS))),
+            Form::Dimensionless => {
+                out.extend(DTE.map(|n| col(format!("{prefix}{n}"), DIMENSIONLESS)))
+            }
         }
         out
     }
 
     /// Whether a column may hold no value (`NaN`): `kv_iso6336` without
     /// the geometric form, and `kv_peak`, `kv_rms` of an unloaded pair
-    /// (no static force to divide by).
+    /// (no static force to divide by), of any mesh.
     pub fn may_be_absent(column: &str) -> bool {
-        matches!(column, "kv_peak" | "kv_rms" | "kv_iso6336")
+        ["kv_peak", "kv_rms", "kv_iso6336"].iter().any(|k| {
+            column
+                .strip_suffix(k)
+                .is_some_and(|p| p.is_empty() || p.ends_with('_'))
+        })
     }
 
-    /// Columns of `form` ([`columns_in`](Self::columns_in)).
+    /// Columns of one mesh in `form`.
     pub(crate) fn count(form: Form) -> usize {
         match form {
-            Form::Physical => 3 + DTE.len() + 4 * BEARING.len(),
+            Form::Physical => 3 + DTE.len(),
             Form::Dimensionless => 2 + DTE.len(),
         }
     }
@@ -204,87 +180,141 @@ impl Dynamics {
         v.extend([self.dte_rms, self.dte_pp]);
         v.extend(self.dte_mesh);
         v.push(self.static_te);
-        if form == Form::Physical {
-            for b in &self.bearings {
-                v.extend([b.rms_n, b.peak_n]);
-                v.extend(b.mesh_n);
-            }
-        }
     }
 
     /// The metrics from the values of `form`'s columns (exactly
     /// [`count`](Self::count) of them).
     pub(crate) fn from_values(form: Form, v: &[f64]) -> Self {
         debug_assert_eq!(v.len(), Self::count(form));
-        let mut d = Dynamics::zero();
         let mut it = v.iter().copied();
         let mut next = || it.next().unwrap_or(f64::NAN);
-        d.kv_peak = next();
-        d.kv_rms = next();
-        if form == Form::Physical {
-            d.kv_iso6336 = Some(next()).filter(|k| !k.is_nan());
+        let kv_peak = next();
+        let kv_rms = next();
+        let kv_iso6336 = if form == Form::Physical {
+            Some(next()).filter(|k| !k.is_nan())
+        } else {
+            None
+        };
+        Dynamics {
+            kv_peak,
+            kv_rms,
+            kv_iso6336,
+            dte_rms: next(),
+            dte_pp: next(),
+            dte_mesh: [next(), next(), next()],
+            static_te: next(),
         }
-        d.dte_rms = next();
-        d.dte_pp = next();
-        d.dte_mesh = [next(), next(), next()];
-        d.static_te = next();
-        if form == Form::Physical {
-            for b in &mut d.bearings {
-                *b = BearingMetrics {
-                    rms_n: next(),
-                    peak_n: next(),
-                    mesh_n: [next(), next(), next()],
-                };
-            }
-        }
-        d
     }
 }
 
+impl BearingMetrics {
+    /// Support `i`'s metrics in lane `l` of the response measures of
+    /// `meshes` meshes (its force in channel `2 meshes + i`).
+    pub(crate) fn of(
+        amplitudes: &[Vec<super::Amplitudes>],
+        meshes: usize,
+        i: usize,
+        l: usize,
+    ) -> Self {
+        let a = &amplitudes[l][2 * meshes + i];
+        BearingMetrics {
+            rms_n: a.rms,
+            peak_n: a.peak,
+            mesh_n: a.mesh_orders,
+        }
+    }
+
+    /// The columns of the supports of `map`: per support `S` (`pinion_y`,
+    /// ...) `S_bearing_rms_n, S_bearing_peak_n, S_bearing_mesh1_n ..
+    /// S_bearing_mesh3_n`.
+    pub fn columns(map: &CoordinateMap) -> Vec<MetricColumn> {
+        let mut out = Vec::new();
+        for s in &map.supports {
+            for m in BEARING {
+                out.push(MetricColumn {
+                    name: format!("{}_bearing_{m}_n", s.name),
+                    unit: "N",
+                });
+            }
+        }
+        out
+    }
+
+    /// The values of the columns, appended to `v`.
+    pub(crate) fn push_values(&self, v: &mut Vec<f64>) {
+        v.extend([self.rms_n, self.peak_n]);
+        v.extend(self.mesh_n);
+    }
+
+    /// The metrics from their five values.
+    pub(crate) fn from_values(v: &[f64]) -> Self {
+        BearingMetrics {
+            rms_n: v[0],
+            peak_n: v[1],
+            mesh_n: [v[2], v[3], v[4]],
+        }
+    }
+
+    /// Columns per support.
+    pub(crate) const COUNT: usize = BEARING.len();
+}
+
 /// The online measures of the response signals, their plan and bases: what
-/// the summary recorder keeps and the full path replays through.
+/// the summary recorder keeps and the full path replays through. The
+/// signals are each mesh's transmission error and contact force, then
+/// each support's force.
 pub(crate) struct ResponseStats<const L: usize> {
-    pub(crate) stats: RecordStats<RESPONSES, L>,
+    pub(crate) stats: RecordStats<L>,
     plan: RecordPlan,
+    meshes: usize,
 }
 
 impl<const L: usize> ResponseStats<L> {
-    /// Empty measures of a record of `plan` (folded over one mesh period
-    /// whatever the excitation's period: only mesh orders are measured).
-    pub(crate) fn new(plan: &RecordPlan) -> Self {
+    /// Empty measures of a record of `plan` of `meshes` meshes and
+    /// `supports` supports (folded over one mesh period whatever the
+    /// excitation's period: only mesh orders are measured).
+    pub(crate) fn new(plan: &RecordPlan, meshes: usize, supports: usize) -> Self {
         let plan = plan.mesh_only();
         ResponseStats {
-            stats: plan.stats(),
+            stats: plan.stats(2 * meshes + supports),
             plan,
+            meshes,
         }
     }
 
     /// Adds one sample of every signal and lane.
     #[inline(always)]
-    pub(crate) fn push(&mut self, v: &[[f64; L]; RESPONSES]) {
+    pub(crate) fn push(&mut self, v: &[[f64; L]]) {
         self.stats.push(v);
     }
 
-    /// The metrics of every lane, each with its static normal force and
-    /// its transmission error with the flanks touching unloaded.
-    pub(crate) fn dynamics(
+    /// The metrics of every mesh and support of lane `l`, each mesh with
+    /// its static normal force and its transmission error with the flanks
+    /// touching unloaded (`meshes[m] = (static force, contact te)`), and
+    /// the amplitudes of every lane (computed once, [`amplitudes`](Self::amplitudes)).
+    pub(crate) fn metrics(
         &self,
-        form: &[Form; L],
-        static_force: &[f64; L],
-        contact_te: &[f64; L],
-    ) -> [Dynamics; L] {
+        amplitudes: &[Vec<super::Amplitudes>],
+        form: Form,
+        l: usize,
+        meshes: &[(f64, f64)],
+    ) -> (Vec<Dynamics>, Vec<BearingMetrics>) {
+        let dynamics = meshes
+            .iter()
+            .enumerate()
+            .map(|(m, &(force, te))| Dynamics::of(form, &self.stats, amplitudes, m, l, force, te))
+            .collect();
+        let supports = self.stats.channels() - 2 * self.meshes;
+        let bearings = (0..supports)
+            .map(|i| BearingMetrics::of(amplitudes, self.meshes, i, l))
+            .collect();
+        (dynamics, bearings)
+    }
+
+    /// The amplitudes of every lane and signal.
+    pub(crate) fn amplitudes(&self) -> Vec<Vec<super::Amplitudes>> {
         let bases: Option<Bases> = self.plan.bases(self.stats.len());
-        let amplitudes = self.plan.amplitudes(&self.stats, bases.as_ref());
-        std::array::from_fn(|l| {
-            Dynamics::of(
-                form[l],
-                &self.stats,
-                &amplitudes,
-                l,
-                static_force[l],
-                contact_te[l],
-            )
-        })
+        self.plan.amplitudes(&self.stats, bases.as_ref())
     }
 }
 
@@ -296,14 +326,14 @@ mod tests {
     fn columns_and_values_read_back_in_both_forms() {
         for form in [Form::Physical, Form::Dimensionless] {
             let n = Dynamics::count(form);
-            assert_eq!(Dynamics::columns_in(form).len(), n);
+            assert_eq!(Dynamics::columns_in(form, "").len(), n);
             let v: Vec<f64> = (0..n).map(|k| k as f64 + 0.5).collect();
             let d = Dynamics::from_values(form, &v);
             let mut back = Vec::new();
             d.push_values(form, &mut back);
             assert_eq!(back, v);
         }
-        let names: Vec<String> = Dynamics::columns_in(Form::Physical)
+        let names: Vec<String> = Dynamics::columns_in(Form::Physical, "")
             .into_iter()
             .map(|c| c.name)
             .collect();
@@ -312,7 +342,11 @@ mod tests {
             ["kv_peak", "kv_rms", "kv_iso6336", "dte_rms_um"]
         );
         assert_eq!(names[8], "static_te_um");
-        assert_eq!(names[9], "pinion_y_bearing_rms_n");
-        assert_eq!(names.last().unwrap(), "gear_z_bearing_mesh3_n");
+        let bearings = BearingMetrics::columns(&CoordinateMap::of_pair(Form::Physical));
+        assert_eq!(bearings[0].name, "pinion_y_bearing_rms_n");
+        assert_eq!(bearings.last().unwrap().name, "gear_z_bearing_mesh3_n");
+        assert!(Dynamics::may_be_absent("stage1_kv_iso6336"));
+        assert!(Dynamics::may_be_absent("kv_peak"));
+        assert!(!Dynamics::may_be_absent("dte_rms_um"));
     }
 }

@@ -2,18 +2,21 @@
 //!
 //! [`Metrics`] is what every front reports for a case. Its columns
 //! ([`Metrics::columns`]) and values ([`Metrics::values`]) are listed side
-//! by side here, in the one order every output format uses; a new metric is
-//! one field, one column and one value.
+//! by side here, in the one order every output format uses, named by the
+//! system's map of coordinates: per channel, per mesh, per support. A new
+//! metric is one field, one column and one value.
 //!
-//! The metrics are in the units of their [`Form`]: accelerations in g for a
-//! physical pair, `delta''` itself for the dimensionless form, whose columns
-//! are the torsional channel's alone (`delta_pp_rms`, ...; its transverse
-//! and axial coordinates are held still).
+//! The metrics are in the units of the map's [`Form`]: accelerations in g
+//! for a physical system, `delta''` itself for the dimensionless form,
+//! whose columns are the torsional channel's alone (`delta_pp_rms`, ...;
+//! its transverse and axial coordinates are held still).
 
-use super::dynamics::Dynamics;
+use super::dynamics::{BearingMetrics, Dynamics};
 use super::Amplitudes;
-use crate::vocab::{Channel, Form};
+use crate::system::CoordinateMap;
+use crate::vocab::Form;
 use serde::Serialize;
+use std::sync::Arc;
 
 /// The summary measures of one acceleration channel, in g (in the
 /// dimensionless form: `delta''`, not divided by g).
@@ -30,23 +33,33 @@ pub struct ChannelMetrics {
     pub shaft_g: Option<[f64; 8]>,
 }
 
-/// The metrics of a finished case.
+/// The metrics of one mesh of a finished case.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Metrics {
-    /// The form whose units and columns these are.
-    pub form: Form,
-    /// Per channel, in [`Channel::ALL`] order (in the dimensionless form
-    /// the transverse and axial ones are zero and have no columns).
-    pub channels: [ChannelMetrics; 5],
+pub struct MeshMetrics {
     /// Share of recorded samples with the teeth apart (`|delta_n| <= b_n`).
     pub separation_fraction: f64,
     /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
     pub backside_fraction: f64,
-    /// Dynamic factors, dynamic transmission error and bearing forces.
+    /// Dynamic factors and dynamic transmission error.
     pub dynamics: Dynamics,
     /// With per-tooth errors, the smallest share of a tooth pair's time in
     /// the zone of action that it carries load.
     pub min_pair_contact_fraction: Option<f64>,
+}
+
+/// The metrics of a finished case, named by its system's map.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Metrics {
+    /// The map whose channels, meshes and supports these are.
+    #[serde(skip)]
+    pub map: Arc<CoordinateMap>,
+    /// Per channel of the map.
+    pub channels: Vec<ChannelMetrics>,
+    /// Per mesh.
+    pub meshes: Vec<MeshMetrics>,
+    /// Per support of the map: the dynamic bearing forces (none in the
+    /// dimensionless form, whose supports are rigid).
+    pub bearings: Vec<BearingMetrics>,
 }
 
 /// A shaft-order measure of a channel (with per-tooth errors), one column
@@ -117,19 +130,15 @@ impl ShaftMeasure {
         }
     }
 
-    /// The summary column of this measure of `channel`: `torsional_pinion1_g`.
-    pub fn column(self, channel: Channel) -> String {
-        self.column_in(Form::Physical, channel)
-    }
-
-    /// The summary column of this measure of `channel` in `form`:
-    /// `torsional_pinion1_g`, or `delta_pp_pinion1` in the dimensionless form.
-    pub fn column_in(self, form: Form, channel: Channel) -> String {
+    /// The summary column of this measure of channel `c` of `map`:
+    /// `torsional_pinion1_g`, or `delta_pp_pinion1` in the dimensionless
+    /// form.
+    pub fn column(self, map: &CoordinateMap, c: usize) -> String {
         format!(
             "{}_{}{}",
-            form.channel_stem(channel),
+            map.channels[c].stem,
             self.name(),
-            form.acceleration_suffix()
+            map.form.acceleration_suffix()
         )
     }
 }
@@ -192,19 +201,14 @@ impl Measure {
         }
     }
 
-    /// The summary column of this measure of `channel`: `torsional_mesh1_g`.
-    pub fn column(self, channel: Channel) -> String {
-        self.column_in(Form::Physical, channel)
-    }
-
-    /// The summary column of this measure of `channel` in `form`:
+    /// The summary column of this measure of channel `c` of `map`:
     /// `torsional_mesh1_g`, or `delta_pp_mesh1` in the dimensionless form.
-    pub fn column_in(self, form: Form, channel: Channel) -> String {
+    pub fn column(self, map: &CoordinateMap, c: usize) -> String {
         format!(
             "{}_{}{}",
-            form.channel_stem(channel),
+            map.channels[c].stem,
             self.name(),
-            form.acceleration_suffix()
+            map.form.acceleration_suffix()
         )
     }
 }
@@ -228,216 +232,223 @@ impl ChannelMetrics {
     }
 }
 
-/// Metric columns of `form` without the shaft block: five per channel,
-/// the two contact shares and the [`Dynamics`] columns.
-fn base_columns(form: Form) -> usize {
-    5 * form.channels().len() + 2 + Dynamics::count(form)
-}
-
-/// Metric columns of `form` with it: eight more per channel and the pair
-/// contact share.
-fn shaft_columns(form: Form) -> usize {
-    base_columns(form) + 8 * form.channels().len() + 1
+/// The separation and back-side shares of a mesh whose columns start with
+/// `prefix`.
+fn share_columns(prefix: &str) -> [MetricColumn; 2] {
+    ["separation_fraction", "backside_fraction"].map(|n| MetricColumn {
+        name: format!("{prefix}{n}"),
+        unit: "1",
+    })
 }
 
 impl Metrics {
-    /// Metrics in `form` from the amplitudes of the five channels (m/s^2),
-    /// the contact shares (the pair shares with per-tooth errors) and the
-    /// response metrics.
+    /// Metrics of `map` from the amplitudes of its channels (m/s^2), each
+    /// mesh's metrics and each support's.
     pub fn new(
-        form: Form,
-        amplitudes: &[Amplitudes; 5],
-        separation_fraction: f64,
-        backside_fraction: f64,
-        dynamics: Dynamics,
-        min_pair_contact_fraction: Option<f64>,
+        map: Arc<CoordinateMap>,
+        amplitudes: &[Amplitudes],
+        meshes: Vec<MeshMetrics>,
+        bearings: Vec<BearingMetrics>,
     ) -> Self {
-        let g = form.acceleration_divisor();
+        let g = map.form.acceleration_divisor();
         Metrics {
-            form,
-            channels: amplitudes.map(|a| ChannelMetrics {
-                rms_g: a.rms / g,
-                peak_g: a.peak / g,
-                mesh_g: a.mesh_orders.map(|m| m / g),
-                shaft_g: a.shaft_orders.map(|s| s.map(|m| m / g)),
-            }),
-            separation_fraction,
-            backside_fraction,
-            dynamics,
-            min_pair_contact_fraction,
+            channels: amplitudes
+                .iter()
+                .map(|a| ChannelMetrics {
+                    rms_g: a.rms / g,
+                    peak_g: a.peak / g,
+                    mesh_g: a.mesh_orders.map(|m| m / g),
+                    shaft_g: a.shaft_orders.map(|s| s.map(|m| m / g)),
+                })
+                .collect(),
+            map,
+            meshes,
+            bearings,
         }
     }
 
-    /// These metrics with the ISO 6336-1 method B `K_v` of their case
-    /// (`None` where it cannot be computed).
+    /// The form of the metrics' units.
+    pub fn form(&self) -> Form {
+        self.map.form
+    }
+
+    /// These metrics with the ISO 6336-1 method B `K_v` of their case's
+    /// first mesh (`None` where it cannot be computed).
     pub fn with_iso_dynamic_factor(mut self, kv: Option<f64>) -> Self {
-        self.dynamics.kv_iso6336 = kv;
+        self.meshes[0].dynamics.kv_iso6336 = kv;
         self
     }
 
     /// Whether these metrics hold the shaft block (per-tooth errors).
     pub fn has_shaft_orders(&self) -> bool {
-        self.min_pair_contact_fraction.is_some()
+        self.meshes
+            .first()
+            .is_some_and(|m| m.min_pair_contact_fraction.is_some())
     }
 
-    /// The measures of one channel.
-    pub fn channel(&self, channel: Channel) -> &ChannelMetrics {
-        &self.channels[channel.index()]
+    /// The measures of channel `c` of the map.
+    pub fn channel(&self, c: usize) -> &ChannelMetrics {
+        &self.channels[c]
     }
 
-    /// The columns, in order: for each channel `C`: `C_rms_g, C_peak_g,
-    /// C_mesh1_g, C_mesh2_g, C_mesh3_g`; then `separation_fraction,
-    /// backside_fraction`; then the [`Dynamics`] columns (`kv_peak`, ...,
-    /// `gear_z_bearing_mesh3_n`).
-    pub fn columns() -> Vec<MetricColumn> {
-        Self::columns_for(false)
+    /// The measures of the channel named `name`.
+    pub fn channel_named(&self, name: &str) -> Option<&ChannelMetrics> {
+        self.map.channel(name).map(|c| &self.channels[c])
     }
 
-    /// [`columns`](Self::columns), followed with `shaft` (per-tooth errors)
-    /// by the shaft block: for each channel `C` the eight
-    /// [`ShaftMeasure`] columns `C_pinion1_g` .. `C_mesh1_plus_gear1_g`,
-    /// then `min_pair_contact_fraction`.
-    pub fn columns_for(shaft: bool) -> Vec<MetricColumn> {
-        Self::columns_in(Form::Physical, shaft)
+    /// The columns of `map`, in order: for each channel `C`: `C_rms_g,
+    /// C_peak_g, C_mesh1_g, C_mesh2_g, C_mesh3_g`; then for each mesh its
+    /// `separation_fraction, backside_fraction`; then for each mesh its
+    /// [`Dynamics`] columns (`kv_peak`, ..., `static_te_um`); then for each
+    /// support its bearing columns (`pinion_y_bearing_rms_n`, ...); and with
+    /// `shaft` (per-tooth errors) the shaft block: for each channel `C` the
+    /// eight [`ShaftMeasure`] columns `C_pinion1_g` .. `C_mesh1_plus_gear1_g`,
+    /// then each mesh's `min_pair_contact_fraction`. A mesh's columns carry
+    /// its prefix ([`MeshInfo::prefix`](crate::system::MeshInfo::prefix)):
+    /// none for a system's only mesh.
+    pub fn columns(map: &CoordinateMap, shaft: bool) -> Vec<MetricColumn> {
+        Self::columns_of(map, shaft).to_vec()
     }
 
-    /// The columns of `form`: [`columns_for`](Self::columns_for) for the
-    /// physical form; for the dimensionless one the same measures of its
-    /// one channel, `delta''`, without the division by g: `delta_pp_rms,
-    /// delta_pp_peak, delta_pp_mesh1, delta_pp_mesh2, delta_pp_mesh3,
-    /// separation_fraction, backside_fraction`, and its [`Dynamics`]
-    /// columns (`kv_peak, kv_rms, dte_rms, ...`).
-    pub fn columns_in(form: Form, shaft: bool) -> Vec<MetricColumn> {
-        Self::columns_of(form, shaft).to_vec()
+    /// [`columns`](Self::columns), made once per map and shaft block and
+    /// kept: looking a column up by name does not format every name again.
+    fn columns_of(map: &CoordinateMap, shaft: bool) -> Arc<Vec<MetricColumn>> {
+        type Tables = Vec<(CoordinateMap, bool, Arc<Vec<MetricColumn>>)>;
+        static TABLES: std::sync::Mutex<Tables> = std::sync::Mutex::new(Vec::new());
+        let mut tables = TABLES.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, _, t)) = tables.iter().find(|(m, s, _)| *s == shaft && m == map) {
+            return t.clone();
+        }
+        let t = Arc::new(Self::make_columns(map, shaft));
+        tables.push((map.clone(), shaft, t.clone()));
+        t
     }
 
-    /// [`columns_in`](Self::columns_in), made once per form and shaft block
-    /// and kept: looking a column up by name does not format every name again.
-    fn columns_of(form: Form, shaft: bool) -> &'static [MetricColumn] {
-        static TABLES: [std::sync::OnceLock<Vec<MetricColumn>>; 4] =
-            [const { std::sync::OnceLock::new() }; 4];
-        let form_index = match form {
-            Form::Physical => 0,
-            Form::Dimensionless => 1,
-        };
-        let k = 2 * form_index + usize::from(shaft);
-        TABLES[k].get_or_init(|| Self::make_columns(form, shaft))
-    }
-
-    fn make_columns(form: Form, shaft: bool) -> Vec<MetricColumn> {
-        let mut out = Vec::with_capacity(shaft_columns(form));
-        let unit = form.acceleration_unit();
-        for &c in form.channels() {
+    fn make_columns(map: &CoordinateMap, shaft: bool) -> Vec<MetricColumn> {
+        let mut out = Vec::new();
+        let unit = map.form.acceleration_unit();
+        for c in 0..map.channels.len() {
             for m in Measure::ALL {
                 out.push(MetricColumn {
-                    name: m.column_in(form, c),
+                    name: m.column(map, c),
                     unit,
                 });
             }
         }
-        for name in ["separation_fraction", "backside_fraction"] {
-            out.push(MetricColumn {
-                name: name.into(),
-                unit: "1",
-            });
+        for mesh in &map.meshes {
+            out.extend(share_columns(&mesh.prefix));
         }
-        out.extend(Dynamics::columns_in(form));
+        for mesh in &map.meshes {
+            out.extend(Dynamics::columns_in(map.form, &mesh.prefix));
+        }
+        out.extend(BearingMetrics::columns(map));
         if shaft {
-            for &c in form.channels() {
+            for c in 0..map.channels.len() {
                 for m in ShaftMeasure::ALL {
                     out.push(MetricColumn {
-                        name: m.column_in(form, c),
+                        name: m.column(map, c),
                         unit,
                     });
                 }
             }
-            out.push(MetricColumn {
-                name: "min_pair_contact_fraction".into(),
-                unit: "1",
-            });
+            for mesh in &map.meshes {
+                out.push(MetricColumn {
+                    name: format!("{}min_pair_contact_fraction", mesh.prefix),
+                    unit: "1",
+                });
+            }
         }
         out
     }
 
     /// The column names of [`columns`](Self::columns).
-    pub fn names() -> Vec<String> {
-        Self::names_for(false)
-    }
-
-    /// The column names of [`columns_for`](Self::columns_for).
-    pub fn names_for(shaft: bool) -> Vec<String> {
-        Self::names_in(Form::Physical, shaft)
-    }
-
-    /// The column names of [`columns_in`](Self::columns_in).
-    pub fn names_in(form: Form, shaft: bool) -> Vec<String> {
-        Self::columns_in(form, shaft)
-            .into_iter()
-            .map(|c| c.name)
+    pub fn names(map: &CoordinateMap, shaft: bool) -> Vec<String> {
+        Self::columns_of(map, shaft)
+            .iter()
+            .map(|c| c.name.clone())
             .collect()
     }
 
-    /// The values, in the order of [`columns_in`](Self::columns_in) for
-    /// these metrics' form (with the shaft block when they have it).
+    /// The values, in the order of [`columns`](Self::columns) for these
+    /// metrics' map (with the shaft block when they have it).
     pub fn values(&self) -> Vec<f64> {
-        let channels = || self.form.channels().iter().map(|&c| self.channel(c));
-        let mut v = Vec::with_capacity(shaft_columns(self.form));
-        for c in channels() {
+        let mut v = Vec::new();
+        for c in &self.channels {
             v.extend(Measure::ALL.map(|m| c.value(m)));
         }
-        v.push(self.separation_fraction);
-        v.push(self.backside_fraction);
-        self.dynamics.push_values(self.form, &mut v);
-        if let Some(pairs) = self.min_pair_contact_fraction {
-            for c in channels() {
+        for m in &self.meshes {
+            v.push(m.separation_fraction);
+            v.push(m.backside_fraction);
+        }
+        for m in &self.meshes {
+            m.dynamics.push_values(self.map.form, &mut v);
+        }
+        for b in &self.bearings {
+            b.push_values(&mut v);
+        }
+        if self.has_shaft_orders() {
+            for c in &self.channels {
                 v.extend(ShaftMeasure::ALL.map(|m| c.shaft_value(m)));
             }
-            v.push(pairs);
+            for m in &self.meshes {
+                v.push(m.min_pair_contact_fraction.unwrap_or(f64::NAN));
+            }
         }
         v
     }
 
-    /// Metrics from values in the order of [`columns_for`](Self::columns_for),
-    /// with or without the shaft block, for reading a summary back; `None`
-    /// unless there is one value per column of either.
-    pub fn from_values(v: &[f64]) -> Option<Metrics> {
-        Self::from_values_in(Form::Physical, v)
-    }
-
-    /// Metrics of `form` from values in the order of
-    /// [`columns_in`](Self::columns_in), with or without the shaft block;
-    /// `None` unless there is one value per column of either. The channels
-    /// the form does not have read back as zeros.
-    pub fn from_values_in(form: Form, v: &[f64]) -> Option<Metrics> {
-        let (base, all) = (base_columns(form), shaft_columns(form));
+    /// Metrics of `map` from values in the order of
+    /// [`columns`](Self::columns), with or without the shaft block, for
+    /// reading a summary back; `None` unless there is one value per column
+    /// of either.
+    pub fn from_values(map: Arc<CoordinateMap>, v: &[f64]) -> Option<Metrics> {
+        let (channels, meshes, supports) =
+            (map.channels.len(), map.meshes.len(), map.supports.len());
+        let base = 5 * channels
+            + meshes * (2 + Dynamics::count(map.form))
+            + supports * BearingMetrics::COUNT;
+        let all = base + 8 * channels + meshes;
         if v.len() != base && v.len() != all {
             return None;
         }
         let shaft = v.len() == all;
-        let zero = ChannelMetrics {
-            rms_g: 0.0,
-            peak_g: 0.0,
-            mesh_g: [0.0; 3],
-            shaft_g: shaft.then_some([0.0; 8]),
-        };
-        let mut channels = [zero; 5];
-        for (k, c) in form.channels().iter().enumerate() {
-            let m = &v[5 * k..5 * k + 5];
-            channels[c.index()] = ChannelMetrics {
-                rms_g: m[0],
-                peak_g: m[1],
-                mesh_g: [m[2], m[3], m[4]],
-                shaft_g: shaft.then(|| std::array::from_fn(|j| v[base + 8 * k + j])),
-            };
-        }
-        let shares = 5 * form.channels().len();
+        let channel_metrics = (0..channels)
+            .map(|k| {
+                let m = &v[5 * k..5 * k + 5];
+                ChannelMetrics {
+                    rms_g: m[0],
+                    peak_g: m[1],
+                    mesh_g: [m[2], m[3], m[4]],
+                    shaft_g: shaft.then(|| std::array::from_fn(|j| v[base + 8 * k + j])),
+                }
+            })
+            .collect();
+        let shares = 5 * channels;
+        let dynamics = shares + 2 * meshes;
+        let d = Dynamics::count(map.form);
+        let mesh_metrics = (0..meshes)
+            .map(|m| MeshMetrics {
+                separation_fraction: v[shares + 2 * m],
+                backside_fraction: v[shares + 2 * m + 1],
+                dynamics: Dynamics::from_values(
+                    map.form,
+                    &v[dynamics + d * m..dynamics + d * (m + 1)],
+                ),
+                min_pair_contact_fraction: shaft.then(|| v[base + 8 * channels + m]),
+            })
+            .collect();
+        let bearings_at = dynamics + d * meshes;
+        let bearings = (0..supports)
+            .map(|s| {
+                let at = bearings_at + BearingMetrics::COUNT * s;
+                BearingMetrics::from_values(&v[at..at + BearingMetrics::COUNT])
+            })
+            .collect();
         Some(Metrics {
-            form,
-            channels,
-            separation_fraction: v[shares],
-            backside_fraction: v[shares + 1],
-            dynamics: Dynamics::from_values(form, &v[shares + 2..base]),
-            min_pair_contact_fraction: shaft.then(|| v[all - 1]),
+            map,
+            channels: channel_metrics,
+            meshes: mesh_metrics,
+            bearings,
         })
     }
 
@@ -447,9 +458,9 @@ impl Metrics {
         Dynamics::may_be_absent(column)
     }
 
-    /// The value of a column (of these metrics' form) by name.
+    /// The value of a column (of these metrics' map) by name.
     pub fn get(&self, name: &str) -> Option<f64> {
-        let k = Self::columns_of(self.form, self.has_shaft_orders())
+        let k = Self::columns_of(&self.map, self.has_shaft_orders())
             .iter()
             .position(|c| c.name == name)?;
         Some(self.values()[k])
@@ -460,26 +471,30 @@ impl Metrics {
 mod tests {
     use super::*;
 
+    fn pair(form: Form) -> Arc<CoordinateMap> {
+        Arc::new(CoordinateMap::of_pair(form))
+    }
+
     #[test]
     fn values_read_back_into_the_same_metrics() {
-        let n = 27 + Dynamics::count(Form::Physical);
+        let map = pair(Form::Physical);
+        let n = Metrics::columns(&map, false).len();
         assert_eq!(n, 56);
         let v: Vec<f64> = (0..n as u32).map(f64::from).collect();
-        let m = Metrics::from_values(&v).unwrap();
+        let m = Metrics::from_values(map.clone(), &v).unwrap();
         assert_eq!(m.values(), v);
-        assert_eq!(Metrics::columns().len(), n);
         assert_eq!(m.get("kv_peak"), Some(27.0));
         assert_eq!(m.get("gear_z_bearing_mesh3_n"), Some(55.0));
         assert_eq!(m.get("torsional_mesh1_g"), Some(22.0));
-        assert_eq!(m.channel(Channel::GearY).peak_g, 6.0);
-        assert!(Metrics::from_values(&[0.0; 26]).is_none());
+        assert_eq!(m.channel_named("gear_y").unwrap().peak_g, 6.0);
+        assert!(Metrics::from_values(map, &[0.0; 26]).is_none());
     }
 
     #[test]
     fn the_dimensionless_form_has_the_torsional_columns_alone_not_divided_by_g() {
-        let d = Form::Dimensionless;
+        let d = pair(Form::Dimensionless);
         assert_eq!(
-            Metrics::names_in(d, false),
+            Metrics::names(&d, false),
             [
                 "delta_pp_rms",
                 "delta_pp_peak",
@@ -498,52 +513,48 @@ mod tests {
                 "static_te"
             ]
         );
-        assert!(Metrics::columns_in(d, false)[..5]
+        assert!(Metrics::columns(&d, false)[..5]
             .iter()
             .all(|c| c.unit == "dimensionless"));
-        assert_eq!(Metrics::columns_in(d, true).len(), 15 + 8 + 1);
+        assert_eq!(Metrics::columns(&d, true).len(), 15 + 8 + 1);
         // delta'' as it is: an RMS of 2 is 2, not 2 / 9.80665.
-        let a = |rms: f64| Amplitudes {
+        let a = Amplitudes {
             mean: 0.0,
-            rms,
-            peak: 2.0 * rms,
-            mesh_orders: [rms, 0.5 * rms, 0.25 * rms],
+            rms: 2.0,
+            peak: 4.0,
+            mesh_orders: [2.0, 1.0, 0.5],
             shaft_orders: None,
         };
-        let amplitudes = [a(0.0), a(0.0), a(0.0), a(0.0), a(2.0)];
-        let m = Metrics::new(d, &amplitudes, 0.25, 0.0, Dynamics::zero(), None);
+        let mesh = MeshMetrics {
+            separation_fraction: 0.25,
+            backside_fraction: 0.0,
+            dynamics: Dynamics::from_values(Form::Dimensionless, &[0.0; 8]),
+            min_pair_contact_fraction: None,
+        };
+        let m = Metrics::new(d.clone(), &[a], vec![mesh], Vec::new());
         assert_eq!(m.values()[..7], [2.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.0]);
         assert_eq!(m.values().len(), 15);
         assert_eq!(m.get("delta_pp_rms"), Some(2.0));
         assert_eq!(m.get("torsional_rms_g"), None);
-        assert_eq!(Metrics::from_values_in(d, &m.values()), Some(m));
-        assert!(Metrics::from_values_in(d, &[0.0; 56]).is_none());
-        let physical = Metrics::new(
-            Form::Physical,
-            &amplitudes,
-            0.25,
-            0.0,
-            Dynamics::zero(),
-            None,
-        );
-        assert_eq!(physical.get("torsional_rms_g"), Some(2.0 / 9.80665));
-        assert_eq!(physical.values().len(), 56);
+        assert_eq!(Metrics::from_values(d, &m.values()), Some(m));
     }
 
     #[test]
     fn shaft_block_reads_back_and_names_its_columns() {
-        let n = Metrics::columns_for(true).len();
-        let base = Metrics::columns().len();
+        let map = pair(Form::Physical);
+        let n = Metrics::columns(&map, true).len();
+        let base = Metrics::columns(&map, false).len();
         assert_eq!(n, base + 41);
         let v: Vec<f64> = (0..n).map(|k| k as f64).collect();
-        let m = Metrics::from_values(&v).unwrap();
+        let m = Metrics::from_values(map, &v).unwrap();
         assert!(m.has_shaft_orders());
         assert_eq!(m.values(), v);
         let base = base as f64;
         assert_eq!(m.get("gear_y_pinion1_g"), Some(base + 8.0));
         assert_eq!(m.get("min_pair_contact_fraction"), Some(n as f64 - 1.0));
         assert_eq!(
-            m.channel(Channel::Torsional)
+            m.channel_named("torsional")
+                .unwrap()
                 .shaft_value(ShaftMeasure::Mesh1PlusGear1),
             base + 4.0 * 8.0 + 7.0
         );

@@ -23,13 +23,12 @@ pub(crate) mod stats;
 pub mod summary;
 
 use crate::solve::Simulation;
-use crate::vocab::Channel;
 use orders::RecordPlan;
 use serde::Serialize;
 use spectrum::{amplitude_spectrum_bins, Spectrum};
 
 pub use dynamics::{BearingMetrics, Dynamics};
-pub use metrics::{ChannelMetrics, Measure, Metrics, ShaftMeasure};
+pub use metrics::{ChannelMetrics, Measure, MeshMetrics, Metrics, ShaftMeasure};
 pub use regime::{classify_impact, classify_period, Impact, Periodicity, Regime};
 pub use summary::{
     simulate_summary, simulate_summary_from, summarize_batch, summarize_batch_in, Summary,
@@ -58,7 +57,7 @@ pub struct Amplitudes {
 /// during the integration, so both give the same bits. Spectral amplitudes
 /// when the record holds exactly the plan's whole periods.
 pub(crate) fn amplitudes_of(a: &[f64], plan: &RecordPlan) -> Amplitudes {
-    let mut stats = plan.stats::<1, 1>();
+    let mut stats = plan.stats::<1>(1);
     for &v in a {
         stats.push(&[[v]]);
     }
@@ -75,9 +74,9 @@ pub(crate) fn min_pair_contact(fractions: &[f64]) -> f64 {
 }
 
 impl Simulation {
-    /// Amplitude measures of a channel, m/s^2.
-    pub fn amplitudes(&self, channel: Channel) -> Amplitudes {
-        amplitudes_of(self.channel(channel), &self.plan())
+    /// Amplitude measures of channel `c` of the map, m/s^2.
+    pub fn amplitudes(&self, c: usize) -> Amplitudes {
+        amplitudes_of(self.channel(c), &self.plan())
     }
 
     /// How the record is folded for its spectral measures.
@@ -90,83 +89,110 @@ impl Simulation {
         }
     }
 
-    /// [`amplitudes`](Self::amplitudes) of the five channels in
-    /// [`Channel::ALL`] order, in one pass over the record (the same bits).
-    pub fn all_amplitudes(&self) -> [Amplitudes; 5] {
+    /// [`amplitudes`](Self::amplitudes) of every channel in the map's
+    /// order, in one pass over the record (the same bits).
+    pub fn all_amplitudes(&self) -> Vec<Amplitudes> {
+        let channels = self.acceleration.len();
         let n = self.acceleration.iter().map(Vec::len).min().unwrap_or(0);
         if self.acceleration.iter().any(|a| a.len() != n) {
-            return Channel::ALL.map(|c| self.amplitudes(c));
+            return (0..channels).map(|c| self.amplitudes(c)).collect();
         }
         let plan = self.plan();
-        let mut stats = plan.stats::<5, 1>();
+        let mut stats = plan.stats::<1>(channels);
+        let mut sample = vec![[0.0]; channels];
         for i in 0..n {
-            stats.push(&std::array::from_fn(|c| [self.acceleration[c][i]]));
+            for (c, s) in sample.iter_mut().enumerate() {
+                *s = [self.acceleration[c][i]];
+            }
+            stats.push(&sample);
         }
         let bases = plan.bases(n);
-        plan.amplitudes(&stats, bases.as_ref())[0]
+        plan.amplitudes(&stats, bases.as_ref()).swap_remove(0)
     }
 
-    /// The dynamic factors, the DTE and the bearing forces of the record:
-    /// its response signals replayed through the online measures the
-    /// summary path runs during the integration, so both give the same bits.
-    pub fn dynamics(&self) -> Dynamics {
-        let n = self.transmission_error.len();
-        let mut r = dynamics::ResponseStats::<1>::new(&self.plan());
+    /// The dynamic factors and the DTE of every mesh and the bearing forces
+    /// of every support of the record: its response signals replayed
+    /// through the online measures the summary path runs during the
+    /// integration, so both give the same bits.
+    pub fn dynamics(&self) -> (Vec<Dynamics>, Vec<BearingMetrics>) {
+        let n = self.time.len();
+        let meshes = self.meshes.len();
+        let supports = self.map.supports.len();
+        let mut r = dynamics::ResponseStats::<1>::new(&self.plan(), meshes, supports);
+        let channels: Vec<&[f64]> = self
+            .supports
+            .iter()
+            .map(|s| {
+                self.channel(
+                    self.map
+                        .channel_of(s.coordinate)
+                        .expect("a support's coordinate is a channel"),
+                )
+            })
+            .collect();
+        let mut signals = vec![[0.0]; 2 * meshes + supports];
         for k in 0..n {
-            let f = self.mesh_force[k];
-            let b = |i: usize| [self.supports.force(i, f, self.acceleration[i][k])];
-            r.push(&[
-                [self.transmission_error[k]],
-                [self.contact_force[k]],
-                b(0),
-                b(1),
-                b(2),
-                b(3),
-            ]);
+            for (m, record) in self.meshes.iter().enumerate() {
+                signals[2 * m] = [record.transmission_error[k]];
+                signals[2 * m + 1] = [record.contact_force[k]];
+            }
+            for ((signal, law), a) in signals[2 * meshes..]
+                .iter_mut()
+                .zip(&self.supports)
+                .zip(&channels)
+            {
+                *signal = [law.force(|e| self.meshes[e].force[k], a[k])];
+            }
+            r.push(&signals);
         }
-        r.dynamics(
-            &[self.form],
-            &[self.static_normal_force],
-            &[self.flank_contact_transmission_error],
-        )[0]
+        let statics: Vec<(f64, f64)> = self
+            .meshes
+            .iter()
+            .map(|m| (m.static_normal_force, m.flank_contact_transmission_error))
+            .collect();
+        r.metrics(&r.amplitudes(), self.form(), 0, &statics)
     }
 
     /// The metrics of the summary row of this simulation.
     pub fn metrics(&self) -> Metrics {
-        Metrics::new(
-            self.form,
-            &self.all_amplitudes(),
-            self.separation_fraction,
-            self.backside_fraction,
-            self.dynamics(),
-            self.shaft_teeth
-                .map(|_| min_pair_contact(&self.pair_contact_fractions)),
-        )
+        let (dynamics, bearings) = self.dynamics();
+        let meshes = self
+            .meshes
+            .iter()
+            .zip(dynamics)
+            .map(|(m, dynamics)| MeshMetrics {
+                separation_fraction: m.contact.separation_fraction,
+                backside_fraction: m.contact.backside_fraction,
+                dynamics,
+                min_pair_contact_fraction: self
+                    .shaft_teeth
+                    .map(|_| min_pair_contact(&m.contact.pair_contact_fractions)),
+            })
+            .collect();
+        Metrics::new(self.map.clone(), &self.all_amplitudes(), meshes, bearings)
     }
 
-    /// Periodicity and contact regime of the record.
+    /// Periodicity and contact regime of the record (its first mesh's
+    /// contact).
     pub fn regime(&self) -> Regime {
-        Regime::new(
-            &self.poincare,
-            self.separation_fraction,
-            self.backside_fraction,
-        )
+        let c = &self.meshes[0].contact;
+        Regime::new(&self.poincare, c.separation_fraction, c.backside_fraction)
     }
 
-    /// Single-sided amplitude spectrum of a channel from 0 Hz to Nyquist,
+    /// Single-sided amplitude spectrum of channel `c` from 0 Hz to Nyquist,
     /// in m/s^2. Mesh order `k` lies exactly on bin `k * recorded_mesh_periods`.
-    pub fn spectrum(&self, channel: Channel) -> Spectrum {
-        self.spectrum_to_order(channel, f64::INFINITY)
+    pub fn spectrum(&self, c: usize) -> Spectrum {
+        self.spectrum_to_order(c, f64::INFINITY)
     }
 
     /// [`spectrum`](Self::spectrum) from 0 Hz up to mesh order `max_order`
     /// (or Nyquist, whichever is lower), the same bits for the bins it has.
     /// A negative or NaN order gives the 0 Hz bin alone.
-    pub fn spectrum_to_order(&self, channel: Channel, max_order: f64) -> Spectrum {
+    pub fn spectrum_to_order(&self, c: usize, max_order: f64) -> Spectrum {
         // `as usize` saturates (infinity to usize::MAX, NaN to 0).
         let bins = ((max_order.max(0.0) * self.recorded_mesh_periods as f64).floor() as usize)
             .saturating_add(1);
-        let amp = amplitude_spectrum_bins(self.channel(channel), bins);
+        let amp = amplitude_spectrum_bins(self.channel(c), bins);
         let df = self.mesh_frequency_hz / self.recorded_mesh_periods as f64;
         Spectrum {
             frequency_hz: (0..amp.len()).map(|k| k as f64 * df).collect(),

@@ -53,10 +53,10 @@ impl RecordPlan {
         }
     }
 
-    /// Online measures of `C` channels of `L` lanes for this plan.
-    pub(crate) fn stats<const C: usize, const L: usize>(&self) -> RecordStats<C, L> {
+    /// Online measures of `c` channels of `L` lanes for this plan.
+    pub(crate) fn stats<const L: usize>(&self, c: usize) -> RecordStats<L> {
         let (a, b) = self.folds();
-        RecordStats::with_folds(self.spp * a, self.spp * b)
+        RecordStats::with_folds(c, self.spp * a, self.spp * b)
     }
 
     /// The bases of the spectral measures, when the record holds `n`
@@ -88,26 +88,31 @@ impl RecordPlan {
     /// `[l][c]`. The spectral bins are summed over the folds for all
     /// channels and lanes at once (each `(c, l)` entry in the same order
     /// as alone, so the same bits for every width).
-    pub(crate) fn amplitudes<const C: usize, const L: usize>(
+    pub(crate) fn amplitudes<const L: usize>(
         &self,
-        stats: &RecordStats<C, L>,
+        stats: &RecordStats<L>,
         bases: Option<&Bases>,
-    ) -> Vec<[Amplitudes; C]> {
-        let mut out: Vec<[Amplitudes; C]> = (0..L)
-            .map(|l| std::array::from_fn(|c| stats.moments(c, l)))
+    ) -> Vec<Vec<Amplitudes>> {
+        let channels = stats.channels();
+        let mut out: Vec<Vec<Amplitudes>> = (0..L)
+            .map(|l| (0..channels).map(|c| stats.moments(c, l)).collect())
             .collect();
         if let Some(b) = bases {
-            let m = b.mesh.amplitudes(stats.folded());
-            let shaft = b
-                .shaft
-                .as_ref()
-                .map(|[p, g]| (p.amplitudes(stats.folded()), g.amplitudes(stats.folded2())));
+            let m = b.mesh.amplitudes(stats.folded(), channels);
+            let shaft = b.shaft.as_ref().map(|[p, g]| {
+                (
+                    p.amplitudes(stats.folded(), channels),
+                    g.amplitudes(stats.folded2(), channels),
+                )
+            });
             for (l, a) in out.iter_mut().enumerate() {
                 for (c, a) in a.iter_mut().enumerate() {
                     a.mesh_orders = [m[0][c][l], m[1][c][l], m[2][c][l]];
                     if let Some((p, g)) = &shaft {
-                        a.shaft_orders =
-                            Some([p[0], p[1], g[0], g[1], p[2], p[3], g[2], g[3]].map(|h| h[c][l]));
+                        a.shaft_orders = Some(
+                            [&p[0], &p[1], &g[0], &g[1], &p[2], &p[3], &g[2], &g[3]]
+                                .map(|h| h[c][l]),
+                        );
                     }
                 }
             }
@@ -182,28 +187,30 @@ impl FoldBasis {
         }
     }
 
-    /// The single-sided amplitudes of a folded record, `[harmonic][c][l]`.
-    fn amplitudes<const C: usize, const L: usize>(
-        &self,
-        fold: &[[[f64; L]; C]],
-    ) -> Vec<[[f64; L]; C]> {
+    /// The single-sided amplitudes of a folded record of `channels`
+    /// channels (`fold[sample * channels + c]`), `[harmonic][c][l]`.
+    fn amplitudes<const L: usize>(&self, fold: &[[f64; L]], channels: usize) -> Vec<Vec<[f64; L]>> {
         (0..self.scale.len())
             .map(|i| {
                 if self.scale[i] == 0.0 {
-                    return [[0.0; L]; C];
+                    return vec![[0.0; L]; channels];
                 }
-                let (mut re, mut im) = ([[-0.0; L]; C], [[-0.0; L]; C]);
-                for ((f, &cv), &sv) in fold.iter().zip(&self.cos[i]).zip(&self.sin[i]) {
-                    for c in 0..C {
+                let (mut re, mut im) = (vec![[-0.0; L]; channels], vec![[-0.0; L]; channels]);
+                for ((f, &cv), &sv) in fold
+                    .chunks_exact(channels.max(1))
+                    .zip(&self.cos[i])
+                    .zip(&self.sin[i])
+                {
+                    for c in 0..channels {
                         for l in 0..L {
                             re[c][l] += f[c][l] * cv;
                             im[c][l] += f[c][l] * sv;
                         }
                     }
                 }
-                std::array::from_fn(|c| {
-                    std::array::from_fn(|l| re[c][l].hypot(im[c][l]) * self.scale[i])
-                })
+                (0..channels)
+                    .map(|c| std::array::from_fn(|l| re[c][l].hypot(im[c][l]) * self.scale[i]))
+                    .collect()
             })
             .collect()
     }
@@ -250,7 +257,7 @@ mod tests {
             };
             let n = spp * recorded;
             let a: Vec<f64> = (0..n).map(|_| noise() + 0.3).collect();
-            let mut stats = plan.stats::<1, 1>();
+            let mut stats = plan.stats::<1>(1);
             for v in &a {
                 stats.push(&[[*v]]);
             }

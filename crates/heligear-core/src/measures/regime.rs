@@ -70,21 +70,23 @@ impl std::fmt::Display for Impact {
 
 /// Periodicity from a Poincaré section (the state once per period of the excitation):
 /// the smallest `n <= MAX_PERIOD` with `|P_{k+n} - P_k| <= tol * max|P|` over
-/// the displacements of every recorded point.
-pub fn classify_period(poincare: &[[f64; 10]]) -> Periodicity {
+/// the displacements of every recorded point (the first half of each
+/// state: the coordinates, not their velocities).
+pub fn classify_period<P: AsRef<[f64]>>(poincare: &[P]) -> Periodicity {
     if poincare.len() < MIN_POINCARE_POINTS {
         return Periodicity::Undetermined;
     }
+    let n_q = poincare[0].as_ref().len() / 2;
     let scale = poincare
         .iter()
-        .flat_map(|p| p[..5].iter())
+        .flat_map(|p| p.as_ref()[..n_q].iter())
         .map(|v| v.abs())
         .fold(0.0, f64::max)
         .max(f64::MIN_POSITIVE);
     for n in 1..=MAX_PERIOD.min(poincare.len().saturating_sub(1) / 2) {
         let spread = poincare
             .windows(n + 1)
-            .flat_map(|w| (0..5).map(move |i| (w[n][i] - w[0][i]).abs()))
+            .flat_map(|w| (0..n_q).map(move |i| (w[n].as_ref()[i] - w[0].as_ref()[i]).abs()))
             .fold(0.0, f64::max);
         if spread <= PERIOD_TOLERANCE * scale {
             return Periodicity::Period(n);
@@ -118,7 +120,7 @@ pub struct Regime {
 impl Regime {
     /// The regime of a record with Poincaré section `poincare` and contact
     /// shares `separation`, `backside`.
-    pub fn new(poincare: &[[f64; 10]], separation: f64, backside: f64) -> Self {
+    pub fn new<P: AsRef<[f64]>>(poincare: &[P], separation: f64, backside: f64) -> Self {
         Regime {
             periodicity: classify_period(poincare),
             impact: classify_impact(separation, backside),

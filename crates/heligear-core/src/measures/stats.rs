@@ -30,96 +30,120 @@ use super::Amplitudes;
 type Lane<const L: usize> = [f64; L];
 
 /// Online measures of `C` channels of `L` lanes, in periods of `spp` samples
-/// (the samples of one period of the excitation).
+/// (the samples of one period of the excitation). The channel count is set
+/// by the first sample; every sample has as many.
 #[derive(Debug, Clone)]
-pub(crate) struct RecordStats<const C: usize, const L: usize> {
+pub(crate) struct RecordStats<const L: usize> {
     spp: usize,
+    /// Channels.
+    c: usize,
     /// Samples pushed.
     n: usize,
     /// Position in the current period.
     pos: usize,
-    shift: [Lane<L>; C],
-    sum: [Lane<L>; C],
-    max: [Lane<L>; C],
-    min: [Lane<L>; C],
+    shift: Vec<Lane<L>>,
+    sum: Vec<Lane<L>>,
+    max: Vec<Lane<L>>,
+    min: Vec<Lane<L>>,
     /// Shifted sums of the current period.
-    period1: [Lane<L>; C],
-    period2: [Lane<L>; C],
+    period1: Vec<Lane<L>>,
+    period2: Vec<Lane<L>>,
     /// Shifted sums of the finished periods.
-    total1: [Lane<L>; C],
-    total2: [Lane<L>; C],
-    /// `fold[j] = sum_p a[p spp + j]`, in period order from `-0.0`.
-    fold: Vec<[Lane<L>; C]>,
+    total1: Vec<Lane<L>>,
+    total2: Vec<Lane<L>>,
+    /// `fold[j * C + c] = sum_p a[p spp + j]`, in period order from `-0.0`.
+    fold: Vec<Lane<L>>,
     /// A second fold over another period (the gear's revolution, with
-    /// per-tooth errors), with its position; empty when not kept.
-    fold2: Vec<[Lane<L>; C]>,
+    /// per-tooth errors), with its length and position; empty when not
+    /// kept.
+    fold2: Vec<Lane<L>>,
+    len2: usize,
     pos2: usize,
 }
 
-impl<const C: usize, const L: usize> RecordStats<C, L> {
-    /// Empty measures for periods of `spp` samples (`spp >= 1`).
+impl<const L: usize> RecordStats<L> {
+    /// Empty measures of `c` channels for periods of `spp` samples (`spp
+    /// >= 1`).
     #[cfg(test)]
-    pub(crate) fn new(spp: usize) -> Self {
-        Self::with_folds(spp, 0)
+    pub(crate) fn new(c: usize, spp: usize) -> Self {
+        Self::with_folds(c, spp, 0)
     }
 
-    /// Empty measures folded over periods of `spp` samples and, when
-    /// `second > 0`, also over periods of `second` samples.
-    pub(crate) fn with_folds(spp: usize, second: usize) -> Self {
+    /// Empty measures of `c` channels folded over periods of `spp`
+    /// samples and, when `second > 0`, also over periods of `second`
+    /// samples.
+    pub(crate) fn with_folds(c: usize, spp: usize, second: usize) -> Self {
         let spp = spp.max(1);
+        let lanes = |v: f64| vec![[v; L]; c];
         RecordStats {
             spp,
+            c,
             n: 0,
             pos: 0,
-            shift: [[0.0; L]; C],
-            sum: [[-0.0; L]; C],
-            max: [[f64::NEG_INFINITY; L]; C],
-            min: [[f64::INFINITY; L]; C],
-            period1: [[-0.0; L]; C],
-            period2: [[-0.0; L]; C],
-            total1: [[-0.0; L]; C],
-            total2: [[-0.0; L]; C],
-            fold: vec![[[-0.0; L]; C]; spp],
-            fold2: vec![[[-0.0; L]; C]; second],
+            shift: lanes(0.0),
+            sum: lanes(-0.0),
+            max: lanes(f64::NEG_INFINITY),
+            min: lanes(f64::INFINITY),
+            period1: lanes(-0.0),
+            period2: lanes(-0.0),
+            total1: lanes(-0.0),
+            total2: lanes(-0.0),
+            fold: vec![[-0.0; L]; spp * c],
+            fold2: vec![[-0.0; L]; second * c],
+            len2: second,
             pos2: 0,
         }
     }
 
-    /// Adds one sample of every channel and lane.
+    /// Channels.
+    pub(crate) fn channels(&self) -> usize {
+        self.c
+    }
+
+    /// Adds one sample of every channel and lane (`a` holds one entry per
+    /// channel).
     #[inline(always)]
-    pub(crate) fn push(&mut self, a: &[Lane<L>; C]) {
+    pub(crate) fn push(&mut self, a: &[Lane<L>]) {
+        let c = a.len();
+        debug_assert_eq!(c, self.c);
         if self.n == 0 {
-            self.shift = *a;
+            self.shift[..c].copy_from_slice(a);
         }
-        let fold = &mut self.fold[self.pos];
-        for c in 0..C {
+        let (sum, max, min) = (&mut self.sum[..c], &mut self.max[..c], &mut self.min[..c]);
+        let (p1, p2, shift) = (
+            &mut self.period1[..c],
+            &mut self.period2[..c],
+            &self.shift[..c],
+        );
+        let fold = &mut self.fold[self.pos * c..self.pos * c + c];
+        for k in 0..c {
             for l in 0..L {
-                let v = a[c][l];
-                self.sum[c][l] += v;
+                let v = a[k][l];
+                sum[k][l] += v;
                 // Compare-selects rather than f64::max/min, whose NaN
                 // fix-ups cost three instructions each: the extremes start
                 // at -inf/+inf and take only non-NaN samples, so they are
                 // never NaN and give the same values (a NaN sample, which
                 // the divergence check never lets through, would be skipped
                 // by both).
-                let (hi, lo) = (self.max[c][l], self.min[c][l]);
-                self.max[c][l] = if v > hi { v } else { hi };
-                self.min[c][l] = if v < lo { v } else { lo };
-                let d = v - self.shift[c][l];
-                self.period1[c][l] += d;
-                self.period2[c][l] += d * d;
-                fold[c][l] += v;
+                let (hi, lo) = (max[k][l], min[k][l]);
+                max[k][l] = if v > hi { v } else { hi };
+                min[k][l] = if v < lo { v } else { lo };
+                let d = v - shift[k][l];
+                p1[k][l] += d;
+                p2[k][l] += d * d;
+                fold[k][l] += v;
             }
         }
-        if !self.fold2.is_empty() {
-            let fold = &mut self.fold2[self.pos2];
-            for c in 0..C {
+        if self.len2 > 0 {
+            let fold = &mut self.fold2[self.pos2 * c..self.pos2 * c + c];
+            for k in 0..c {
                 for l in 0..L {
-                    fold[c][l] += a[c][l];
+                    fold[k][l] += a[k][l];
                 }
             }
             self.pos2 += 1;
-            if self.pos2 == self.fold2.len() {
+            if self.pos2 == self.len2 {
                 self.pos2 = 0;
             }
         }
@@ -127,12 +151,14 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
         self.pos += 1;
         if self.pos == self.spp {
             self.pos = 0;
-            for c in 0..C {
+            let (t1, t2) = (&mut self.total1[..c], &mut self.total2[..c]);
+            let (p1, p2) = (&mut self.period1[..c], &mut self.period2[..c]);
+            for k in 0..c {
                 for l in 0..L {
-                    self.total1[c][l] += self.period1[c][l];
-                    self.total2[c][l] += self.period2[c][l];
-                    self.period1[c][l] = -0.0;
-                    self.period2[c][l] = -0.0;
+                    t1[k][l] += p1[k][l];
+                    t2[k][l] += p2[k][l];
+                    p1[k][l] = -0.0;
+                    p2[k][l] = -0.0;
                 }
             }
         }
@@ -143,13 +169,14 @@ impl<const C: usize, const L: usize> RecordStats<C, L> {
         self.n
     }
 
-    /// The folded record of every channel and lane (the first fold).
-    pub(crate) fn folded(&self) -> &[[Lane<L>; C]] {
+    /// The folded record of every channel and lane (the first fold),
+    /// `[sample * C + channel]`.
+    pub(crate) fn folded(&self) -> &[Lane<L>] {
         &self.fold
     }
 
     /// The second fold of every channel and lane (empty when not kept).
-    pub(crate) fn folded2(&self) -> &[[Lane<L>; C]] {
+    pub(crate) fn folded2(&self) -> &[Lane<L>] {
         &self.fold2
     }
 
@@ -243,7 +270,7 @@ mod tests {
             (0..n).map(|_| noise()).collect(),
         ];
         for a in &signals {
-            let mut s = RecordStats::<1, 1>::new(spp);
+            let mut s = RecordStats::<1>::new(1, spp);
             for v in a {
                 s.push(&[[*v]]);
             }
@@ -270,8 +297,8 @@ mod tests {
         let a: Vec<f64> = (0..spp * 5 + 3)
             .map(|i| (i as f64 * 0.37).sin() * 3.0 + 0.2)
             .collect();
-        let mut one = RecordStats::<1, 1>::new(spp);
-        let mut many = RecordStats::<3, 4>::new(spp);
+        let mut one = RecordStats::<1>::new(1, spp);
+        let mut many = RecordStats::<4>::new(3, spp);
         for (i, v) in a.iter().enumerate() {
             one.push(&[[*v]]);
             let mut s = [[i as f64; 4]; 3];

@@ -8,10 +8,10 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use super::dynamics::{Dynamics, ResponseStats};
+use super::dynamics::{BearingMetrics, Dynamics, ResponseStats};
 use super::orders::{Bases, RecordPlan};
 use super::stats::RecordStats;
-use super::{Amplitudes, Metrics, Regime};
+use super::{Amplitudes, MeshMetrics, Metrics, Regime};
 use crate::error::SimulationError;
 use crate::model::law::{MeshPoint, MeshStates, Topology};
 use crate::model::wide::Wide;
@@ -23,18 +23,19 @@ use crate::solve::{
     lanes, one_lane, run_batch, BatchCase, IncompatibleBatch, InitialState, SolverSettings,
 };
 use crate::solve::{Contact, SupportLaw};
-use crate::vocab::{Channel, Form};
-use serde::Serialize;
+use crate::system::CoordinateMap;
+use std::sync::Arc;
 
 /// Amplitude measures of one finished case, without its time series.
 ///
 /// Everything a summary row needs, bit-identical to the measures of the full
 /// [`Simulation`](crate::solve::Simulation) of the same case.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
-    /// The form of the pair ([`GearPair::form`]): the units of the metrics.
-    pub form: crate::vocab::Form,
-    /// Mesh frequency, Hz.
+    /// The map of the system's coordinates: the names and units of the
+    /// metrics.
+    pub map: Arc<CoordinateMap>,
+    /// Mesh frequency of the first mesh, Hz.
     pub mesh_frequency_hz: f64,
     /// Steps per mesh period of the record.
     pub steps_per_mesh_period: usize,
@@ -44,51 +45,56 @@ pub struct Summary {
     pub period_mesh_periods: usize,
     /// With per-tooth errors, `(z_p, z_g)` (the shaft orders are measured).
     pub shaft_teeth: Option<[usize; 2]>,
-    /// Amplitude measures of the five channels, in [`Channel::ALL`] order, m/s^2.
-    pub amplitudes: [Amplitudes; 5],
-    /// Share of recorded samples with the teeth apart (`|delta_n| <= b_n`).
-    pub separation_fraction: f64,
-    /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
-    pub backside_fraction: f64,
-    /// Dynamic factors, DTE and bearing forces, in the units of the
-    /// summary columns.
-    pub dynamics: Dynamics,
-    /// With per-tooth errors, each tooth pair's share of its time in the
-    /// zone that it carries load ([`Contact`]); empty otherwise.
-    pub pair_contact_fractions: Vec<f64>,
+    /// Amplitude measures of the map's channels, in its order, m/s^2.
+    pub amplitudes: Vec<Amplitudes>,
+    /// Each mesh's contact shares ([`Contact`]).
+    pub contact: Vec<Contact>,
+    /// Each mesh's dynamic factors and DTE, in the units of the summary
+    /// columns.
+    pub dynamics: Vec<Dynamics>,
+    /// Each support's dynamic bearing force measures, N.
+    pub bearings: Vec<BearingMetrics>,
     /// State at the end of the run (for continuation).
-    pub final_state: [f64; 10],
+    pub final_state: Vec<f64>,
     /// State once per period of the excitation over the record (a Poincaré section).
-    pub poincare: Vec<[f64; 10]>,
+    pub poincare: Vec<Vec<f64>>,
 }
 
 impl Summary {
-    /// Amplitude measures of a channel, m/s^2.
-    pub fn amplitudes(&self, channel: Channel) -> Amplitudes {
-        self.amplitudes[channel.index()]
+    /// Amplitude measures of channel `c` of the map, m/s^2.
+    pub fn amplitudes(&self, c: usize) -> Amplitudes {
+        self.amplitudes[c]
     }
 
     /// The metrics of the summary row: the same numbers as those of the full
     /// simulation of the case.
     pub fn metrics(&self) -> Metrics {
+        let meshes = self
+            .contact
+            .iter()
+            .zip(&self.dynamics)
+            .map(|(c, &dynamics)| MeshMetrics {
+                separation_fraction: c.separation_fraction,
+                backside_fraction: c.backside_fraction,
+                dynamics,
+                min_pair_contact_fraction: self
+                    .shaft_teeth
+                    .map(|_| super::min_pair_contact(&c.pair_contact_fractions)),
+            })
+            .collect();
         Metrics::new(
-            self.form,
+            self.map.clone(),
             &self.amplitudes,
-            self.separation_fraction,
-            self.backside_fraction,
-            self.dynamics,
-            self.shaft_teeth
-                .map(|_| super::min_pair_contact(&self.pair_contact_fractions)),
+            meshes,
+            self.bearings.clone(),
         )
     }
 
-    /// Periodicity and contact regime of the record.
+    /// Periodicity and contact regime of the record (its first mesh's
+    /// contact).
     pub fn regime(&self) -> Regime {
-        Regime::new(
-            &self.poincare,
-            self.separation_fraction,
-            self.backside_fraction,
-        )
+        let c = &self.contact[0];
+        Regime::new(&self.poincare, c.separation_fraction, c.backside_fraction)
     }
 }
 
@@ -135,10 +141,10 @@ impl RecorderFamily for Summaries {
     type At<const L: usize, const N: usize> = SummaryRecorder<L>;
 }
 
-/// Keeps the online measures of the five acceleration channels
-/// ([`RecordStats`]: sums, extremes and one period of the fold per channel
-/// and lane) and of the response signals ([`ResponseStats`]: transmission
-/// error, contact force, support forces), the contact counts and the
+/// Keeps the online measures of the acceleration channels ([`RecordStats`]:
+/// sums, extremes and one period of the fold per channel and lane) and of
+/// the response signals ([`ResponseStats`]: each mesh's transmission error
+/// and contact force, each support's force), the contact counts and the
 /// Poincaré section; no sample is kept.
 ///
 /// The measures are those of [`Simulation::amplitudes`](crate::solve::Simulation::amplitudes)
@@ -146,23 +152,25 @@ impl RecorderFamily for Summaries {
 /// [`RecordStats`], and every `(channel, lane)` entry sees the same
 /// operations in the same order.
 pub(crate) struct SummaryRecorder<const L: usize> {
-    stats: RecordStats<5, L>,
+    map: Arc<CoordinateMap>,
+    stats: RecordStats<L>,
     plan: RecordPlan,
     bases: Option<Bases>,
     recorded_mesh_periods: usize,
     steps_per_mesh_period: usize,
     period_mesh_periods: usize,
-    poincare: [Vec<[f64; 10]>; L],
+    poincare: [Vec<Vec<f64>>; L],
     /// The amplitudes of every lane, once computed.
-    amplitudes: Option<Vec<[Amplitudes; 5]>>,
+    amplitudes: Option<Vec<Vec<Amplitudes>>>,
     responses: ResponseStats<L>,
-    /// Each support's share of the mesh force (`+-cos(beta_b)`,
-    /// `+-sin(beta_b)`) and mass, per lane: [`SupportLaw::force`] as
-    /// `f_n share - m a`, the same bits (a negation is exact).
-    support_share: [Lane<L>; 4],
-    support_mass: [Lane<L>; 4],
-    /// The response metrics of every lane, once computed.
-    dynamics: Option<[Dynamics; L]>,
+    /// The response amplitudes of every lane, once computed.
+    response_amplitudes: Option<Vec<Vec<Amplitudes>>>,
+    /// Per support: each mesh's share of its force (`+-cos(beta_b)`,
+    /// `+-sin(beta_b)`) and the mass, per lane: [`SupportLaw::force`] as
+    /// `sum F_n share - m a`, the same bits (a negation is exact).
+    support_shares: Vec<Vec<(usize, Lane<L>)>>,
+    support_coordinate: Vec<usize>,
+    support_mass: Vec<Lane<L>>,
 }
 
 impl<const L: usize, const N: usize> Recorder<L, N> for SummaryRecorder<L> {
@@ -177,14 +185,17 @@ impl<const L: usize, const N: usize> Recorder<L, N> for SummaryRecorder<L> {
     ) -> Result<Self, SimulationError> {
         let spp = solver.steps_per_mesh_period;
         let period = models[0].period_mesh_periods();
+        let map = models[0].map_arc();
         let plan = RecordPlan {
             spp,
             recorded: solver.recorded_mesh_periods,
             period,
             teeth: models[0].system().shaft_teeth(0),
         };
+        let laws: [Vec<SupportLaw>; L] = std::array::from_fn(|l| SupportLaw::of(&models[l]));
+        let supports = map.supports.len();
         Ok(SummaryRecorder {
-            stats: plan.stats(),
+            stats: plan.stats(map.channels.len()),
             plan,
             bases: plan.bases(spp * solver.recorded_mesh_periods),
             recorded_mesh_periods: solver.recorded_mesh_periods,
@@ -194,26 +205,34 @@ impl<const L: usize, const N: usize> Recorder<L, N> for SummaryRecorder<L> {
                 Vec::with_capacity(solver.recorded_mesh_periods / period.max(1))
             }),
             amplitudes: None,
-            responses: ResponseStats::new(&plan),
-            support_share: std::array::from_fn(|i| {
-                std::array::from_fn(|l| SupportLaw::of(models[l].coefficients()).share(i))
-            }),
-            support_mass: std::array::from_fn(|i| {
-                std::array::from_fn(|l| SupportLaw::of(models[l].coefficients()).mass[i])
-            }),
-            dynamics: None,
+            responses: ResponseStats::new(&plan, map.meshes.len(), supports),
+            response_amplitudes: None,
+            support_shares: (0..supports)
+                .map(|i| {
+                    (0..laws[0][i].shares.len())
+                        .map(|k| {
+                            (
+                                laws[0][i].shares[k].0,
+                                std::array::from_fn(|l| laws[l][i].shares[k].1),
+                            )
+                        })
+                        .collect()
+                })
+                .collect(),
+            support_coordinate: laws[0].iter().map(|s| s.coordinate).collect(),
+            support_mass: (0..supports)
+                .map(|i| std::array::from_fn(|l| laws[l][i].mass))
+                .collect(),
+            map,
         })
     }
 
     fn cycle_start(&mut self, y: &LaneState<L, N>) {
+        let n = self.map.len();
         for (l, p) in self.poincare.iter_mut().enumerate() {
-            p.push(std::array::from_fn(|i| {
-                if i < 5 {
-                    y[0][i][l]
-                } else {
-                    y[1][i - 5][l]
-                }
-            }));
+            let q = (0..n).map(|i| y[0][i][l]);
+            let v = (0..n).map(|i| y[1][i][l]);
+            p.push(q.chain(v).collect());
         }
     }
 
@@ -229,26 +248,42 @@ impl<const L: usize, const N: usize> Recorder<L, N> for SummaryRecorder<L> {
         points: &[MeshPoint<L, S>],
         error_acceleration: &[Lane<L>],
     ) {
-        let x = topology.meshes()[0].x;
         let w = |v: &Lane<L>| Wide(*v);
-        let mut channels = [[0.0; L]; 5];
-        channels[..4].copy_from_slice(&acceleration[..4]);
-        channels[4] = (w(&acceleration[x]) - w(&error_acceleration[0])).0;
-        self.stats.push(&channels);
-        let te = (w(&y[0][x]) - w(&points[0].error)).0;
-        let (share, mass) = (&self.support_share, &self.support_mass);
-        let force = w(&meshes.force[0]);
-        let support =
-            |i: usize| -> Lane<L> { (force * w(&share[i]) - w(&mass[i]) * w(&acceleration[i])).0 };
-        let signals = [
-            te,
-            meshes.contact_force[0],
-            support(0),
-            support(1),
-            support(2),
-            support(3),
-        ];
-        self.responses.push(&signals);
+        let ports = topology.meshes();
+        let nt = topology.translations();
+        let m = ports.len();
+        // The channels: every translation (in the physical form), then
+        // each mesh's (x - e)''.
+        let translations = if self.map.form == crate::vocab::Form::Physical {
+            nt
+        } else {
+            0
+        };
+        let mut channels = [[0.0; L]; N];
+        channels[..translations].copy_from_slice(&acceleration[..translations]);
+        for (e, p) in ports.iter().enumerate() {
+            channels[translations + e] = (w(&acceleration[p.x]) - w(&error_acceleration[e])).0;
+        }
+        self.stats.push(&channels[..translations + m]);
+        // The responses: each mesh's transmission error and contact
+        // force, then each support's force (at most 2 N of them: a mesh
+        // has a coordinate and its gears two translations each).
+        let supports = self.support_mass.len();
+        let mut responses = [[[0.0; L]; N]; 2];
+        let signals = responses.as_flattened_mut();
+        for (e, p) in ports.iter().enumerate() {
+            signals[2 * e] = (w(&y[0][p.x]) - w(&points[e].error)).0;
+            signals[2 * e + 1] = meshes.contact_force[e];
+        }
+        for i in 0..supports {
+            let mut f = Wide::<L>::splat(-0.0);
+            for (e, share) in &self.support_shares[i] {
+                f += w(&meshes.force[*e]) * w(share);
+            }
+            let a = w(&acceleration[self.support_coordinate[i]]);
+            signals[2 * m + i] = (f - w(&self.support_mass[i]) * a).0;
+        }
+        self.responses.push(&signals[..2 * m + supports]);
     }
 
     fn finish(
@@ -258,37 +293,42 @@ impl<const L: usize, const N: usize> Recorder<L, N> for SummaryRecorder<L> {
         final_state: Vec<f64>,
         contact: Vec<Contact>,
     ) -> Summary {
-        let contact = contact.into_iter().next().expect("a mesh");
-        let final_state: [f64; 10] = final_state.try_into().expect("the pair's state");
         // The bases hold for a record of all its samples.
         let whole = self.stats.len() == self.steps_per_mesh_period * self.recorded_mesh_periods;
         let bases = if whole { self.bases.as_ref() } else { None };
         // Every lane's amplitudes at the first lane's finish, in one pass
         // over the folds.
         let (plan, stats) = (&self.plan, &self.stats);
-        let amplitudes: [Amplitudes; 5] = self
+        let amplitudes = self
             .amplitudes
-            .get_or_insert_with(|| plan.amplitudes(stats, bases))[l];
+            .get_or_insert_with(|| plan.amplitudes(stats, bases))[l]
+            .clone();
         let responses = &self.responses;
-        let dynamics = self.dynamics.get_or_insert_with(|| {
-            let forms: [Form; L] = std::array::from_fn(|k| models[k].system().form);
-            let forces: [f64; L] = std::array::from_fn(|k| models[k].static_normal_force(0));
-            let contact: [f64; L] =
-                std::array::from_fn(|k| models[k].flank_contact_transmission_error(0));
-            responses.dynamics(&forms, &forces, &contact)
-        })[l];
+        let response_amplitudes = self
+            .response_amplitudes
+            .get_or_insert_with(|| responses.amplitudes());
+        let model = &models[l];
+        let statics: Vec<(f64, f64)> = (0..self.map.meshes.len())
+            .map(|m| {
+                (
+                    model.static_normal_force(m),
+                    model.flank_contact_transmission_error(m),
+                )
+            })
+            .collect();
+        let (dynamics, bearings) =
+            responses.metrics(response_amplitudes, self.map.form, l, &statics);
         Summary {
-            form: models[l].system().form,
-            mesh_frequency_hz: models[l].system().mesh_frequency_hz(0),
+            map: self.map.clone(),
+            mesh_frequency_hz: model.system().mesh_frequency_hz(0),
             steps_per_mesh_period: self.steps_per_mesh_period,
             recorded_mesh_periods: self.recorded_mesh_periods,
             period_mesh_periods: self.period_mesh_periods,
             shaft_teeth: self.plan.teeth,
             amplitudes,
-            separation_fraction: contact.separation_fraction,
-            backside_fraction: contact.backside_fraction,
+            contact,
             dynamics,
-            pair_contact_fractions: contact.pair_contact_fractions,
+            bearings,
             final_state,
             poincare: std::mem::take(&mut self.poincare[l]),
         }

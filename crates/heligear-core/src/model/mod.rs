@@ -52,7 +52,7 @@ struct NodeLaw {
 #[derive(Debug, Clone)]
 pub struct Model {
     system: System,
-    map: CoordinateMap,
+    map: std::sync::Arc<CoordinateMap>,
     topology: Assembled,
     coefficients: Coefficients,
     tables: Vec<ExcitationTable>,
@@ -88,7 +88,7 @@ impl Model {
             (teeth, system.speeds_rpm()[p])
         };
         let mesh_period = 60.0 / (z * n);
-        let map = system.map();
+        let map = system.map().shared();
         let nt = map.translations;
         let torques = reduction.node_torques(system);
         let nodes = (0..reduction.inertia.len())
@@ -160,6 +160,11 @@ impl Model {
     /// Its map of coordinates.
     pub fn map(&self) -> &CoordinateMap {
         &self.map
+    }
+
+    /// Its map of coordinates, shared.
+    pub fn map_arc(&self) -> std::sync::Arc<CoordinateMap> {
+        self.map.clone()
     }
 
     /// Its topology.

@@ -17,18 +17,24 @@
 use crate::model::law::{self, LaneLaw, MeshPoint, MeshStates, PairTopology, Topology};
 use crate::model::Model;
 
-/// Lanes of the kernel on a CPU with AVX2 (and the most without AVX-512):
-/// four `f64` fill one 256-bit vector.
+/// Lanes of the narrow kernel: four `f64` fill one 256-bit vector. A sweep
+/// with too few cases to give every thread a wide batch runs them, and a
+/// CPU without AVX2.
 pub const LANES: usize = 4;
 
-/// Lanes of the kernel on a CPU with AVX-512: eight `f64` fill one 512-bit
-/// vector, and its 32 vector registers hold a whole stage of the state.
+/// Lanes of the wide kernel. With AVX-512, eight `f64` fill one 512-bit
+/// vector and its 32 vector registers hold a whole stage of the state. With
+/// AVX2 they are two 256-bit vectors interleaved, so that two independent
+/// chains of each RK4 stage's operations are in flight and hide each
+/// other's latency (with one vector, each stage is one dependent chain):
+/// 19.4 ns per step per case on the summary path against 23.0 for four
+/// lanes and 24.6 for sixteen on an AMD EPYC (Zen 3, AVX2), `bench/README.md`.
 pub const WIDE_LANES: usize = 8;
 
 /// The lanes a batch of this CPU integrates together: [`WIDE_LANES`] with
-/// AVX-512, else [`LANES`].
+/// AVX2 or AVX-512, else [`LANES`].
 pub fn lanes() -> usize {
-    if has_avx512() {
+    if has_avx512() || has_avx2() {
         WIDE_LANES
     } else {
         LANES

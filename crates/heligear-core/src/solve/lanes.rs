@@ -111,6 +111,21 @@ pub(crate) fn run_lanes<
     run_lanes_impl::<L, S, N, T, R>(cases, topology)
 }
 
+/// [`run_lanes`] in the portable build only (SSE2 on x86-64), whatever the
+/// CPU: the same bits, less code generated.
+pub(crate) fn run_lanes_portable<
+    const L: usize,
+    const S: usize,
+    const N: usize,
+    T: Topology + Clone,
+    R: Recorder<L, N>,
+>(
+    cases: &[BatchCase<'_>],
+    topology: &T,
+) -> Vec<Result<R::Output, SimulationError>> {
+    run_lanes_impl::<L, S, N, T, R>(cases, topology)
+}
+
 #[cfg(target_arch = "x86_64")]
 /// # Safety
 /// The CPU must support AVX2.
@@ -160,7 +175,7 @@ fn run_lanes_impl<
     let solver = *cases[0].solver;
     let spp = solver.steps_per_mesh_period;
     let case = |l: usize| &cases[l.min(cases.len() - 1)];
-    let models: [Model; L] = std::array::from_fn(|l| Model::of_pair(case(l).pair, spp));
+    let models: [Model; L] = std::array::from_fn(|l| case(l).problem.model(spp));
     let kernel = Kernel::<L, S, N, T>::with_topology(&models, topology.clone());
     let n = topology.coordinates();
     let names = super::StateNames::of(models[0].map());

@@ -31,12 +31,15 @@ pub(crate) mod lanes;
 pub(crate) mod record;
 
 use crate::error::SimulationError;
-use crate::model::law::PairTopology;
+use crate::model::law::{Assembled, PairTopology};
+use crate::model::Model;
 use crate::params::GearPair;
+use crate::system::{CoordinateMap, System};
 use lanes::run_lanes;
 use record::FullRecorder;
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 pub use contact::Contact;
 pub use kernel::{instruction_set, lanes, Kernel, LaneState, LANES, WIDE_LANES};
@@ -76,209 +79,53 @@ impl Default for SolverSettings {
 }
 
 /// Where to start the integration.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub enum InitialState {
     /// Static equilibrium with mean stiffness, teeth in contact.
     #[default]
     StaticEquilibrium,
-    /// A given state (for example a neighbour's final state).
-    Given([f64; 10]),
+    /// A given state of the system's `2 n` entries (for example a
+    /// neighbour's final state).
+    Given(Arc<[f64]>),
 }
 
-/// A finished simulation: the recorded steady state.
-///
-/// Its measures (amplitudes, spectra) are in the `measures` layer.
-#[derive(Debug, Clone, Serialize)]
-pub struct Simulation {
-    /// The form of the pair ([`GearPair::form`](crate::GearPair::form)):
-    /// the units its record is read in (in the dimensionless form seconds
-    /// are `tau`, metres `b'`) and the columns of its tables.
-    pub form: crate::vocab::Form,
-    /// Mesh frequency, Hz.
-    pub mesh_frequency_hz: f64,
-    /// Steps per mesh period of the record.
-    pub steps_per_mesh_period: usize,
-    /// Recorded mesh periods.
-    pub recorded_mesh_periods: usize,
-    /// Mesh periods after which the excitation repeats (the Poincaré
-    /// section is taken once per such period).
-    pub period_mesh_periods: usize,
-    /// With per-tooth errors, the tooth counts `(z_p, z_g)`: the record's
-    /// measures include the shaft orders and sidebands. `None` otherwise.
-    pub shaft_teeth: Option<[usize; 2]>,
-    /// Sample times of the record, s (from the start of integration).
-    pub time: Vec<f64>,
-    /// Accelerations of the five channels, m/s^2, in
-    /// [`Channel::ALL`](crate::Channel::ALL) order.
-    pub acceleration: [Vec<f64>; 5],
+impl InitialState {
+    /// The given state `s`.
+    pub fn given(s: &[f64]) -> Self {
+        InitialState::Given(s.into())
+    }
+}
+
+/// What one mesh's record holds.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeshRecord {
     /// Dynamic normal mesh force `F_n`, N (in the paper's model the mesh
     /// damping acts, and pulls, while the teeth are apart).
-    pub mesh_force: Vec<f64>,
+    pub force: Vec<f64>,
     /// Contact force: `F_n` while the teeth are in contact, exactly zero
     /// while they are apart, N.
     pub contact_force: Vec<f64>,
     /// Normal mesh deflection `delta_n`, m.
-    pub mesh_deflection: Vec<f64>,
-    /// Dynamic transmission error `x - e` along the transverse line of action, m.
+    pub deflection: Vec<f64>,
+    /// Dynamic transmission error `x - e` along the transverse line of
+    /// action, m.
     pub transmission_error: Vec<f64>,
-    /// Pinion angular acceleration, rad/s^2.
-    pub pinion_angular_acceleration: Vec<f64>,
-    /// Gear angular acceleration, rad/s^2.
-    pub gear_angular_acceleration: Vec<f64>,
-    /// The state at each sample (the step's start), in state order
-    /// `[y_p, y_g, z_p, z_g, x, their velocities]`, m and m/s.
-    pub state: [Vec<f64>; 10],
-    /// Share of recorded samples with the teeth apart (`|delta_n| <= b_n`).
-    pub separation_fraction: f64,
-    /// Share of recorded samples in back-side contact (`delta_n < -b_n`).
-    pub backside_fraction: f64,
-    /// With per-tooth errors, each tooth pair's share of its time in the
-    /// zone that it carries load ([`Contact`]); empty otherwise.
-    pub pair_contact_fractions: Vec<f64>,
-    /// State once per period of the excitation over the record (a Poincaré
-    /// section), taken at the start of each recorded period.
-    pub poincare: Vec<[f64; 10]>,
-    /// State at the end of the run (for continuation).
-    pub final_state: [f64; 10],
-    /// What turns the record into support forces
-    /// ([`Simulation::bearing_force`]).
-    pub supports: SupportLaw,
-    /// The static normal mesh force `T_p / (r_bp cos(beta_b))`, N: what the
-    /// dynamic factors divide the contact force by.
+    /// The shares of the record with the teeth apart and on the back
+    /// flank, and with per-tooth errors each tooth pair's share of its time
+    /// in the zone that it carries load ([`Contact`]).
+    pub contact: Contact,
+    /// With per-tooth errors, the tooth counts `(z_p, z_g)` of its gears;
+    /// `None` otherwise.
+    pub shaft_teeth: Option<[usize; 2]>,
+    /// The static normal mesh force (`T_p / (r_bp cos(beta_b))` for the
+    /// pair), N: what the dynamic factors divide the contact force by.
     pub static_normal_force: f64,
-    /// The transmission error with the flanks touching and no load, m
-    /// ([`GearPair::flank_contact_transmission_error`](crate::GearPair::flank_contact_transmission_error)):
+    /// The transmission error with the flanks touching and no load, m:
     /// what the static transmission error under load is measured from.
     pub flank_contact_transmission_error: f64,
 }
 
-/// The four supports' force law as a record needs it: `cos(beta_b)`,
-/// `sin(beta_b)` and the mass on each support coordinate `[y_p, y_g, z_p,
-/// z_g]` (zero where the support is rigid).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct SupportLaw {
-    /// `cos(beta_b)`.
-    pub cos_b: f64,
-    /// `sin(beta_b)`.
-    pub sin_b: f64,
-    /// Mass on each support coordinate, kg (0 for a rigid support).
-    pub mass: [f64; 4],
-}
-
-impl SupportLaw {
-    /// The law of a pair model's coefficients.
-    pub fn of(c: &crate::model::law::Coefficients) -> Self {
-        SupportLaw {
-            cos_b: c.meshes[0].cos_b,
-            sin_b: c.meshes[0].sin_b,
-            mass: std::array::from_fn(|i| {
-                let inv = c.inverse_mass[i];
-                if inv == 0.0 {
-                    0.0
-                } else {
-                    1.0 / inv
-                }
-            }),
-        }
-    }
-
-    /// The force support `i` (`0..4`: pinion y, gear y, pinion z, gear z)
-    /// exerts on its body, reversed: `k q + c q'`, N, from the mesh force
-    /// `f_n` and the body's acceleration `a` along it. The body's equation
-    /// `m q'' = F_i - (k q + c q')`, with `F_i` the mesh force's component
-    /// (`F_n cos(beta_b)` on y, `F_n sin(beta_b)` on z, opposite on the two
-    /// bodies), gives it as `F_i - m q''`; a rigid support carries `F_i`.
-    #[inline(always)]
-    pub fn force(&self, i: usize, f_n: f64, a: f64) -> f64 {
-        f_n * self.share(i) - self.mass[i] * a
-    }
-
-    /// The share of the normal mesh force `F_n` that support `i` takes:
-    /// `cos(beta_b)`, `-cos(beta_b)`, `-sin(beta_b)`, `sin(beta_b)` (the
-    /// product rounds as the negated product does, so the summary path
-    /// can hold the shares per lane and give the same bits).
-    #[inline(always)]
-    pub fn share(&self, i: usize) -> f64 {
-        [self.cos_b, -self.cos_b, -self.sin_b, self.sin_b][i]
-    }
-}
-
-impl Simulation {
-    /// Series of doubles a record keeps per sample: time, five
-    /// accelerations, mesh force, contact force, deflection, transmission
-    /// error, two angular accelerations, the ten entries of the state.
-    pub const SERIES: usize = 22;
-
-    /// Bytes of the record of one run with these solver settings, whose
-    /// excitation repeats every `cycle` mesh periods: its series and its
-    /// Poincaré section (buffers are reserved exactly, so this is what is
-    /// allocated).
-    pub fn record_bytes(solver: &SolverSettings, cycle: usize) -> f64 {
-        Self::record_bytes_for(
-            solver.steps_per_mesh_period,
-            solver.recorded_mesh_periods,
-            cycle,
-        )
-    }
-
-    /// [`record_bytes`](Self::record_bytes) of a record of
-    /// `recorded_mesh_periods` at `steps_per_mesh_period`.
-    pub fn record_bytes_for(
-        steps_per_mesh_period: usize,
-        recorded_mesh_periods: usize,
-        cycle: usize,
-    ) -> f64 {
-        let n = (steps_per_mesh_period * recorded_mesh_periods) as f64;
-        let sections = (recorded_mesh_periods / cycle.max(1)) as f64;
-        n * (Self::SERIES * 8) as f64 + sections * 80.0
-    }
-
-    /// A simulation with no record.
-    pub(crate) fn empty() -> Simulation {
-        Simulation {
-            form: crate::vocab::Form::Physical,
-            mesh_frequency_hz: 0.0,
-            steps_per_mesh_period: 0,
-            recorded_mesh_periods: 0,
-            period_mesh_periods: 1,
-            shaft_teeth: None,
-            time: Vec::new(),
-            acceleration: Default::default(),
-            mesh_force: Vec::new(),
-            contact_force: Vec::new(),
-            mesh_deflection: Vec::new(),
-            transmission_error: Vec::new(),
-            pinion_angular_acceleration: Vec::new(),
-            gear_angular_acceleration: Vec::new(),
-            state: Default::default(),
-            separation_fraction: 0.0,
-            backside_fraction: 0.0,
-            pair_contact_fractions: Vec::new(),
-            poincare: Vec::new(),
-            final_state: [0.0; 10],
-            supports: SupportLaw::default(),
-            static_normal_force: 0.0,
-            flank_contact_transmission_error: 0.0,
-        }
-    }
-
-    /// Acceleration record of a channel, m/s^2.
-    pub fn channel(&self, channel: crate::Channel) -> &[f64] {
-        &self.acceleration[channel.index()]
-    }
-
-    /// The dynamic force of support `i` (`0..4`: pinion y, gear y, pinion z,
-    /// gear z) at each sample of `range`, N: `k q + c q'`, what the support
-    /// passes to the housing ([`SupportLaw::force`]).
-    pub fn bearing_force(&self, i: usize, range: std::ops::Range<usize>) -> Vec<f64> {
-        range
-            .map(|k| {
-                self.supports
-                    .force(i, self.mesh_force[k], self.acceleration[i][k])
-            })
-            .collect()
-    }
-
+impl MeshRecord {
     /// The dynamic transmission error at each sample of `range`, m: the
     /// transmission error less its mean over the whole record (the static
     /// transmission error under load, with the half backlash).
@@ -288,6 +135,168 @@ impl Simulation {
         self.transmission_error[range]
             .iter()
             .map(|x| x - mean)
+            .collect()
+    }
+}
+
+/// A finished simulation: the recorded steady state, its series named and
+/// sized by the system's map of coordinates.
+///
+/// Its measures (amplitudes, spectra) are in the `measures` layer.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    /// The map of the system's coordinates: the names and units of every
+    /// series, in the units of its form (in the dimensionless form seconds
+    /// are `tau`, metres `b'`).
+    pub map: Arc<CoordinateMap>,
+    /// Mesh frequency of the first mesh, Hz.
+    pub mesh_frequency_hz: f64,
+    /// Steps per mesh period of the record.
+    pub steps_per_mesh_period: usize,
+    /// Recorded mesh periods.
+    pub recorded_mesh_periods: usize,
+    /// Mesh periods after which the excitation repeats (the Poincaré
+    /// section is taken once per such period).
+    pub period_mesh_periods: usize,
+    /// With per-tooth errors on the first mesh, its tooth counts `(z_p,
+    /// z_g)`: the record's measures include the shaft orders and
+    /// sidebands. `None` otherwise.
+    pub shaft_teeth: Option<[usize; 2]>,
+    /// Sample times of the record, s (from the start of integration).
+    pub time: Vec<f64>,
+    /// Accelerations of the map's channels, m/s^2, in its order.
+    pub acceleration: Vec<Vec<f64>>,
+    /// Each mesh's record.
+    pub meshes: Vec<MeshRecord>,
+    /// Each body's angular acceleration, rad/s^2, in the map's order.
+    pub angular_acceleration: Vec<Vec<f64>>,
+    /// The state at each sample (the step's start), in the map's state
+    /// order (the coordinates, then their velocities).
+    pub state: Vec<Vec<f64>>,
+    /// State once per period of the excitation over the record (a Poincaré
+    /// section), taken at the start of each recorded period.
+    pub poincare: Vec<Vec<f64>>,
+    /// State at the end of the run (for continuation).
+    pub final_state: Vec<f64>,
+    /// What turns the record into support forces, one per support of the
+    /// map ([`Simulation::bearing_force`]).
+    pub supports: Vec<SupportLaw>,
+}
+
+/// A support's force law as a record needs it: the share of each mesh's
+/// normal force that its coordinate takes and the body's mass on it (zero
+/// where the support is rigid).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SupportLaw {
+    /// The coordinate held, which is its channel.
+    pub coordinate: usize,
+    /// `(mesh, share)`: `+-cos(beta_b)` on a transverse coordinate,
+    /// `+-sin(beta_b)` on an axial one.
+    pub shares: Vec<(usize, f64)>,
+    /// Mass on the coordinate, kg (0 for a rigid support).
+    pub mass: f64,
+}
+
+impl SupportLaw {
+    /// The laws of the supports of `model`'s map.
+    pub fn of(model: &crate::model::Model) -> Vec<SupportLaw> {
+        let c = model.coefficients();
+        let ports = crate::model::law::Topology::meshes(model.topology());
+        model
+            .map()
+            .supports
+            .iter()
+            .map(|s| {
+                let i = s.coordinate;
+                let mut shares = Vec::new();
+                for (e, p) in ports.iter().enumerate() {
+                    let (cos, sin) = (c.meshes[e].cos_b, c.meshes[e].sin_b);
+                    for (port, share) in [(p.ya, cos), (p.yb, -cos), (p.za, -sin), (p.zb, sin)] {
+                        if port == i {
+                            shares.push((e, share));
+                        }
+                    }
+                }
+                let inv = c.inverse_mass[i];
+                SupportLaw {
+                    coordinate: i,
+                    shares,
+                    mass: if inv == 0.0 { 0.0 } else { 1.0 / inv },
+                }
+            })
+            .collect()
+    }
+
+    /// The force the support exerts on its body, reversed: `k q + c q'`,
+    /// N, from the meshes' normal forces `f_n(e)` and the body's
+    /// acceleration `a` along it. The body's equation `m q'' = F - (k q + c
+    /// q')`, with `F` the meshes' forces along it (`F_n cos(beta_b)` on y,
+    /// `F_n sin(beta_b)` on z, opposite on the two bodies), gives it as
+    /// `F - m q''`; a rigid support carries `F`. The sum starts from `-0.0`,
+    /// so one mesh's share is that product exactly.
+    #[inline(always)]
+    pub fn force(&self, f_n: impl Fn(usize) -> f64, a: f64) -> f64 {
+        let mut f = -0.0;
+        for &(e, share) in &self.shares {
+            f += f_n(e) * share;
+        }
+        f - self.mass * a
+    }
+}
+
+impl Simulation {
+    /// Series of doubles a record of `map` keeps per sample: time, the
+    /// channels, each mesh's force, contact force, deflection and
+    /// transmission error, each body's angular acceleration, the state
+    /// (22 for the pair).
+    pub fn series(map: &CoordinateMap) -> usize {
+        1 + map.channels.len() + 4 * map.meshes.len() + map.bodies.len() + map.state_len()
+    }
+
+    /// Bytes of the record of one run of `map` with these solver settings,
+    /// whose excitation repeats every `cycle` mesh periods: its series and
+    /// its Poincaré section (buffers are reserved exactly, so this is what
+    /// is allocated).
+    pub fn record_bytes(map: &CoordinateMap, solver: &SolverSettings, cycle: usize) -> f64 {
+        Self::record_bytes_for(
+            map,
+            solver.steps_per_mesh_period,
+            solver.recorded_mesh_periods,
+            cycle,
+        )
+    }
+
+    /// [`record_bytes`](Self::record_bytes) of a record of
+    /// `recorded_mesh_periods` at `steps_per_mesh_period`.
+    pub fn record_bytes_for(
+        map: &CoordinateMap,
+        steps_per_mesh_period: usize,
+        recorded_mesh_periods: usize,
+        cycle: usize,
+    ) -> f64 {
+        let n = (steps_per_mesh_period * recorded_mesh_periods) as f64;
+        let sections = (recorded_mesh_periods / cycle.max(1)) as f64;
+        n * (Self::series(map) * 8) as f64 + sections * (map.state_len() * 8) as f64
+    }
+
+    /// The form whose units the record is in.
+    pub fn form(&self) -> crate::vocab::Form {
+        self.map.form
+    }
+
+    /// Acceleration record of channel `c` of the map, m/s^2.
+    pub fn channel(&self, c: usize) -> &[f64] {
+        &self.acceleration[c]
+    }
+
+    /// The dynamic force of support `i` of the map at each sample of
+    /// `range`, N: `k q + c q'`, what the support passes to the housing
+    /// ([`SupportLaw::force`]).
+    pub fn bearing_force(&self, i: usize, range: std::ops::Range<usize>) -> Vec<f64> {
+        let law = &self.supports[i];
+        let a = &self.acceleration[self.map.channel_of(law.coordinate).expect("a channel")];
+        range
+            .map(|k| law.force(|e| self.meshes[e].force[k], a[k]))
             .collect()
     }
 }
@@ -313,10 +322,8 @@ pub(crate) fn one_lane<R: lanes::Recorder<1, 5>>(
     initial: InitialState,
 ) -> Result<R::Output, SimulationError> {
     let case = BatchCase {
-        pair,
-        solver,
         initial,
-        stop: None,
+        ..BatchCase::new(pair, solver)
     };
     let one = std::slice::from_ref(&case);
     let t = &PairTopology;
@@ -332,11 +339,122 @@ pub(crate) fn one_lane<R: lanes::Recorder<1, 5>>(
     .expect("one lane gives one result")
 }
 
-/// One case of a batch: parameters, solver settings and initial state.
+/// Simulates one system (any assembly of bodies, meshes, supports and
+/// couplings) from `initial`, with its full record.
+///
+/// The pair as a system ([`System::of_pair`]) gives what [`simulate_from`]
+/// gives within rounding; [`simulate_from`] runs it on the pair's topology
+/// known at compile time, this on the topology read from the system.
+pub fn simulate_system(
+    system: &System,
+    solver: &SolverSettings,
+    initial: InitialState,
+) -> Result<Simulation, SimulationError> {
+    let case = BatchCase {
+        initial,
+        ..BatchCase::of_system(system, solver)
+    };
+    run_batch::<record::Full>(std::slice::from_ref(&case), 1)
+        .expect("one case is compatible with itself")
+        .pop()
+        .expect("one lane gives one result")
+}
+
+/// What a case integrates: the problem side of the seam between the
+/// problem and the method.
 #[derive(Debug, Clone, Copy)]
+pub enum Problem<'a> {
+    /// The pair, integrated on its topology known at compile time (five
+    /// coordinates): the fast path of every shipped config.
+    Pair(&'a GearPair),
+    /// Any system, integrated on the topology read from it, its
+    /// coordinates padded to the kernel's capacity
+    /// ([`MAX_SYSTEM_COORDINATES`]; padding coordinates have no mass, no
+    /// force and stay zero).
+    System(&'a System),
+}
+
+/// The most coordinates a system integrated by the kernel has.
+pub const MAX_SYSTEM_COORDINATES: usize = 16;
+
+impl Problem<'_> {
+    /// Its model on the RK4 grid of `steps_per_period` steps per period of
+    /// its first mesh.
+    pub fn model(&self, steps_per_period: usize) -> Model {
+        match self {
+            Problem::Pair(p) => Model::of_pair(p, steps_per_period),
+            Problem::System(s) => Model::new(s, steps_per_period),
+        }
+    }
+
+    /// Mesh periods after which its excitation repeats.
+    pub fn period_mesh_periods(&self) -> usize {
+        match self {
+            Problem::Pair(p) => p.excitation.period_mesh_periods(),
+            Problem::System(s) => s.meshes[0].excitation.period_mesh_periods(),
+        }
+    }
+
+    /// Terms of its mesh forces: the most tooth pairs a mesh has at once.
+    pub fn slots(&self) -> usize {
+        match self {
+            Problem::Pair(p) => p.excitation.slots(),
+            Problem::System(s) => s
+                .meshes
+                .iter()
+                .map(|m| m.excitation.slots())
+                .max()
+                .unwrap_or(1),
+        }
+    }
+
+    /// With per-tooth errors on its first mesh, that mesh's tooth counts.
+    pub fn shaft_teeth(&self) -> Option<[usize; 2]> {
+        match self {
+            Problem::Pair(p) => p.shaft_teeth(),
+            Problem::System(s) => s.shaft_teeth(0),
+        }
+    }
+
+    /// The system's topology and map, which every case of its batch must
+    /// share; `None` for the pair.
+    /// (`Some(None)` for a system whose elements make no system.)
+    fn shape(&self) -> Option<Option<(Assembled, CoordinateMap)>> {
+        match self {
+            Problem::Pair(_) => None,
+            Problem::System(s) => Some(s.check().ok().map(|_| (Assembled::of(s), s.map()))),
+        }
+    }
+
+    /// Why the kernel cannot integrate it, before any step: elements that
+    /// make no system, meshes of other frequencies, too many coordinates.
+    fn unsupported(&self) -> Option<SimulationError> {
+        let Problem::System(s) = self else {
+            return None;
+        };
+        let reason = if let Err(e) = s.check() {
+            e.0
+        } else if s.meshes.is_empty() {
+            "it has no mesh".into()
+        } else if let Err(e) = Model::supports(s) {
+            e
+        } else if s.map().len() > MAX_SYSTEM_COORDINATES {
+            format!(
+                "it has {} coordinates, more than the kernel's {MAX_SYSTEM_COORDINATES}",
+                s.map().len()
+            )
+        } else {
+            return None;
+        };
+        Some(SimulationError::Unsupported { reason })
+    }
+}
+
+/// One case of a batch: its problem, solver settings and initial state.
+#[derive(Debug, Clone)]
 pub struct BatchCase<'a> {
-    /// Resolved parameters.
-    pub pair: &'a GearPair,
+    /// What it integrates.
+    pub problem: Problem<'a>,
     /// Solver settings. Every case of a batch must share the step grid and
     /// the record (see [`compatible`]).
     pub solver: &'a SolverSettings,
@@ -349,10 +467,20 @@ pub struct BatchCase<'a> {
 }
 
 impl<'a> BatchCase<'a> {
-    /// A case starting from static equilibrium.
+    /// A case of the pair starting from static equilibrium.
     pub fn new(pair: &'a GearPair, solver: &'a SolverSettings) -> Self {
         BatchCase {
-            pair,
+            problem: Problem::Pair(pair),
+            solver,
+            initial: InitialState::StaticEquilibrium,
+            stop: None,
+        }
+    }
+
+    /// A case of a system starting from static equilibrium.
+    pub fn of_system(system: &'a System, solver: &'a SolverSettings) -> Self {
+        BatchCase {
+            problem: Problem::System(system),
             solver,
             initial: InitialState::StaticEquilibrium,
             stop: None,
@@ -366,15 +494,18 @@ impl<'a> BatchCase<'a> {
 }
 
 /// Whether two cases can share a batch: the same steps per mesh period,
-/// transient and record, and excitations of the same period.
+/// transient and record, excitations of the same period and terms, and
+/// both the pair or both systems of one topology and map.
 pub fn compatible(a: &BatchCase<'_>, b: &BatchCase<'_>) -> bool {
     let (s, t) = (a.solver, b.solver);
+    let (p, q) = (&a.problem, &b.problem);
     s.steps_per_mesh_period == t.steps_per_mesh_period
         && s.transient_mesh_periods == t.transient_mesh_periods
         && s.recorded_mesh_periods == t.recorded_mesh_periods
-        && a.pair.excitation.period_mesh_periods() == b.pair.excitation.period_mesh_periods()
-        && a.pair.excitation.slots() == b.pair.excitation.slots()
-        && a.pair.shaft_teeth() == b.pair.shaft_teeth()
+        && p.period_mesh_periods() == q.period_mesh_periods()
+        && p.slots() == q.slots()
+        && p.shaft_teeth() == q.shaft_teeth()
+        && p.shape() == q.shape()
 }
 
 pub use crate::excitation::MAX_SLOTS;
@@ -438,8 +569,38 @@ pub(crate) fn run_batch<F: lanes::RecorderFamily>(
     let Some(first) = cases.first() else {
         return Ok(Vec::new());
     };
-    let slots = first.pair.excitation.slots();
+    // A case the kernel cannot integrate fails alone, before any step.
+    let refused: Vec<Option<SimulationError>> =
+        cases.iter().map(|c| c.problem.unsupported()).collect();
+    if refused.iter().any(Option::is_some) {
+        let kept: Vec<BatchCase> = cases
+            .iter()
+            .zip(&refused)
+            .filter(|(_, r)| r.is_none())
+            .map(|(c, _)| c.clone())
+            .collect();
+        let mut run = run_batch::<F>(&kept, width)?.into_iter();
+        return Ok(refused
+            .into_iter()
+            .map(|r| match r {
+                Some(e) => Err(e),
+                None => run.next().expect("one result per kept case"),
+            })
+            .collect());
+    }
+    let slots = first.problem.slots();
     let mut out = Vec::with_capacity(cases.len());
+    if let Problem::System(system) = first.problem {
+        let topology = Assembled::of(system);
+        for chunk in cases.chunks(width.clamp(1, WIDE_LANES)) {
+            if slots == 1 {
+                out.extend(run_system_chunk::<F, 1>(chunk, &topology));
+            } else {
+                out.extend(run_system_chunk::<F, MAX_SLOTS>(chunk, &topology));
+            }
+        }
+        return Ok(out);
+    }
     for chunk in cases.chunks(width.clamp(1, WIDE_LANES)) {
         match slots {
             1 => out.extend(run_chunk::<F, 1>(chunk)),
@@ -451,6 +612,23 @@ pub(crate) fn run_batch<F: lanes::RecorderFamily>(
         }
     }
     Ok(out)
+}
+
+/// A chunk of systems of `topology`: one lane alone, or the wide kernel
+/// (its missing lanes padded), with the capacity of
+/// [`MAX_SYSTEM_COORDINATES`] and `S` terms (1, or the most a mesh can
+/// have). One capacity and the portable build of the kernel keep the code
+/// generated for systems small; the pair keeps its own kernels.
+fn run_system_chunk<F: lanes::RecorderFamily, const S: usize>(
+    chunk: &[BatchCase<'_>],
+    topology: &Assembled,
+) -> Vec<Result<F::Output, SimulationError>> {
+    const N: usize = MAX_SYSTEM_COORDINATES;
+    if chunk.len() == 1 {
+        lanes::run_lanes_portable::<1, S, N, _, F::At<1, N>>(chunk, topology)
+    } else {
+        lanes::run_lanes_portable::<WIDE_LANES, S, N, _, F::At<WIDE_LANES, N>>(chunk, topology)
+    }
 }
 
 fn run_chunk<F: lanes::RecorderFamily, const S: usize>(

@@ -1,11 +1,13 @@
-//! The full record of a run: every recorded sample of every output.
+//! The full record of a run: every recorded sample of every output the
+//! system's map names.
 
 use super::contact::Contact;
 use super::kernel::{Lane, LaneState};
 use super::lanes::Recorder;
-use super::{Simulation, SolverSettings};
+use super::{MeshRecord, Simulation, SolverSettings, SupportLaw};
 use crate::error::SimulationError;
 use crate::model::law::{MeshPoint, MeshStates, Topology};
+use crate::model::wide::Wide;
 use crate::model::Model;
 
 /// The full recorders, of every width.
@@ -23,6 +25,26 @@ pub(crate) struct FullRecorder<const L: usize> {
     used: usize,
 }
 
+/// A simulation with no record.
+fn empty(model: &Model) -> Simulation {
+    Simulation {
+        map: model.map_arc(),
+        mesh_frequency_hz: 0.0,
+        steps_per_mesh_period: 0,
+        recorded_mesh_periods: 0,
+        period_mesh_periods: 1,
+        shaft_teeth: None,
+        time: Vec::new(),
+        acceleration: Vec::new(),
+        meshes: Vec::new(),
+        angular_acceleration: Vec::new(),
+        state: Vec::new(),
+        poincare: Vec::new(),
+        final_state: Vec::new(),
+        supports: Vec::new(),
+    }
+}
+
 impl<const L: usize, const N: usize> Recorder<L, N> for FullRecorder<L> {
     type Output = Simulation;
     const READS_STATE: bool = true;
@@ -34,20 +56,19 @@ impl<const L: usize, const N: usize> Recorder<L, N> for FullRecorder<L> {
     ) -> Result<Self, SimulationError> {
         let spp = solver.steps_per_mesh_period;
         let cycle = models[0].period_mesh_periods();
+        let map = models[0].map();
+        let bytes = used as f64 * Simulation::record_bytes(map, solver, cycle);
         let Some(n) = spp.checked_mul(solver.recorded_mesh_periods) else {
             return Err(SimulationError::OutOfMemory {
                 samples: usize::MAX,
-                bytes: used as f64 * Simulation::record_bytes(solver, cycle),
+                bytes,
             });
         };
         let sections = solver.recorded_mesh_periods / cycle.max(1);
         // Only the lanes that are cases keep a record; the padding lanes of
         // a batch keep none. Every buffer is reserved fallibly, so that a
         // record the machine cannot hold is an error, not an abort.
-        let failed = || SimulationError::OutOfMemory {
-            samples: n,
-            bytes: used as f64 * Simulation::record_bytes(solver, cycle),
-        };
+        let failed = || SimulationError::OutOfMemory { samples: n, bytes };
         let series = |l: usize| -> Result<Vec<f64>, SimulationError> {
             let mut v = Vec::new();
             if l < used {
@@ -55,48 +76,47 @@ impl<const L: usize, const N: usize> Recorder<L, N> for FullRecorder<L> {
             }
             Ok(v)
         };
-        let mut sims: [Simulation; L] = std::array::from_fn(|_| Simulation::empty());
+        let many = |l: usize, k: usize| -> Result<Vec<Vec<f64>>, SimulationError> {
+            (0..k).map(|_| series(l)).collect()
+        };
+        let mut sims: [Simulation; L] = std::array::from_fn(|l| empty(&models[l]));
         for (l, sim) in sims.iter_mut().enumerate() {
             let mut poincare = Vec::new();
             if l < used {
                 poincare.try_reserve_exact(sections).map_err(|_| failed())?;
             }
-            let system = models[l].system();
+            let model = &models[l];
+            let system = model.system();
+            let meshes = (0..system.meshes.len())
+                .map(|m| {
+                    Ok(MeshRecord {
+                        force: series(l)?,
+                        contact_force: series(l)?,
+                        deflection: series(l)?,
+                        transmission_error: series(l)?,
+                        contact: Contact::default(),
+                        shaft_teeth: system.shaft_teeth(m),
+                        static_normal_force: model.static_normal_force(m),
+                        flank_contact_transmission_error: model.flank_contact_transmission_error(m),
+                    })
+                })
+                .collect::<Result<Vec<_>, SimulationError>>()?;
+            let map = model.map();
             *sim = Simulation {
-                form: system.form,
+                map: model.map_arc(),
                 mesh_frequency_hz: system.mesh_frequency_hz(0),
                 steps_per_mesh_period: spp,
                 recorded_mesh_periods: solver.recorded_mesh_periods,
                 period_mesh_periods: cycle,
                 shaft_teeth: system.shaft_teeth(0),
                 time: series(l)?,
-                acceleration: [series(l)?, series(l)?, series(l)?, series(l)?, series(l)?],
-                mesh_force: series(l)?,
-                contact_force: series(l)?,
-                mesh_deflection: series(l)?,
-                transmission_error: series(l)?,
-                pinion_angular_acceleration: series(l)?,
-                gear_angular_acceleration: series(l)?,
-                state: [
-                    series(l)?,
-                    series(l)?,
-                    series(l)?,
-                    series(l)?,
-                    series(l)?,
-                    series(l)?,
-                    series(l)?,
-                    series(l)?,
-                    series(l)?,
-                    series(l)?,
-                ],
-                separation_fraction: 0.0,
-                backside_fraction: 0.0,
-                pair_contact_fractions: Vec::new(),
+                acceleration: many(l, map.channels.len())?,
+                meshes,
+                angular_acceleration: many(l, map.bodies.len())?,
+                state: many(l, map.state_len())?,
                 poincare,
-                final_state: [0.0; 10],
-                supports: super::SupportLaw::of(models[l].coefficients()),
-                static_normal_force: models[l].static_normal_force(0),
-                flank_contact_transmission_error: models[l].flank_contact_transmission_error(0),
+                final_state: Vec::new(),
+                supports: SupportLaw::of(model),
             };
         }
         Ok(FullRecorder { sims, used })
@@ -104,13 +124,10 @@ impl<const L: usize, const N: usize> Recorder<L, N> for FullRecorder<L> {
 
     fn cycle_start(&mut self, y: &LaneState<L, N>) {
         for (l, sim) in self.sims.iter_mut().enumerate().take(self.used) {
-            sim.poincare.push(std::array::from_fn(|i| {
-                if i < 5 {
-                    y[0][i][l]
-                } else {
-                    y[1][i - 5][l]
-                }
-            }));
+            let n = sim.map.len();
+            let q = (0..n).map(|i| y[0][i][l]);
+            let v = (0..n).map(|i| y[1][i][l]);
+            sim.poincare.push(q.chain(v).collect());
         }
     }
 
@@ -126,29 +143,36 @@ impl<const L: usize, const N: usize> Recorder<L, N> for FullRecorder<L> {
         points: &[MeshPoint<L, S>],
         error_acceleration: &[Lane<L>],
     ) {
-        let x = topology.meshes()[0].x;
-        let nt = topology.translations();
+        let n = topology.coordinates();
+        let ports = topology.meshes();
         for l in 0..self.used {
             let sim = &mut self.sims[l];
             let model = &models[l];
             sim.time.push(step as f64 * model.step());
-            for (c, a) in acceleration.iter().take(nt).enumerate() {
-                sim.acceleration[c].push(a[l]);
+            let map = &*sim.map;
+            for (c, info) in map.channels.iter().enumerate() {
+                sim.acceleration[c].push(match info.source {
+                    crate::system::ChannelSource::Coordinate(i) => acceleration[i][l],
+                    crate::system::ChannelSource::Torsional(m) => {
+                        let x = ports[m].x;
+                        (Wide([acceleration[x][l]]) - Wide([error_acceleration[m][l]])).0[0]
+                    }
+                });
             }
-            sim.acceleration[nt].push(acceleration[x][l] - error_acceleration[0][l]);
-            let (force, deflection) = (meshes.force[0][l], meshes.deflection[0][l]);
-            sim.mesh_force.push(force);
-            sim.contact_force.push(meshes.contact_force[0][l]);
-            sim.mesh_deflection.push(deflection);
-            sim.transmission_error.push(y[0][x][l] - points[0].error[l]);
-            let n = topology.coordinates();
+            for (m, (record, p)) in sim.meshes.iter_mut().zip(ports).enumerate() {
+                record.force.push(meshes.force[m][l]);
+                record.contact_force.push(meshes.contact_force[m][l]);
+                record.deflection.push(meshes.deflection[m][l]);
+                record
+                    .transmission_error
+                    .push(y[0][p.x][l] - points[m].error[l]);
+            }
             let state = |i: usize| if i < n { y[0][i][l] } else { y[1][i - n][l] };
-            sim.pinion_angular_acceleration
-                .push(model.angular_acceleration(0, |_| force, state));
-            sim.gear_angular_acceleration
-                .push(model.angular_acceleration(1, |_| force, state));
+            for (b, series) in sim.angular_acceleration.iter_mut().enumerate() {
+                series.push(model.angular_acceleration(b, |m| meshes.force[m][l], state));
+            }
             for (i, s) in sim.state.iter_mut().enumerate() {
-                s.push(if i < 5 { y[0][i][l] } else { y[1][i - 5][l] });
+                s.push(state(i));
             }
         }
     }
@@ -156,16 +180,14 @@ impl<const L: usize, const N: usize> Recorder<L, N> for FullRecorder<L> {
     fn finish(
         &mut self,
         l: usize,
-        _models: &[Model; L],
+        models: &[Model; L],
         final_state: Vec<f64>,
         contact: Vec<Contact>,
     ) -> Simulation {
-        let contact = contact.into_iter().next().expect("a mesh");
-        let final_state: [f64; 10] = final_state.try_into().expect("the pair's state");
-        let mut sim = std::mem::replace(&mut self.sims[l], Simulation::empty());
-        sim.separation_fraction = contact.separation_fraction;
-        sim.backside_fraction = contact.backside_fraction;
-        sim.pair_contact_fractions = contact.pair_contact_fractions;
+        let mut sim = std::mem::replace(&mut self.sims[l], empty(&models[l]));
+        for (record, c) in sim.meshes.iter_mut().zip(contact) {
+            record.contact = c;
+        }
         sim.final_state = final_state;
         sim
     }

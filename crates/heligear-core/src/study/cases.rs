@@ -10,6 +10,7 @@
 
 use super::config::plan::Plan;
 use super::{Case, CaseReport, Study, SweptValue, Warning};
+use crate::system::CoordinateMap;
 use crate::vocab::Form;
 use std::borrow::Cow;
 use std::collections::{BTreeSet, HashMap};
@@ -79,6 +80,7 @@ pub(crate) struct Cases {
     note_of: Vec<u32>,
     warnings: Vec<Warning>,
     form: Form,
+    map: Option<Arc<CoordinateMap>>,
     shaft_teeth: bool,
     fingerprint: OnceLock<String>,
 }
@@ -110,6 +112,7 @@ impl CasesBuilder {
                 note_of: Vec::with_capacity(n),
                 warnings: Vec::new(),
                 form: Form::Physical,
+                map: None,
                 shaft_teeth: false,
                 fingerprint: OnceLock::new(),
             },
@@ -124,10 +127,11 @@ impl CasesBuilder {
         }
     }
 
-    /// The form and per-tooth schema of the first case, which every case
+    /// The map and per-tooth schema of the first case, which every case
     /// shares.
-    pub(crate) fn first(&self) -> Option<(Form, bool)> {
-        (!self.cases.shapes.is_empty()).then_some((self.cases.form, self.cases.shaft_teeth))
+    pub(crate) fn first(&self) -> Option<(Arc<CoordinateMap>, bool)> {
+        let map = self.cases.map.clone()?;
+        Some((map, self.cases.shaft_teeth))
     }
 
     /// Takes the next case in order.
@@ -135,6 +139,7 @@ impl CasesBuilder {
         let c = &mut self.cases;
         if c.shapes.is_empty() {
             c.form = case.pair.form();
+            c.map = Some(crate::system::System::of_pair(&case.pair).map().shared());
             c.shaft_teeth = case.pair.shaft_teeth().is_some();
         }
         if let Some(h) = &mut self.hash {
@@ -315,6 +320,16 @@ impl Study {
     /// stay in it.
     pub fn form(&self) -> Form {
         self.cases.form
+    }
+
+    /// The map of the study's coordinates, one for every case (a config
+    /// gives one system, whose sweeps change its numbers, not its
+    /// elements): the names and sizes of every output.
+    pub fn map(&self) -> Arc<CoordinateMap> {
+        self.cases.map.clone().unwrap_or_else(|| {
+            let pair = crate::params::GearPair::nominal();
+            crate::system::System::of_pair(&pair).map().shared()
+        })
     }
 
     /// Whether the cases have per-tooth pitch deviations (every case or

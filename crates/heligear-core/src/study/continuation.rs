@@ -70,7 +70,7 @@ pub fn finished_prefixes(study: &Study, candidates: &Finished) -> Finished {
             let Some(state) = candidates.get(&key) else {
                 break;
             };
-            out.insert(key, *state);
+            out.insert(key, state.clone());
         }
     }
     out
@@ -96,17 +96,19 @@ where
     let chains = chains(study).unwrap_or_default();
     crate::pool::build(options.threads, chains.len())?.install(|| {
         chains.par_iter().with_max_len(1).for_each(|chain| {
-            let mut previous: Option<[f64; 10]> = None;
+            let mut previous: Option<Vec<f64>> = None;
             for &key in chain {
                 if options.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
                     return;
                 }
                 if let Some(state) = finished.get(&key) {
-                    previous = *state;
+                    previous.clone_from(state);
                     continue;
                 }
                 let case = study.case(key.case);
-                let start = previous.map_or(InitialState::StaticEquilibrium, InitialState::Given);
+                let start = previous
+                    .as_deref()
+                    .map_or(InitialState::StaticEquilibrium, InitialState::given);
                 let outcome = if options.keep_records {
                     Outcome::of_simulation(
                         key,
@@ -116,7 +118,7 @@ where
                 } else {
                     Outcome::of_summary(key, simulate_summary_from(&case.pair, &case.solver, start))
                 };
-                previous = outcome.final_state().copied();
+                previous = outcome.final_state().map(<[f64]>::to_vec);
                 done(outcome);
             }
         })

@@ -137,6 +137,9 @@ impl Study {
             Keep::All => runs,
             _ => runs.min(threads * lanes),
         };
+        let map = self.map();
+        let channels = map.channels.len();
+        let responses = 2 * map.meshes.len() + map.supports.len();
         let mut record = 0.0f64;
         let mut samples = 0.0f64;
         // The longest time-series window a case writes, in samples.
@@ -146,18 +149,22 @@ impl Study {
             let cycle = s.period_mesh_periods;
             let bytes = match keep {
                 Keep::Summary => {
-                    // The folds of the five channels and of the six
-                    // response signals (measures::dynamics), and six more.
-                    (s.steps_per_mesh_period * (5 + 6 + 6) * 8) as f64
-                        + (s.recorded_mesh_periods / cycle * 80) as f64
+                    // The folds of the channels and of the response
+                    // signals (measures::dynamics), and six more (17 of a
+                    // period for the pair's five channels and six
+                    // responses).
+                    (s.steps_per_mesh_period * (channels + responses + 6) * 8) as f64
+                        + (s.recorded_mesh_periods / cycle * map.state_len() * 8) as f64
                 }
                 Keep::UntilWritten => Simulation::record_bytes_for(
+                    &map,
                     s.steps_per_mesh_period,
                     s.recorded_mesh_periods,
                     cycle,
                 ),
                 Keep::All => {
                     Simulation::record_bytes_for(
+                        &map,
                         s.steps_per_mesh_period,
                         s.recorded_mesh_periods,
                         cycle,
@@ -182,10 +189,11 @@ impl Study {
         // The time series of the case being written.
         let written = match keep {
             Keep::UntilWritten => {
-                // Every series of the record and the five formed from
-                // them (the DTE, the four support forces): the physical
+                // Every series of the record and those formed from them
+                // (each mesh's DTE, each support's force): the physical
                 // form's columns, more than the dimensionless form's.
-                let columns = (Simulation::SERIES + 5) as f64;
+                let columns =
+                    (Simulation::series(&map) + map.meshes.len() + map.supports.len()) as f64;
                 window * columns * TIMESERIES_BYTES_PER_VALUE
             }
             _ => 0.0,

@@ -99,7 +99,7 @@ pub struct Measured {
     /// Periodicity and contact regime.
     pub regime: Regime,
     /// The state it ended in (where a continuation successor starts).
-    pub final_state: [f64; 10],
+    pub final_state: Vec<f64>,
     /// The whole record, when the run keeps it.
     pub record: Option<Simulation>,
 }
@@ -147,15 +147,15 @@ impl Outcome {
     }
 
     /// The final state, when the run went to its end.
-    pub fn final_state(&self) -> Option<&[f64; 10]> {
-        self.result.as_ref().ok().map(|m| &m.final_state)
+    pub fn final_state(&self) -> Option<&[f64]> {
+        self.result.as_ref().ok().map(|m| m.final_state.as_slice())
     }
 
     /// The outcome with the ISO 6336-1 method B `K_v` of its case in its
     /// metrics ([`Study::iso_dynamic_factors`](super::Study::iso_dynamic_factors)).
     pub fn with_iso_dynamic_factor(mut self, kv: Option<f64>) -> Outcome {
         if let Ok(m) = &mut self.result {
-            m.metrics = m.metrics.with_iso_dynamic_factor(kv);
+            m.metrics = m.metrics.clone().with_iso_dynamic_factor(kv);
         }
         self
     }
@@ -171,7 +171,7 @@ impl Outcome {
             result: result.map(|sim| Measured {
                 metrics: sim.metrics(),
                 regime: sim.regime(),
-                final_state: sim.final_state,
+                final_state: sim.final_state.clone(),
                 record: keep.then_some(sim),
             }),
         }

@@ -40,7 +40,7 @@ pub struct RunOptions<'a> {
 /// Runs already finished (by an interrupted run that is resumed), with the
 /// state each ended in (`None` after a failed run), so that a continuation
 /// chain goes on from the last of them exactly as it would have.
-pub type Finished = BTreeMap<RunKey, Option<[f64; 10]>>;
+pub type Finished = BTreeMap<RunKey, Option<Vec<f64>>>;
 
 /// Runs every run of `study` not in `finished`, calling `done` from the
 /// worker as each finishes.
@@ -207,7 +207,7 @@ fn run_batches_in<T, B, F>(
             if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
                 return;
             }
-            let chunk: Vec<BatchCase<'_>> = batch.iter().map(|&i| batch_cases[i]).collect();
+            let chunk: Vec<BatchCase<'_>> = batch.iter().map(|&i| batch_cases[i].clone()).collect();
             let results = run(&chunk).expect("batches are planned from compatible cases");
             for (&i, result) in batch.iter().zip(results) {
                 // A case stopped midway has no result: it is not finished.

@@ -66,8 +66,11 @@ pub enum ChannelSource {
 /// One acceleration channel.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct ChannelInfo {
-    /// Column stem: `pinion_y`, `torsional`.
+    /// Its name, as options name it: `pinion_y`, `torsional`.
     pub name: String,
+    /// The stem of its columns: its name, or `delta_pp` (`delta''`) for
+    /// the torsional channel of the dimensionless form.
+    pub stem: String,
     /// What it measures, for figure titles: `pinion transverse (y)`.
     pub label: String,
     /// The body and direction, or the mesh: `pinion transverse`.
@@ -89,6 +92,13 @@ pub struct SupportInfo {
     pub mesh: usize,
 }
 
+/// One body, for its angular acceleration.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct BodyInfo {
+    /// Its name.
+    pub name: String,
+}
+
 /// One mesh, for its per-mesh measures.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct MeshInfo {
@@ -99,6 +109,9 @@ pub struct MeshInfo {
     pub prefix: String,
     /// Its relative-rotation coordinate.
     pub coordinate: usize,
+    /// The names of its pinion and gear bodies (the shaft orders of its
+    /// spectra: `pinion_order`, `gear_order`).
+    pub bodies: [String; 2],
 }
 
 /// The map of a system's coordinates (see the module).
@@ -116,6 +129,8 @@ pub struct CoordinateMap {
     pub supports: Vec<SupportInfo>,
     /// The meshes.
     pub meshes: Vec<MeshInfo>,
+    /// The bodies, in system order.
+    pub bodies: Vec<BodyInfo>,
 }
 
 impl CoordinateMap {
@@ -171,6 +186,10 @@ impl CoordinateMap {
                     + reduction
                         .coordinate_of(Element::Mesh(m))
                         .expect("every mesh is a coordinate"),
+                bodies: [
+                    system.bodies[mesh.pinion].name.clone(),
+                    system.bodies[mesh.gear].name.clone(),
+                ],
             })
             .collect();
         let mut channels = Vec::new();
@@ -183,6 +202,7 @@ impl CoordinateMap {
             let name = format!("{}_{}", b.name, direction.letter());
             channels.push(ChannelInfo {
                 name: name.clone(),
+                stem: name.clone(),
                 label: format!("{} {} ({})", b.name, direction.name(), direction.letter()),
                 kind: format!("{} {}", b.name, direction.name()),
                 symbol: format!("{}''", c.name),
@@ -203,6 +223,11 @@ impl CoordinateMap {
             let x = &coordinates[info.coordinate].name;
             channels.push(ChannelInfo {
                 name: format!("{}torsional", info.prefix),
+                stem: if system.form == Form::Dimensionless {
+                    "delta_pp".into()
+                } else {
+                    format!("{}torsional", info.prefix)
+                },
                 label: if one_mesh {
                     "torsional, along the line of action".into()
                 } else {
@@ -233,7 +258,60 @@ impl CoordinateMap {
             channels,
             supports,
             meshes,
+            bodies: system
+                .bodies
+                .iter()
+                .map(|b| BodyInfo {
+                    name: b.name.clone(),
+                })
+                .collect(),
         }
+    }
+
+    /// The map of every pair in `form`: a pair's map depends on its form
+    /// alone (its names and sizes), not on its numbers.
+    pub fn of_pair(form: Form) -> CoordinateMap {
+        let mut map = System::of_pair(&crate::params::GearPair::nominal()).map();
+        if form == Form::Dimensionless {
+            map.form = form;
+            map.channels
+                .retain(|c| matches!(c.source, ChannelSource::Torsional(_)));
+            for c in &mut map.channels {
+                c.stem = "delta_pp".into();
+            }
+            map.supports.clear();
+        }
+        map
+    }
+
+    /// This map shared: the one `Arc` of every equal map, so that the
+    /// records and metrics of a study point at one map and what is made of
+    /// it once (the metrics' column names) is found again by it.
+    pub fn shared(self) -> std::sync::Arc<CoordinateMap> {
+        use std::sync::{Arc, Mutex};
+        static MAPS: Mutex<Vec<Arc<CoordinateMap>>> = Mutex::new(Vec::new());
+        let mut maps = MAPS.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(m) = maps.iter().find(|m| ***m == self) {
+            return m.clone();
+        }
+        let m = Arc::new(self);
+        maps.push(m.clone());
+        m
+    }
+
+    /// The torsional channel of mesh `m`.
+    pub fn torsional(&self, m: usize) -> usize {
+        self.channels
+            .iter()
+            .position(|c| c.source == ChannelSource::Torsional(m))
+            .expect("every mesh has a torsional channel")
+    }
+
+    /// The channel of coordinate `i` (a translation), if the form has it.
+    pub fn channel_of(&self, i: usize) -> Option<usize> {
+        self.channels
+            .iter()
+            .position(|c| c.source == ChannelSource::Coordinate(i))
     }
 
     /// Number of coordinates `N` (the state has `2 N` entries).

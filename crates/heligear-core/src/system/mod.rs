@@ -38,7 +38,10 @@ use crate::params::{DampingScope, GearPair, Support};
 use crate::vocab::Form;
 use serde::Serialize;
 
-pub use map::{ChannelInfo, ChannelSource, Coordinate, CoordinateKind, CoordinateMap};
+pub use map::{
+    BodyInfo, ChannelInfo, ChannelSource, Coordinate, CoordinateKind, CoordinateMap, MeshInfo,
+    SupportInfo,
+};
 pub use rotation::Reduction;
 
 /// The gear blank of a gear body: what its meshes and its translation

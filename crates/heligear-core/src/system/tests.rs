@@ -1,14 +1,29 @@
 use super::*;
-use crate::study::config::Config;
-use crate::vocab::{Channel, STATE_NAMES};
 
+/// A pair of the baseline's size (the baseline config is read by the
+/// integration tests; this layer does not read configs).
 fn baseline() -> GearPair {
-    let text = include_str!("../../../../configs/baseline-lumped.toml");
-    let study = Config::from_toml_str(text, "baseline-lumped.toml")
-        .unwrap()
-        .study()
-        .unwrap();
-    study.case(3).pair.clone()
+    let mut pair = GearPair::nominal();
+    let spring = |stiffness: f64| Support::Spring {
+        stiffness,
+        damping: 50.0,
+    };
+    for (body, teeth, mass, inertia, radius) in [
+        (&mut pair.pinion, 25, 0.96, 1.9e-4, 0.0282),
+        (&mut pair.gear, 42, 2.73, 1.56e-3, 0.0474),
+    ] {
+        body.teeth = teeth;
+        body.mass = mass;
+        body.polar_inertia = inertia;
+        body.base_radius = radius;
+        body.transverse = spring(6.0e8);
+        body.axial = spring(4.0e8);
+    }
+    pair.base_helix_angle = 0.2443;
+    pair.excitation.mesh_stiffness.mean = 3.2e8;
+    pair.pinion_torque = 120.0;
+    pair.pinion_speed_rpm = 3000.0;
+    pair
 }
 
 /// The baseline pair with a motor on a shaft before the pinion and a load
@@ -47,22 +62,43 @@ fn motor_shaft_load(pair: &GearPair, shaft: f64, motor: f64, load: f64) -> Syste
 fn the_pairs_map_names_the_state_and_channels_as_the_pair_does() {
     let pair = baseline();
     let map = System::of_pair(&pair).map();
-    assert_eq!(map.state_names(), STATE_NAMES.map(String::from).to_vec());
+    assert_eq!(
+        map.state_names(),
+        ["y_p", "y_g", "z_p", "z_g", "x", "y_p'", "y_g'", "z_p'", "z_g'", "x'"]
+    );
     let channels: Vec<&str> = map.channels.iter().map(|c| c.name.as_str()).collect();
-    assert_eq!(channels, Channel::ALL.map(|c| c.name()).to_vec());
-    for (info, c) in map.channels.iter().zip(Channel::ALL) {
-        assert_eq!(info.label, c.label());
-        assert_eq!(info.kind, c.kind());
-        assert_eq!(info.symbol, c.symbol());
-    }
+    assert_eq!(
+        channels,
+        ["pinion_y", "gear_y", "pinion_z", "gear_z", "torsional"]
+    );
+    let labels: Vec<&str> = map.channels.iter().map(|c| c.label.as_str()).collect();
+    assert_eq!(
+        labels,
+        [
+            "pinion transverse (y)",
+            "gear transverse (y)",
+            "pinion axial (z)",
+            "gear axial (z)",
+            "torsional, along the line of action"
+        ]
+    );
+    let symbols: Vec<&str> = map.channels.iter().map(|c| c.symbol.as_str()).collect();
+    assert_eq!(symbols, ["y_p''", "y_g''", "z_p''", "z_g''", "(x - e)''"]);
+    assert_eq!(map.channels[4].kind, "torsional");
+    assert_eq!(map.channels[0].kind, "pinion transverse");
     let supports: Vec<&str> = map.supports.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(supports, ["pinion_y", "gear_y", "pinion_z", "gear_z"]);
     let columns: Vec<String> = map.state_columns().into_iter().map(|c| c.1).collect();
     assert_eq!(
         columns,
-        crate::vocab::STATE_COLUMNS.map(String::from).to_vec()
+        [
+            "y_p_m", "y_g_m", "z_p_m", "z_g_m", "x_m", "y_p_m_s", "y_g_m_s", "z_p_m_s", "z_g_m_s",
+            "x_m_s"
+        ]
     );
     assert_eq!(map.meshes[0].prefix, "");
+    // A pair's map depends on its form alone.
+    assert_eq!(map, CoordinateMap::of_pair(crate::vocab::Form::Physical));
 }
 
 #[test]

@@ -132,7 +132,7 @@ class Result:
         """Sample times, s."""
     @property
     def acceleration(self) -> dict[str, NDArray[np.float64]]:
-        """Accelerations by channel, m/s^2."""
+        """Accelerations by channel (CHANNELS; torsional alone in the dimensionless form), m/s^2."""
     @property
     def mesh_force(self) -> NDArray[np.float64]:
         """Dynamic normal mesh force, N."""
@@ -141,7 +141,7 @@ class Result:
         """Dynamic transmission error, m: the transmission error less its record mean."""
     @property
     def bearing_forces(self) -> dict[str, NDArray[np.float64]]:
-        """Dynamic bearing forces k q + c q' by support (pinion_y, gear_y, pinion_z, gear_z), N."""
+        """Dynamic bearing forces k q + c q' by support (pinion_y, gear_y, pinion_z, gear_z; none in the dimensionless form), N."""
     @property
     def contact_force(self) -> NDArray[np.float64]:
         """Contact force, N: the mesh force in contact, exactly zero while the teeth are apart."""

@@ -183,7 +183,7 @@ impl PySweep {
         let n = entries.len();
         let metrics: BTreeMap<RunKey, Metrics> = entries
             .iter()
-            .filter_map(|e| e.summary.map(|m| (e.key, m)))
+            .filter_map(|e| e.summary.clone().map(|m| (e.key, m)))
             .collect();
         let (mut jumps, bands) = sweep_analysis(study, &metrics);
         // The steep steps bisected as the CLI bisects them (the same jumps

@@ -252,7 +252,7 @@ impl PyAssembly {
                     })
                     .collect::<PyResult<_>>()?;
                 Some(
-                    Metrics::from_values_in(schema.form, &values)
+                    Metrics::from_values(schema.map.clone(), &values)
                         .ok_or_else(|| PyValueError::new_err("not one value per metric column"))?,
                 )
             } else {
@@ -268,9 +268,9 @@ impl PyAssembly {
             rows.push(Entry {
                 key,
                 row: csv::summary_line(schema, &record),
+                metrics: record.metrics.as_ref().map(|m| m.values()),
                 status: record.status,
-                metrics: metrics.map(|m| m.values()),
-                summary: metrics,
+                summary: record.metrics,
             });
         }
         Ok(rows)

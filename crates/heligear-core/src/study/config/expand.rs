@@ -224,8 +224,8 @@ pub(crate) fn study(
         }
     }
     // A limit names a summary column of the study's form.
-    if let (Some(mc), Some((form, teeth))) = (&monte_carlo, built.first()) {
-        let names = crate::Metrics::names_in(form, teeth);
+    if let (Some(mc), Some((map, teeth))) = (&monte_carlo, built.first()) {
+        let names = crate::Metrics::names(&map, teeth);
         if let Some((name, v)) = mc.limits.iter().find(|(n, _)| !names.contains(n)) {
             return Err(invalid(
                 &format!("monte_carlo.limits.{name}"),
