@@ -8,13 +8,17 @@
 //! - rigid couplings give the pair with the inertias summed;
 //! - a shaft of growing stiffness tends to the rigid coupling, its
 //!   difference falling as `1 / k` once the shaft's mode is far above the
-//!   mesh harmonics.
+//!   mesh harmonics;
+//! - the linearised equations (the Jacobian of `Model::derivative`) have
+//!   the natural frequencies of `M` and `K` written out by hand here in
+//!   the bodies' own coordinates.
 
 use heligear_core::model::Model;
-use heligear_core::params::GearPair;
+use heligear_core::params::{GearPair, Support};
 use heligear_core::solve::{simulate_batch, simulate_system, BatchCase, InitialState};
 use heligear_core::system::{Body, Coupling, CouplingKind, System};
 use heligear_core::{simulate, Config, SolverSettings};
+use nalgebra::{DMatrix, DVector};
 
 fn baseline() -> (GearPair, SolverSettings) {
     let text = include_str!("../../../configs/baseline-lumped.toml");
@@ -190,4 +194,102 @@ fn a_stiffening_shaft_tends_to_the_rigid_coupling_as_one_over_its_stiffness() {
     let last = errors[1] / errors[2];
     assert!((8.0..=12.5).contains(&last), "{errors:?}: {last}");
     assert!(errors[2] < 1e-4, "{errors:?}");
+}
+
+/// `-M^-1 K` of the linearised system by central differences of the
+/// model's right-hand side at time `t` about its static equilibrium.
+fn linearised(model: &Model, t: f64) -> DMatrix<f64> {
+    let y0 = model.static_equilibrium();
+    let n = y0.len() / 2;
+    let mut a = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let d = 1e-9 * y0[j].abs().max(1e-9);
+        let mut up = y0.clone();
+        up[j] += d;
+        let mut down = y0.clone();
+        down[j] -= d;
+        let (fu, fd) = (model.derivative(t, &up), model.derivative(t, &down));
+        for i in 0..n {
+            a[(i, j)] = (fu[n + i] - fd[n + i]) / (2.0 * d);
+        }
+    }
+    a
+}
+
+#[test]
+fn its_natural_frequencies_are_those_of_m_and_k_written_out_by_hand() {
+    let (mut pair, solver) = baseline();
+    pair.mesh_damping = 0.0;
+    let (jm, jl, ks) = (2.0e-3, 1.0e-2, 5.0e4);
+    let mut system = motor_shaft_load(&pair, shaft(ks, 0.0), jm, jl);
+    for m in &mut system.mounts {
+        if let Support::Spring { damping, .. } = &mut m.support {
+            *damping = 0.0;
+        }
+    }
+    let model = Model::new(&system, solver.steps_per_mesh_period);
+    // At t = 0, the instant of the static equilibrium, the teeth are in
+    // contact (later the pitch error opens the backlash for a while).
+    let t = 0.0;
+    let km = model.excitation(0, t).stiffness;
+    let a = linearised(&model, t);
+    let mut ours: Vec<f64> = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| (-l.re).sqrt() / (2.0 * std::f64::consts::PI))
+        .collect();
+    ours.sort_by(f64::total_cmp);
+    // By hand, in the bodies' own coordinates
+    // [y_p, y_g, z_p, z_g, theta_m, theta_p, theta_g + load].
+    let (p, g) = (&pair.pinion, &pair.gear);
+    let (cb, sb) = (pair.base_helix_angle.cos(), pair.base_helix_angle.sin());
+    let m = DVector::from_vec(vec![
+        p.mass,
+        g.mass,
+        p.mass,
+        g.mass,
+        jm,
+        p.polar_inertia,
+        g.polar_inertia + jl,
+    ]);
+    // delta_n = (r_p th_p - r_g th_g - y_p + y_g) cos b + (z_p - z_g) sin b.
+    let v = DVector::from_vec(vec![
+        -cb,
+        cb,
+        sb,
+        -sb,
+        0.0,
+        p.base_radius * cb,
+        -g.base_radius * cb,
+    ]);
+    let mut k = &v * v.transpose() * km;
+    for (i, s) in [p.transverse, g.transverse, p.axial, g.axial]
+        .iter()
+        .enumerate()
+    {
+        k[(i, i)] += s.stiffness();
+    }
+    // The shaft's twist theta_m - theta_p.
+    k[(4, 4)] += ks;
+    k[(5, 5)] += ks;
+    k[(4, 5)] -= ks;
+    k[(5, 4)] -= ks;
+    let scale = DMatrix::from_diagonal(&m.map(|x| 1.0 / x.sqrt()));
+    let symmetric = &scale * k * &scale;
+    let mut hand: Vec<f64> = symmetric
+        .symmetric_eigenvalues()
+        .iter()
+        .map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+        .collect();
+    hand.sort_by(f64::total_cmp);
+    // The hand-written system keeps the rigid turn of the train (zero),
+    // which the reduced coordinates remove exactly.
+    assert!(hand[0] < 1e-6 * hand[6], "{hand:?}");
+    let hand = &hand[1..];
+    assert_eq!(ours.len(), hand.len());
+    for (a, b) in ours.iter().zip(hand) {
+        // The force law is affine in the state while the teeth touch, so
+        // the differences are exact but for rounding.
+        assert!((a - b).abs() <= 1e-6 * b, "{ours:?} against {hand:?}");
+    }
 }
