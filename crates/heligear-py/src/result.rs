@@ -87,8 +87,7 @@ pub(crate) struct PyResult_ {
     /// The channels' names, in the order of `acceleration`, the spectra
     /// and the amplitudes: the simulation's map's.
     pub(crate) channels: Vec<String>,
-    /// The supports' names (the map's), in the order of their forces in
-    /// `series`.
+    /// The supports' names (the map's), in the order of `series`' forces.
     pub(crate) supports: Vec<String>,
     /// The series named by [`series_names`] of `supports`.
     pub(crate) series: Vec<Py<PyArray1<f64>>>,
