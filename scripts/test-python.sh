@@ -59,12 +59,12 @@ step "cargo clippy -p heligear-py (warnings denied), cargo doc -p heligear-py"
 cargo clippy -p heligear-py --no-deps --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc -p heligear-py --no-deps
 
-# The CLI built as `cargo test` of scripts/test-all.sh builds it (the
-# workspace's features with its dev-dependencies): after that run nothing is
-# built again, where `cargo build -p heligear-cli` would build the core and
-# the CLI anew with other features (4.6 minutes on 2 cores).
-step "cargo build --workspace --exclude heligear-py --all-targets (the CLI)"
-cargo build --workspace --exclude heligear-py --all-targets
+# The CLI built as `cargo test` of scripts/test-all.sh builds it (the test
+# profile, the workspace's features with its dev-dependencies): after that
+# run nothing is built again, where `cargo build -p heligear-cli` would build
+# the core and the CLI anew with other settings (4.6 minutes on 2 cores).
+step "cargo test --workspace --exclude heligear-py --no-run (the CLI)"
+cargo test --workspace --exclude heligear-py --no-run
 export HELIGEAR_BIN="$TARGET_DIR/debug/heligear"
 export HELIGEAR_REQUIRE_CLI=1
 "$HELIGEAR_BIN" --version

@@ -160,7 +160,14 @@ rm -rf "$BUILD_VENV"
 "$PYTHON_EXE" -m venv "$BUILD_VENV"
 stamp="$WORK/sdist-build.start"
 touch "$stamp"
-if ! CARGO_TARGET_DIR="$SDIST_TARGET" "$BUILD_VENV/bin/python" "${PIP[@]}" wheel --verbose --no-deps \
+# The sdist's check is that it holds every source and builds a working
+# wheel; the speed of the code is the main wheel's. So its release profile is
+# lightened (no LTO, 16 codegen units, opt-level 1: a fraction of the main
+# wheel's compile on 2 cores). The results are the same to the bit: no
+# optimisation level reorders floating-point arithmetic.
+if ! CARGO_TARGET_DIR="$SDIST_TARGET" CARGO_PROFILE_RELEASE_LTO=false \
+  CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 CARGO_PROFILE_RELEASE_OPT_LEVEL=1 \
+  "$BUILD_VENV/bin/python" "${PIP[@]}" wheel --verbose --no-deps \
   --wheel-dir "$WORK/sdist-wheel" "${src_dirs[0]}" >"$WORK/sdist-build.log" 2>&1; then
   tail -n 40 "$WORK/sdist-build.log" >&2
   die "pip wheel on the sdist failed (log: $WORK/sdist-build.log)"
