@@ -463,6 +463,9 @@ pub fn params_table(r: &ParameterReport, source: &str) -> String {
         s,
         "  (trans/axial/tors: kinetic energy shares; mesh: strain energy share in the mesh spring)"
     );
+    if let Some(sys) = &r.system {
+        system_section(&mut s, sys);
+    }
     // Every provenance line; those of the per-tooth deviations are in
     // their own section above.
     let shown = r
@@ -575,4 +578,50 @@ fn dynamic_factor_section(s: &mut String, r: &ParameterReport) {
 /// A ratio with 6 decimals, or `rigid` where the support holds the body.
 fn opt6(v: Option<f64>) -> String {
     v.map_or_else(|| "rigid".to_string(), |v| format!("{v:.6}"))
+}
+
+/// The system a config assembles around its pair: its bodies, couplings,
+/// drive, coordinates and natural frequencies.
+fn system_section(s: &mut String, r: &heligear_core::study::report::SystemReport) {
+    use heligear_core::system::CouplingKind;
+    let sys = &r.system;
+    let _ = writeln!(
+        s,
+        "\nSystem (the modes above are the pair's alone, its gears held by their bearings)"
+    );
+    for b in &sys.bodies {
+        let what = if b.is_gear() { "gear" } else { "rotor" };
+        let _ = writeln!(
+            s,
+            "  body {:<12} {:<5} I = {:.6e} kg m^2",
+            b.name, what, b.polar_inertia
+        );
+    }
+    for c in &sys.couplings {
+        let [a, b] = c.bodies.map(|i| sys.bodies[i].name.as_str());
+        let kind = match c.kind {
+            CouplingKind::Shaft { stiffness, damping } => {
+                format!("shaft k = {stiffness:.6e} N m/rad, c = {damping:.6e} N m s/rad")
+            }
+            CouplingKind::Rigid => "rigid".to_string(),
+        };
+        let _ = writeln!(s, "  coupling {:<12} {a} - {b}: {kind}", c.name);
+    }
+    let d = &sys.drive;
+    let _ = writeln!(
+        s,
+        "  drive: {:.6} N m on {} at {} rpm, braked on {}",
+        d.torque, sys.bodies[d.driving].name, d.speed_rpm, sys.bodies[d.braking].name
+    );
+    let _ = writeln!(s, "  coordinates: {}", r.coordinates.join(", "));
+    let freqs: Vec<String> = r
+        .natural_frequencies_hz
+        .iter()
+        .map(|f| format!("{f:.1}"))
+        .collect();
+    let _ = writeln!(
+        s,
+        "  natural frequencies, Hz (mean stiffness, teeth in contact): {}",
+        freqs.join(", ")
+    );
 }

@@ -1,4 +1,13 @@
-//! Fixed-step classical Runge-Kutta (RK4) on `nalgebra` state vectors.
+//! Fixed-step classical Runge-Kutta (RK4) on `nalgebra` state vectors: the
+//! problem as a method sees it, one case at a time.
+//!
+//! [`System`] and [`GridSystem`] are the seam between a problem and a
+//! method that steps it: the model of any system (the pair, a pair on
+//! shafts) implements both, its force law evaluated at any time or on the
+//! RK4 grid, and [`rk4_step`] and [`rk4_grid_step`] are the reference RK4
+//! the batched kernel of the solve layer is checked against. A method that
+//! integrates one case (shooting for periodic orbits) steps the same
+//! traits; the lanes of a batch read the force law directly.
 //!
 //! The integrator knows nothing about gears. A [`System`] gives the time
 //! derivative of its state at any time; a [`GridSystem`] gives it only on a

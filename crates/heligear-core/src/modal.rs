@@ -1,9 +1,12 @@
 //! Modal analysis of the linearised model: mean mesh stiffness, teeth in
 //! contact, no damping. Generalized symmetric eigenproblem `K phi = w^2 M phi`
-//! in the 5 coordinates `[y_p, y_g, z_p, z_g, x]`.
+//! in the 5 coordinates `[y_p, y_g, z_p, z_g, x]` of the pair, and in the
+//! coordinates of any system ([`system_angular_frequencies`]).
 
 use crate::model::law;
-use crate::params::GearPair;
+use crate::params::{GearPair, Support};
+use crate::system::rotation::Element;
+use crate::system::{Direction, Reduction, System};
 use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -155,4 +158,114 @@ pub fn highest_angular_frequency(pair: &GearPair) -> f64 {
         .last()
         .map(|m| 2.0 * PI * m.frequency_hz)
         .unwrap_or(0.0)
+}
+
+/// Undamped natural angular frequencies, rad/s in ascending order, of a
+/// system linearised with the teeth in contact and mesh `m` at stiffness
+/// `mesh_stiffness(m)`.
+///
+/// The coordinates are those the system integrates: the translations its
+/// springs hold (a rigid support removes its coordinate) and the reduced
+/// coordinates of its rotation ([`Reduction`]: one per mesh and shaft, the
+/// rigid turn removed), with the mass matrix `diag(m) + M_q` and the
+/// stiffness of the supports, the shafts and each mesh along its
+/// deflection's gradient `k_m v v^T`. `K phi = w^2 M phi` is solved as the
+/// symmetric problem `L^-1 K L^-T` of the Cholesky factor `M = L L^T`.
+pub fn system_angular_frequencies(
+    system: &System,
+    mesh_stiffness: impl Fn(usize) -> f64,
+) -> Vec<f64> {
+    let Ok(reduction) = Reduction::of(system) else {
+        return Vec::new();
+    };
+    // The free translations, gear by gear and direction by direction.
+    let mut index = std::collections::HashMap::new();
+    let mut mass = Vec::new();
+    let mut spring = Vec::new();
+    for g in system.gears() {
+        for d in Direction::ALL {
+            if let Support::Spring { stiffness, .. } = system.support(g, d) {
+                index.insert((g, d), mass.len());
+                mass.push(system.bodies[g].blank.expect("a gear").mass);
+                spring.push(stiffness);
+            }
+        }
+    }
+    let t = mass.len();
+    let k_edges = reduction.edges.len();
+    let n = t + k_edges;
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    let mut k = DMatrix::<f64>::zeros(n, n);
+    for i in 0..t {
+        m[(i, i)] = mass[i];
+        k[(i, i)] = spring[i];
+    }
+    for i in 0..k_edges {
+        for j in 0..k_edges {
+            m[(t + i, t + j)] = reduction.mass[i * k_edges + j];
+        }
+    }
+    for (e, edge) in reduction.edges.iter().enumerate() {
+        match edge.element {
+            Element::Mesh(j) => {
+                let mesh = &system.meshes[j];
+                let (c, s) = (mesh.base_helix_angle.cos(), mesh.base_helix_angle.sin());
+                // delta_n = (x - y_a + y_b) cos(beta_b) + (z_a - z_b) sin(beta_b).
+                let mut v = vec![(t + e, c)];
+                for (body, dir, g) in [
+                    (mesh.pinion, Direction::Transverse, -c),
+                    (mesh.gear, Direction::Transverse, c),
+                    (mesh.pinion, Direction::Axial, s),
+                    (mesh.gear, Direction::Axial, -s),
+                ] {
+                    if let Some(&i) = index.get(&(body, dir)) {
+                        v.push((i, g));
+                    }
+                }
+                let km = mesh_stiffness(j);
+                for &(a, ga) in &v {
+                    for &(b, gb) in &v {
+                        k[(a, b)] += km * ga * gb;
+                    }
+                }
+            }
+            Element::Shaft(j) => {
+                if let crate::system::CouplingKind::Shaft { stiffness, .. } =
+                    system.couplings[j].kind
+                {
+                    k[(t + e, t + e)] += stiffness;
+                }
+            }
+        }
+    }
+    let Some(chol) = m.cholesky() else {
+        return Vec::new();
+    };
+    let l = chol.l();
+    let Some(x) = l.solve_lower_triangular(&k) else {
+        return Vec::new();
+    };
+    let Some(a) = l.solve_lower_triangular(&x.transpose()) else {
+        return Vec::new();
+    };
+    let a = (&a + a.transpose()) * 0.5;
+    let mut w: Vec<f64> = SymmetricEigen::new(a)
+        .eigenvalues
+        .iter()
+        .map(|l| l.max(0.0).sqrt())
+        .collect();
+    w.sort_by(f64::total_cmp);
+    w
+}
+
+/// Highest natural frequency, rad/s, of a system with each mesh's stiffness
+/// at its upper bound over a period: what limits its RK4 step, as
+/// [`highest_angular_frequency`] for the pair.
+pub fn system_highest_angular_frequency(system: &System) -> f64 {
+    system_angular_frequencies(system, |m| {
+        system.meshes[m].excitation.mesh_stiffness.upper_bound()
+    })
+    .last()
+    .copied()
+    .unwrap_or(0.0)
 }

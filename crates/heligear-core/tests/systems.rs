@@ -13,12 +13,17 @@
 //!   the natural frequencies of `M` and `K` written out by hand here in
 //!   the bodies' own coordinates.
 
+use heligear_core::measures::summarize_batch_in;
+use heligear_core::modal;
 use heligear_core::model::Model;
 use heligear_core::params::{GearPair, Support};
 use heligear_core::solve::{simulate_batch, simulate_system, BatchCase, InitialState};
+use heligear_core::study::sweep::for_each_case_summary;
 use heligear_core::system::{Body, Coupling, CouplingKind, System};
 use heligear_core::{simulate, Config, SolverSettings};
 use nalgebra::{DMatrix, DVector};
+use std::f64::consts::PI;
+use std::sync::Mutex;
 
 fn baseline() -> (GearPair, SolverSettings) {
     let text = include_str!("../../../configs/baseline-lumped.toml");
@@ -35,7 +40,8 @@ fn baseline() -> (GearPair, SolverSettings) {
 /// the motor is driven, the load braked.
 fn motor_shaft_load(pair: &GearPair, coupling: CouplingKind, jm: f64, jl: f64) -> System {
     let mut s = System::of_pair(pair);
-    for (name, inertia) in [("motor", jm), ("load", jl)] {
+    // In the order the config gives them (rotors and couplings by name).
+    for (name, inertia) in [("load", jl), ("motor", jm)] {
         s.bodies.push(Body {
             name: name.into(),
             symbol: name.into(),
@@ -45,18 +51,18 @@ fn motor_shaft_load(pair: &GearPair, coupling: CouplingKind, jm: f64, jl: f64) -
     }
     s.couplings = vec![
         Coupling {
-            name: "input".into(),
-            bodies: [2, 0],
+            name: "input_shaft".into(),
+            bodies: [3, 0],
             kind: coupling,
         },
         Coupling {
             name: "output".into(),
-            bodies: [1, 3],
+            bodies: [1, 2],
             kind: CouplingKind::Rigid,
         },
     ];
-    s.drive.driving = 2;
-    s.drive.braking = 3;
+    s.drive.driving = 3;
+    s.drive.braking = 2;
     s.check().unwrap();
     s
 }
@@ -216,31 +222,10 @@ fn linearised(model: &Model, t: f64) -> DMatrix<f64> {
     a
 }
 
-#[test]
-fn its_natural_frequencies_are_those_of_m_and_k_written_out_by_hand() {
-    let (mut pair, solver) = baseline();
-    pair.mesh_damping = 0.0;
-    let (jm, jl, ks) = (2.0e-3, 1.0e-2, 5.0e4);
-    let mut system = motor_shaft_load(&pair, shaft(ks, 0.0), jm, jl);
-    for m in &mut system.mounts {
-        if let Support::Spring { damping, .. } = &mut m.support {
-            *damping = 0.0;
-        }
-    }
-    let model = Model::new(&system, solver.steps_per_mesh_period);
-    // At t = 0, the instant of the static equilibrium, the teeth are in
-    // contact (later the pitch error opens the backlash for a while).
-    let t = 0.0;
-    let km = model.excitation(0, t).stiffness;
-    let a = linearised(&model, t);
-    let mut ours: Vec<f64> = a
-        .complex_eigenvalues()
-        .iter()
-        .map(|l| (-l.re).sqrt() / (2.0 * std::f64::consts::PI))
-        .collect();
-    ours.sort_by(f64::total_cmp);
-    // By hand, in the bodies' own coordinates
-    // [y_p, y_g, z_p, z_g, theta_m, theta_p, theta_g + load].
+/// The natural frequencies, Hz, of the example system written out by hand
+/// in the bodies' own coordinates `[y_p, y_g, z_p, z_g, theta_m, theta_p,
+/// theta_g + load]`, with mesh stiffness `km`: the rigid turn first (zero).
+fn by_hand(pair: &GearPair, jm: f64, jl: f64, ks: f64, km: f64) -> Vec<f64> {
     let (p, g) = (&pair.pinion, &pair.gear);
     let (cb, sb) = (pair.base_helix_angle.cos(), pair.base_helix_angle.sin());
     let m = DVector::from_vec(vec![
@@ -282,6 +267,35 @@ fn its_natural_frequencies_are_those_of_m_and_k_written_out_by_hand() {
         .map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
         .collect();
     hand.sort_by(f64::total_cmp);
+    hand
+}
+
+#[test]
+fn its_natural_frequencies_are_those_of_m_and_k_written_out_by_hand() {
+    let (mut pair, solver) = baseline();
+    pair.mesh_damping = 0.0;
+    let (jm, jl, ks) = (2.0e-3, 1.0e-2, 5.0e4);
+    let mut system = motor_shaft_load(&pair, shaft(ks, 0.0), jm, jl);
+    for m in &mut system.mounts {
+        if let Support::Spring { damping, .. } = &mut m.support {
+            *damping = 0.0;
+        }
+    }
+    let model = Model::new(&system, solver.steps_per_mesh_period);
+    // At t = 0, the instant of the static equilibrium, the teeth are in
+    // contact (later the pitch error opens the backlash for a while).
+    let t = 0.0;
+    let km = model.excitation(0, t).stiffness;
+    let a = linearised(&model, t);
+    let mut ours: Vec<f64> = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| (-l.re).sqrt() / (2.0 * std::f64::consts::PI))
+        .collect();
+    ours.sort_by(f64::total_cmp);
+    // By hand, in the bodies' own coordinates
+    // [y_p, y_g, z_p, z_g, theta_m, theta_p, theta_g + load].
+    let hand = by_hand(&pair, jm, jl, ks, km);
     // The hand-written system keeps the rigid turn of the train (zero),
     // which the reduced coordinates remove exactly.
     assert!(hand[0] < 1e-6 * hand[6], "{hand:?}");
@@ -292,4 +306,250 @@ fn its_natural_frequencies_are_those_of_m_and_k_written_out_by_hand() {
         // the differences are exact but for rounding.
         assert!((a - b).abs() <= 1e-6 * b, "{ours:?} against {hand:?}");
     }
+}
+
+#[test]
+fn the_modal_analysis_of_a_system_gives_the_pair_s_modes_and_the_hand_written_ones() {
+    let (pair, _) = baseline();
+    let km = pair.excitation.mesh_stiffness.mean;
+    // Two eigensolvers of well-conditioned symmetric problems (the
+    // frequencies span less than two decades) agree to rounding; 1e-9 is
+    // far above it and far below any modelling difference.
+    let close = |a: &[f64], b: &[f64]| {
+        assert_eq!(a.len(), b.len(), "{a:?} against {b:?}");
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() <= 1e-9 * y, "{a:?} against {b:?}");
+        }
+    };
+    let pair_modes: Vec<f64> = modal::modes(&pair).iter().map(|m| m.frequency_hz).collect();
+    let hz = |w: Vec<f64>| w.into_iter().map(|w| w / (2.0 * PI)).collect::<Vec<_>>();
+    close(
+        &hz(modal::system_angular_frequencies(
+            &System::of_pair(&pair),
+            |_| km,
+        )),
+        &pair_modes,
+    );
+    let (jm, jl, ks) = (2.0e-3, 1.0e-2, 5.0e4);
+    let system = motor_shaft_load(&pair, shaft(ks, 3.0), jm, jl);
+    let hand = by_hand(&pair, jm, jl, ks, km);
+    close(
+        &hz(modal::system_angular_frequencies(&system, |_| km)),
+        &hand[1..],
+    );
+    // The step guard's frequency: the stiffest mesh over a period.
+    let top = pair.excitation.mesh_stiffness.upper_bound();
+    let w = modal::system_highest_angular_frequency(&system) / (2.0 * PI);
+    close(&[w], &[*by_hand(&pair, jm, jl, ks, top).last().unwrap()]);
+}
+
+/// The shipped assembly, without its sweep when `swept` is false.
+fn shipped(swept: bool) -> Config {
+    let text = include_str!("../../../configs/motor-shaft-load.toml");
+    let text = if swept {
+        text
+    } else {
+        text.split("[sweep]").next().unwrap()
+    };
+    Config::from_toml_str(text, "motor-shaft-load.toml").unwrap()
+}
+
+#[test]
+fn the_shipped_assembly_is_the_system_written_in_code_and_its_study_runs_it() {
+    let mut config = shipped(true);
+    config.set("solver.transient_mesh_periods", "40").unwrap();
+    config.set("solver.recorded_mesh_periods", "16").unwrap();
+    let study = config.study().unwrap();
+    let stiffness = [1.0e4, 3.0e4, 1.0e5, 3.0e5, 1.0e6, 1.0e7];
+    let cases = study.into_cases();
+    assert_eq!(cases.len(), stiffness.len());
+    let (jm, jl) = (2.0e-3, 1.0e-2);
+    let built: Vec<System> = cases
+        .iter()
+        .zip(stiffness)
+        .map(|(case, k)| {
+            let jp = case.pair.pinion.polar_inertia;
+            let c = 2.0 * 0.02 * (k * jm * jp / (jm + jp)).sqrt();
+            motor_shaft_load(&case.pair, shaft(k, c), jm, jl)
+        })
+        .collect();
+    for (case, system) in cases.iter().zip(&built) {
+        assert_eq!(case.system.as_ref(), Some(system), "{}", case.name);
+    }
+    let map = built[0].map();
+    let names: Vec<&str> = map.coordinates.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["y_p", "y_g", "z_p", "z_g", "x", "phi_input_shaft"]);
+    // The study runs each case as its system, to the bit.
+    let got = Mutex::new(Vec::new());
+    for_each_case_summary(&cases, Some(2), None, |case, s| {
+        got.lock().unwrap().push((case.index, s.unwrap()));
+    })
+    .unwrap();
+    let mut got = got.into_inner().unwrap();
+    got.sort_by_key(|(i, _)| *i);
+    for ((i, summary), system) in got.iter().zip(&built) {
+        let alone = summarize_batch_in(&[BatchCase::of_system(system, &cases[*i].solver)], 1)
+            .unwrap()
+            .pop()
+            .unwrap()
+            .unwrap();
+        assert_eq!(*summary, alone, "case {i}");
+    }
+    // The same pair tables without rotors and couplings are the pair alone.
+    let pair_only = Config::from_toml_str(
+        include_str!("../../../configs/baseline.toml"),
+        "baseline.toml",
+    )
+    .unwrap();
+    assert!(pair_only.study().unwrap().case(0).system.is_none());
+}
+
+#[test]
+fn the_step_guard_reads_the_system_s_highest_natural_frequency() {
+    let mut config = shipped(false);
+    // A stiff shaft on a light motor: a mode near 500 kHz, which 256 steps
+    // per 625 Hz mesh period (160 000 steps a second) cannot follow, though
+    // the pair alone can.
+    config
+        .set(
+            "couplings.input_shaft.torsional_stiffness_nm_per_rad",
+            "1e9",
+        )
+        .unwrap();
+    config
+        .set("rotors.motor.polar_inertia_kg_m2", "1e-4")
+        .unwrap();
+    let e = config.study().unwrap_err();
+    assert_eq!(e.key(), Some("solver.steps_per_mesh_period"), "{e}");
+    assert!(e.to_string().contains("highest natural frequency"), "{e}");
+    config
+        .set("solver.steps_per_mesh_period", "\"auto\"")
+        .unwrap();
+    config.set("solver.transient_mesh_periods", "1").unwrap();
+    config.set("solver.recorded_mesh_periods", "1").unwrap();
+    let study = config.study().unwrap();
+    let case = study.case(0);
+    let w = modal::system_highest_angular_frequency(case.system.as_ref().unwrap());
+    let per_period = |spp: usize| spp as f64 * 625.0 * 2.0 * PI / w;
+    let spp = case.solver.steps_per_mesh_period;
+    assert!(
+        per_period(spp) >= 16.0 && per_period(spp / 2) < 16.0,
+        "{spp}"
+    );
+    assert!(w / (2.0 * PI) > 4e5, "{w}");
+}
+
+#[test]
+fn faults_of_an_assembly_name_their_key_and_value() {
+    for (key, value, error_key, words) in [
+        (
+            "couplings.input_shaft.between",
+            "[\"motor\", \"pinon\"]",
+            "couplings.input_shaft.between",
+            "no body of that name; the bodies are pinion, gear, load, motor",
+        ),
+        (
+            "couplings.output.torsional_stiffness_nm_per_rad",
+            "1e5",
+            "couplings.output.torsional_stiffness_nm_per_rad",
+            "a rigid coupling has no stiffness",
+        ),
+        (
+            "couplings.input_shaft.kind",
+            "\"flexible\"",
+            "couplings.input_shaft.kind",
+            "expected \"shaft\"",
+        ),
+        (
+            "couplings.input_shaft.torsional_damping_nm_s_per_rad",
+            "1.0",
+            "couplings.input_shaft.torsional_damping_nm_s_per_rad",
+            "not both",
+        ),
+        (
+            "operating.braking",
+            "\"brake\"",
+            "operating.braking",
+            "no body of that name",
+        ),
+        (
+            "rotors.motor.polar_inertia_kg_m2",
+            "-1",
+            "rotors.motor.polar_inertia_kg_m2",
+            "positive",
+        ),
+        (
+            "rotors.spare.polar_inertia_kg_m2",
+            "1.0",
+            "couplings",
+            "these elements make no system",
+        ),
+        (
+            "rotors.Motor2.polar_inertia_kg_m2",
+            "1.0",
+            "rotors.Motor2",
+            "lower-case letters",
+        ),
+    ] {
+        let mut config = shipped(false);
+        config.set(key, value).unwrap();
+        let e = config.study().unwrap_err();
+        assert_eq!(e.key(), Some(error_key), "{key} = {value}: {e}");
+        let text = e.to_string();
+        assert!(
+            text.starts_with("motor-shaft-load.toml") && text.contains(words),
+            "{key} = {value}: {text}"
+        );
+    }
+    // Driving the gear (and braking the motor) makes a system, but not
+    // one the pinion's torque and speed describe.
+    let mut config = shipped(false);
+    config.set("operating.driving", "\"gear\"").unwrap();
+    config.set("operating.braking", "\"motor\"").unwrap();
+    let e = config.study().unwrap_err();
+    assert_eq!(e.key(), Some("operating.driving"), "{e}");
+    assert!(e.to_string().contains("must turn with the pinion"), "{e}");
+    // A misspelt key is refused where it is set.
+    let mut config = shipped(false);
+    let e = config
+        .set("rotors.motor.inertia_kg_m2", "1.0")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("unknown key"), "{e}");
+}
+
+#[test]
+fn the_model_of_any_system_is_an_integrate_system_of_its_state_length() {
+    use heligear_core::integrate::{rk4_grid_step, GridSystem};
+    use nalgebra::SVector;
+    let (pair, solver) = baseline();
+    let system = motor_shaft_load(&pair, shaft(5.0e4, 3.0), 2.0e-3, 1.0e-2);
+    let model = Model::new(&system, solver.steps_per_mesh_period);
+    assert_eq!(model.map().state_len(), 12);
+    let mut y = SVector::<f64, 12>::from_column_slice(&model.static_equilibrium());
+    let mut by_hand = y.as_slice().to_vec();
+    let h = model.step();
+    for n in 0..64 {
+        y = rk4_grid_step(&model, 2 * n, h, &y).0;
+        let j = 2 * n;
+        let k1 = model.derivative_on_grid(j, &by_hand);
+        let at = |k: &[f64], f: f64| -> Vec<f64> {
+            by_hand.iter().zip(k).map(|(y, k)| y + f * k).collect()
+        };
+        let k2 = model.derivative_on_grid(j + 1, &at(&k1, 0.5 * h));
+        let k3 = model.derivative_on_grid(j + 1, &at(&k2, 0.5 * h));
+        let k4 = model.derivative_on_grid(j + 2, &at(&k3, h));
+        for i in 0..12 {
+            by_hand[i] += (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0);
+        }
+    }
+    // The same arithmetic in the same order: the same bits.
+    assert_eq!(y.as_slice(), by_hand.as_slice());
+    let wrong = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        GridSystem::<10>::derivative_on_grid(&model, 0, &SVector::<f64, 10>::zeros())
+    }));
+    assert!(
+        wrong.is_err(),
+        "a 10-entry state of a 12-entry system is refused"
+    );
 }

@@ -30,7 +30,9 @@ pub(crate) fn base_report(py: Python<'_>, config: &PyConfig) -> PyResult<Paramet
 /// The parameters of the config's base case, as `heligear params --json`
 /// prints them: `resolved` (SI: kg, kg m^2, m, N/m, N s/m, rad, N m, rpm),
 /// `derived` (units in the key names), `nondimensional`,
-/// `modes`, `solver`, `step_note`.
+/// `modes`, `solver`, `step_note`, and for a config that assembles a system
+/// around its pair `system` (its elements, `coordinates` and
+/// `natural_frequencies_hz`).
 ///
 /// Raises ConfigError with the CLI's message.
 #[pyfunction]

@@ -268,3 +268,30 @@ def test_steep_steps_are_refined_as_the_cli_refines_them(cli: Cli) -> None:
         assert [jump["parameter"], jump["branch"], jump["column"]] == [row[0], row[1], row[3]]
         assert [jump["kind"], jump["basis"]] == row[10:12] == ["steep", "refined"]
         assert repr(jump["refinement"]["remaining_fraction"]) == repr(float(row[14]))
+
+
+def test_an_assembled_system_sweeps_as_the_cli_does(cli: Cli) -> None:
+    # The baseline mesh with its pinion on a flexible input shaft driven by
+    # a motor and a load behind the gear: a system, not the pair alone.
+    path = ROOT / "configs" / "motor-shaft-load.toml"
+    config = heligear.load_config(path)
+    config.set("solver.transient_mesh_periods", 20)
+    config.set("solver.recorded_mesh_periods", 16)
+    ours = heligear.sweep(config, jobs=2)
+    expected = cli.summary(
+        "sweep",
+        path,
+        "--set",
+        "solver.transient_mesh_periods=20",
+        "--set",
+        "solver.recorded_mesh_periods=16",
+    )
+    assert ours.to_csv() == expected
+    assert ours.status == ["ok"] * 6
+    assert ours.sweep_paths == ["couplings.input_shaft.torsional_stiffness_nm_per_rad"]
+    # The system's coordinates and natural frequencies in params; the pair
+    # alone has no such entry.
+    system = heligear.params(config)["system"]
+    assert system["coordinates"] == ["y_p", "y_g", "z_p", "z_g", "x", "phi_input_shaft"]
+    assert len(system["natural_frequencies_hz"]) == 6
+    assert "system" not in heligear.params(heligear.load_config(ROOT / "configs" / "baseline.toml"))

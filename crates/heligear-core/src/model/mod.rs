@@ -513,17 +513,37 @@ pub const MAX_COORDINATES: usize = 64;
 /// The 10-entry state of the pair.
 pub type State = nalgebra::SVector<f64, 10>;
 
-impl crate::integrate::System<10> for Model {
-    /// The right-hand side of a pair at time `t` ([`Model::derivative`]).
-    fn derivative(&self, t: f64, y: &State) -> State {
-        State::from_column_slice(&Model::derivative(self, t, y.as_slice()))
+/// The model as a first-order system of `N` states for the methods of
+/// [`integrate`](crate::integrate): any system, `N` its
+/// [`state_len`](CoordinateMap::state_len) (10 for the pair, 12 for a pair
+/// with a shaft); another `N` is refused.
+impl<const N: usize> crate::integrate::System<N> for Model {
+    /// The right-hand side at time `t` ([`Model::derivative`]).
+    fn derivative(&self, t: f64, y: &nalgebra::SVector<f64, N>) -> nalgebra::SVector<f64, N> {
+        self.check_len(N);
+        nalgebra::SVector::from_column_slice(&Model::derivative(self, t, y.as_slice()))
     }
 }
 
-impl crate::integrate::GridSystem<10> for Model {
-    /// The right-hand side of a pair at half-step grid point `j`
+impl<const N: usize> crate::integrate::GridSystem<N> for Model {
+    /// The right-hand side at half-step grid point `j`
     /// ([`Model::derivative_on_grid`]).
-    fn derivative_on_grid(&self, j: usize, y: &State) -> State {
-        State::from_column_slice(&Model::derivative_on_grid(self, j, y.as_slice()))
+    fn derivative_on_grid(
+        &self,
+        j: usize,
+        y: &nalgebra::SVector<f64, N>,
+    ) -> nalgebra::SVector<f64, N> {
+        self.check_len(N);
+        nalgebra::SVector::from_column_slice(&Model::derivative_on_grid(self, j, y.as_slice()))
+    }
+}
+
+impl Model {
+    fn check_len(&self, n: usize) {
+        let len = self.map().state_len();
+        assert_eq!(
+            n, len,
+            "a state of {n} entries for a system of {len} (its map's state_len)"
+        );
     }
 }

@@ -28,6 +28,7 @@
 pub mod contact;
 pub mod kernel;
 pub(crate) mod lanes;
+pub mod method;
 pub(crate) mod record;
 
 use crate::error::SimulationError;
@@ -43,10 +44,14 @@ use std::sync::Arc;
 
 pub use contact::Contact;
 pub use kernel::{instruction_set, lanes, Kernel, LaneState, LANES, WIDE_LANES};
+pub use method::Method;
 
-/// Fixed-step RK4 settings.
+/// Solver settings: the method and its grid, transient and record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct SolverSettings {
+    /// The method (`solver.method`, RK4 unless given).
+    #[serde(skip_serializing_if = "Method::is_default")]
+    pub method: Method,
     /// RK4 steps per mesh period.
     pub steps_per_mesh_period: usize,
     /// Mesh periods integrated and discarded before recording.
@@ -70,6 +75,7 @@ impl Default for SolverSettings {
     /// discarded, 128 recorded, divergence beyond 10 mm.
     fn default() -> Self {
         SolverSettings {
+            method: Method::Rk4,
             steps_per_mesh_period: 256,
             transient_mesh_periods: 200,
             recorded_mesh_periods: 128,
@@ -327,6 +333,7 @@ pub(crate) fn one_lane<R: lanes::Recorder<1, 5>>(
     };
     let one = std::slice::from_ref(&case);
     let t = &PairTopology;
+    let Method::Rk4 = solver.method;
     match pair.excitation.slots() {
         1 => run_lanes::<1, 1, 5, _, R>(one, t),
         2 => run_lanes::<1, 2, 5, _, R>(one, t),
@@ -467,6 +474,16 @@ pub struct BatchCase<'a> {
 }
 
 impl<'a> BatchCase<'a> {
+    /// A case of `problem` starting from static equilibrium.
+    pub fn of(problem: Problem<'a>, solver: &'a SolverSettings) -> Self {
+        BatchCase {
+            problem,
+            solver,
+            initial: InitialState::StaticEquilibrium,
+            stop: None,
+        }
+    }
+
     /// A case of the pair starting from static equilibrium.
     pub fn new(pair: &'a GearPair, solver: &'a SolverSettings) -> Self {
         BatchCase {
@@ -499,7 +516,8 @@ impl<'a> BatchCase<'a> {
 pub fn compatible(a: &BatchCase<'_>, b: &BatchCase<'_>) -> bool {
     let (s, t) = (a.solver, b.solver);
     let (p, q) = (&a.problem, &b.problem);
-    s.steps_per_mesh_period == t.steps_per_mesh_period
+    s.method == t.method
+        && s.steps_per_mesh_period == t.steps_per_mesh_period
         && s.transient_mesh_periods == t.transient_mesh_periods
         && s.recorded_mesh_periods == t.recorded_mesh_periods
         && p.period_mesh_periods() == q.period_mesh_periods()
@@ -588,6 +606,17 @@ pub(crate) fn run_batch<F: lanes::RecorderFamily>(
             })
             .collect());
     }
+    match first.solver.method {
+        Method::Rk4 => Ok(rk4_batch::<F>(cases, width)),
+    }
+}
+
+/// Compatible cases the kernel integrates, through RK4.
+fn rk4_batch<F: lanes::RecorderFamily>(
+    cases: &[BatchCase<'_>],
+    width: usize,
+) -> Vec<Result<F::Output, SimulationError>> {
+    let first = &cases[0];
     let slots = first.problem.slots();
     let mut out = Vec::with_capacity(cases.len());
     if let Problem::System(system) = first.problem {
@@ -599,7 +628,7 @@ pub(crate) fn run_batch<F: lanes::RecorderFamily>(
                 out.extend(run_system_chunk::<F, MAX_SLOTS>(chunk, &topology));
             }
         }
-        return Ok(out);
+        return out;
     }
     for chunk in cases.chunks(width.clamp(1, WIDE_LANES)) {
         match slots {
@@ -611,7 +640,7 @@ pub(crate) fn run_batch<F: lanes::RecorderFamily>(
             _ => out.extend(run_pairs_chunk::<F, MAX_SLOTS>(chunk)),
         }
     }
-    Ok(out)
+    out
 }
 
 /// A chunk of systems of `topology`: one lane alone, or the wide kernel

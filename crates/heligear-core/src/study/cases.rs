@@ -139,7 +139,7 @@ impl CasesBuilder {
         let c = &mut self.cases;
         if c.shapes.is_empty() {
             c.form = case.pair.form();
-            c.map = Some(crate::system::System::of_pair(&case.pair).map().shared());
+            c.map = Some(case.map().shared());
             c.shaft_teeth = case.pair.shaft_teeth().is_some();
         }
         if let Some(h) = &mut self.hash {

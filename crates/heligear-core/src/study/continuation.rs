@@ -6,8 +6,8 @@
 use super::outcome::{Branch, Outcome, RunKey};
 use super::sweep::{Finished, RunOptions};
 use super::Study;
-use crate::measures::simulate_summary_from;
-use crate::solve::{simulate_from, InitialState};
+use crate::measures::{simulate_summary_from, summarize_batch_in};
+use crate::solve::{simulate_batch_in, simulate_from, BatchCase, InitialState};
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
 
@@ -109,14 +109,28 @@ where
                 let start = previous
                     .as_deref()
                     .map_or(InitialState::StaticEquilibrium, InitialState::given);
-                let outcome = if options.keep_records {
-                    Outcome::of_simulation(
+                let outcome = match &case.system {
+                    None if options.keep_records => Outcome::of_simulation(
                         key,
                         simulate_from(&case.pair, &case.solver, start),
                         true,
-                    )
-                } else {
-                    Outcome::of_summary(key, simulate_summary_from(&case.pair, &case.solver, start))
+                    ),
+                    None => Outcome::of_summary(
+                        key,
+                        simulate_summary_from(&case.pair, &case.solver, start),
+                    ),
+                    // A system runs as a batch of one from the same start.
+                    Some(system) => {
+                        let one = [BatchCase {
+                            initial: start,
+                            ..BatchCase::of_system(system, &case.solver)
+                        }];
+                        if options.keep_records {
+                            Outcome::of_simulation(key, first(simulate_batch_in(&one, 1)), true)
+                        } else {
+                            Outcome::of_summary(key, first(summarize_batch_in(&one, 1)))
+                        }
+                    }
                 };
                 previous = outcome.final_state().map(<[f64]>::to_vec);
                 done(outcome);
@@ -124,4 +138,14 @@ where
         })
     });
     Ok(())
+}
+
+/// The one result of a batch of one case.
+fn first<T>(
+    batch: Result<Vec<Result<T, crate::SimulationError>>, crate::solve::IncompatibleBatch>,
+) -> Result<T, crate::SimulationError> {
+    batch
+        .expect("one case is compatible with itself")
+        .pop()
+        .expect("one case gives one result")
 }

@@ -18,7 +18,8 @@ pub mod shard;
 pub mod sweep;
 
 use crate::params::GearPair;
-use crate::solve::SolverSettings;
+use crate::solve::{Problem, SolverSettings};
+use crate::system::{CoordinateMap, System};
 use config::GeometryReport;
 use serde::ser::SerializeTuple;
 use serde::Serialize;
@@ -186,13 +187,35 @@ pub struct Case {
     pub name: String,
     /// The swept values of this case, in sweep order.
     pub values: Vec<SweptValue>,
-    /// Resolved parameters.
+    /// Resolved parameters of the pair: the system's one mesh and its two
+    /// gears.
     pub pair: GearPair,
+    /// The system the config assembles around the pair (rotors, couplings,
+    /// the drive on other bodies); `None` for the pair alone, which runs on
+    /// the pair's own fast path.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub system: Option<System>,
     /// Solver settings (the step count already chosen when it was `auto`).
     pub solver: SolverSettings,
 }
 
 impl Case {
+    /// What the case integrates: its system, or the pair alone.
+    pub fn problem(&self) -> Problem<'_> {
+        match &self.system {
+            Some(s) => Problem::System(s),
+            None => Problem::Pair(&self.pair),
+        }
+    }
+
+    /// Its map of coordinates: the system's, or the pair's as a system.
+    pub fn map(&self) -> CoordinateMap {
+        match &self.system {
+            Some(s) => s.map(),
+            None => System::of_pair(&self.pair).map(),
+        }
+    }
+
     /// The swept value of `path`, when the case has one.
     pub fn value(&self, path: &str) -> Option<&SweptValue> {
         self.values.iter().find(|v| v.path == path)
@@ -264,13 +287,15 @@ impl Study {
     /// is the plan's.
     pub fn case_fingerprint(&self, case: usize) -> String {
         let c = self.case(case);
-        fingerprint(&(
-            &c.pair,
-            &c.solver,
-            &self.continuation,
+        let (t, s) = (
             self.output.timeseries_mesh_periods,
             self.output.spectrum_max_order,
-        ))
+        );
+        match &c.system {
+            // The pair's fingerprint is what it was before systems.
+            None => fingerprint(&(&c.pair, &c.solver, &self.continuation, t, s)),
+            Some(system) => fingerprint(&(&c.pair, system, &c.solver, &self.continuation, t, s)),
+        }
     }
 }
 

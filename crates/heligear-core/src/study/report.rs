@@ -75,6 +75,43 @@ pub struct ParameterReport {
     /// Why `dynamic_factor` is absent (left out of the JSON when it is there).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dynamic_factor_missing: Option<String>,
+    /// The system the config assembles around the pair, when it does (left
+    /// out of the JSON for the pair alone, whose modes are `modes`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub system: Option<SystemReport>,
+}
+
+/// A system's elements and its natural frequencies, for `heligear params`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SystemReport {
+    /// The system, SI.
+    pub system: crate::system::System,
+    /// The names of its coordinates, in state order.
+    pub coordinates: Vec<String>,
+    /// Its undamped natural frequencies, Hz, lowest first, with each mesh at
+    /// its mean stiffness and the teeth in contact
+    /// ([`modal::system_angular_frequencies`]).
+    pub natural_frequencies_hz: Vec<f64>,
+}
+
+impl SystemReport {
+    /// The report of `system`.
+    pub fn of(system: &crate::system::System) -> SystemReport {
+        let mean = |m: usize| system.meshes[m].excitation.mesh_stiffness.mean;
+        SystemReport {
+            system: system.clone(),
+            coordinates: system
+                .map()
+                .coordinates
+                .iter()
+                .map(|c| c.name.clone())
+                .collect(),
+            natural_frequencies_hz: modal::system_angular_frequencies(system, mean)
+                .into_iter()
+                .map(|w| w / (2.0 * std::f64::consts::PI))
+                .collect(),
+        }
+    }
 }
 
 /// The ISO 6336-1 method B dynamic factor of a case and where its
@@ -271,6 +308,7 @@ pub fn parameter_report(case: &Case, report: &CaseReport) -> ParameterReport {
         tooth_errors: tooth_error_report(&case.pair, &report.provenance),
         dynamic_factor: dynamic.as_ref().ok().cloned(),
         dynamic_factor_missing: dynamic.err(),
+        system: case.system.as_ref().map(SystemReport::of),
     }
 }
 

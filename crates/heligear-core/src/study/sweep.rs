@@ -196,7 +196,7 @@ fn run_batches_in<T, B, F>(
 {
     let batch_cases: Vec<BatchCase<'_>> = cases
         .iter()
-        .map(|c| BatchCase::new(&c.pair, &c.solver).with_stop(stop))
+        .map(|c| BatchCase::of(c.problem(), &c.solver).with_stop(stop))
         .collect();
     let batches = plan_batches(
         &batch_cases,

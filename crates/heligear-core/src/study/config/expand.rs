@@ -201,6 +201,7 @@ pub(crate) fn study(
     };
     let block = 1024;
     let make = |i: usize| plan.make(i);
+    let mut first_is_system = false;
     for start in known.clone().step_by(block) {
         let range = start..(start + block).min(known.end);
         let made: Vec<Result<(Case, CaseReport), ConfigError>> = match &pool {
@@ -209,14 +210,26 @@ pub(crate) fn study(
         };
         for made in made {
             let (case, report) = made?;
+            if built.first().is_none() {
+                first_is_system = case.system.is_some();
+            }
             // One summary schema per study: every case has per-tooth
             // errors or none.
-            if let Some((_, teeth)) = built.first() {
+            if let Some((map, teeth)) = built.first() {
                 if case.pair.shaft_teeth().is_some() != teeth {
                     return Err(invalid(
                         "sweep",
                         format!("case {}", case.index),
                         "the sweep turns per-tooth pitch deviations on for some cases and off for others; run them as two studies".into(),
+                    ));
+                }
+                // One set of columns per study: every case has the first
+                // one's coordinates (a swept coupling kind changes them).
+                if (case.system.is_some() || first_is_system) && *map != case.map() {
+                    return Err(invalid(
+                        "sweep",
+                        format!("case {}", case.index),
+                        "the sweep changes the system's coordinates (a coupling made rigid or a shaft, a support made rigid); run them as separate studies".into(),
                     ));
                 }
             }

@@ -194,6 +194,7 @@ impl Plan {
             name: self.name(index),
             values,
             pair: r.pair,
+            system: r.system,
             solver: r.solver,
         };
         let mut report = CaseReport {

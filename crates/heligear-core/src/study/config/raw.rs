@@ -37,6 +37,34 @@ pub(crate) struct RawConfig {
     pub(crate) solver: RawSolver,
     #[serde(default)]
     pub(crate) output: RawOutput,
+    /// `[rotors.NAME]`: bodies that only rotate (a motor, a load).
+    #[serde(default)]
+    pub(crate) rotors: std::collections::BTreeMap<String, RawRotor>,
+    /// `[couplings.NAME]`: shafts and rigid joints between two bodies.
+    #[serde(default)]
+    pub(crate) couplings: std::collections::BTreeMap<String, RawCoupling>,
+}
+
+/// `[rotors.NAME]`: a body that only rotates.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRotor {
+    pub(crate) polar_inertia_kg_m2: f64,
+}
+
+/// `[couplings.NAME]`: a torsional connection between two bodies.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCoupling {
+    pub(crate) between: Vec<String>,
+    #[serde(default)]
+    pub(crate) kind: Option<String>,
+    #[serde(default)]
+    pub(crate) torsional_stiffness_nm_per_rad: Option<f64>,
+    #[serde(default)]
+    pub(crate) torsional_damping_nm_s_per_rad: Option<f64>,
+    #[serde(default)]
+    pub(crate) damping_ratio: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -151,6 +179,12 @@ pub(crate) struct RawMesh {
 pub(crate) struct RawOperating {
     pub(crate) pinion_torque_nm: f64,
     pub(crate) speed_rpm: f64,
+    /// The body the driving torque acts on (`pinion` unless given).
+    #[serde(default)]
+    pub(crate) driving: Option<String>,
+    /// The body the braking torque acts on (`gear` unless given).
+    #[serde(default)]
+    pub(crate) braking: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -244,6 +278,8 @@ pub(crate) struct RawSolver {
     pub(crate) recorded_mesh_periods: i64,
     #[serde(default = "default_limit")]
     pub(crate) divergence_limit_mm: f64,
+    #[serde(default)]
+    pub(crate) method: Option<String>,
 }
 
 pub(crate) fn default_steps() -> StepsSetting {
@@ -266,6 +302,7 @@ impl Default for RawSolver {
             transient_mesh_periods: default_transient(),
             recorded_mesh_periods: default_recorded(),
             divergence_limit_mm: default_limit(),
+            method: None,
         }
     }
 }

@@ -119,7 +119,7 @@ pub(crate) fn resolve_dimensionless(
         // z_p = 1 and omega_n = 1 rad/s: the mesh frequency Omega = omega.
         pinion_speed_rpm: 60.0 * omega / (2.0 * PI),
     };
-    let (mut solver, step_note) = resolve_solver(&raw.solver, &pair, &c)?;
+    let (mut solver, step_note) = resolve_solver(&raw.solver, &pair, None, &c)?;
     let limit = match d.divergence_limit {
         Some(v) => c.range("dimensionless.divergence_limit", v, 1.0, 1e9, "b'")?,
         None => 1e3,
@@ -137,5 +137,6 @@ pub(crate) fn resolve_dimensionless(
         geometry: None,
         provenance,
         warnings: Vec::new(),
+        system: None,
     })
 }

@@ -1,5 +1,6 @@
 //! Stage two: validation and resolution of a config into SI parameters.
 //!
+//! - [`assembly`]: rotors and couplings added to the pair, a system;
 //! - [`physical`]: the lumped and geometric forms (given values win over
 //!   derived ones, and the provenance says which was used);
 //! - [`geometric`]: involute geometry, blanks, ISO 6336-1 stiffness and
@@ -12,6 +13,7 @@
 //! - `tooth_errors`: per-tooth pitch deviations, given or drawn;
 //! - [`plausible`]: warnings for valid inputs where the model means little.
 
+pub mod assembly;
 pub mod dimensionless;
 pub mod geometric;
 pub mod harmonics;
@@ -94,6 +96,8 @@ pub(crate) fn resolve_output(raw: &RawOutput, source: &str) -> Result<OutputSett
 
 pub(crate) struct Resolved {
     pub(crate) pair: GearPair,
+    /// The system, when the config assembles more than the pair.
+    pub(crate) system: Option<crate::system::System>,
     pub(crate) solver: SolverSettings,
     pub(crate) step_note: String,
     pub(crate) geometry: Option<GeometryReport>,

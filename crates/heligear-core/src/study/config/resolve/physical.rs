@@ -393,10 +393,12 @@ pub(crate) fn resolve(
             ))
         }
     };
-    let (solver, step_note) = resolve_solver(&raw.solver, &pair, &c)?;
+    let system = super::assembly::resolve_assembly(raw, &pair, &c)?;
+    let (solver, step_note) = resolve_solver(&raw.solver, &pair, system.as_ref(), &c)?;
     let warnings = super::plausible::warnings(raw, &pair);
     Ok(Resolved {
         pair,
+        system,
         solver,
         step_note,
         geometry: front,

@@ -6,8 +6,9 @@ use super::super::check::{hz, num, Checker};
 use crate::error::ConfigError;
 use crate::modal;
 use crate::params::GearPair;
-use crate::solve::SolverSettings;
+use crate::solve::{Method, SolverSettings};
 use crate::study::config::raw::{RawSolver, StepsSetting};
+use crate::system::System;
 use std::f64::consts::PI;
 
 /// Fewest RK4 steps allowed per period of the highest natural frequency.
@@ -25,8 +26,22 @@ const MAX_STEPS_PER_MESH_PERIOD: usize = 1 << 20;
 pub(crate) fn resolve_solver(
     raw: &RawSolver,
     pair: &GearPair,
+    system: Option<&System>,
     c: &Checker,
 ) -> Result<(SolverSettings, String), ConfigError> {
+    let method = match raw.method.as_deref() {
+        None => Method::default(),
+        Some(name) => Method::from_name(name).ok_or_else(|| {
+            c.err(
+                "solver.method",
+                format!("{name:?}"),
+                &format!(
+                    "expected one of {}",
+                    Method::NAMES.map(|n| format!("{n:?}")).join(", ")
+                ),
+            )
+        })?,
+    };
     let transient = c.count(
         "solver.transient_mesh_periods",
         raw.transient_mesh_periods,
@@ -57,7 +72,19 @@ pub(crate) fn resolve_solver(
             "the stiffnesses, masses, inertias and radii give no finite natural frequency (sum of k/m in 1/s^2)",
         ));
     }
-    let w_max = modal::highest_angular_frequency(pair);
+    // A system's rotors and shafts add modes of their own: the highest of
+    // its own coordinates limits the step.
+    let w_max = match system {
+        None => modal::highest_angular_frequency(pair),
+        Some(s) => modal::system_highest_angular_frequency(s),
+    };
+    if system.is_some() && !(w_max.is_finite() && w_max > 0.0) {
+        return Err(c.err(
+            "model",
+            num(w_max),
+            "the stiffnesses, masses and inertias give no finite natural frequency",
+        ));
+    }
     let mesh_hz = pair.mesh_frequency_hz();
     let w_hz = hz(w_max / (2.0 * PI));
     // Steps per period of the highest natural frequency for `spp` steps per mesh period.
@@ -157,6 +184,7 @@ pub(crate) fn resolve_solver(
             transient_mesh_periods: transient,
             recorded_mesh_periods: recorded,
             divergence_limit_nm: (limit_mm * 1e6).round() as u64,
+            method,
         },
         note,
     ))
