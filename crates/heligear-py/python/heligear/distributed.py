@@ -320,7 +320,7 @@ def monte_carlo(
     if "monte_carlo" not in config.to_dict():
         raise ConfigError(
             f"{config.source_name}: monte_carlo: the config has no [monte_carlo] plan to draw "
-            "samples from (see the README's Monte Carlo tolerance studies); "
+            "samples from (see docs/guide/monte-carlo.md); "
             "heligear.distributed.sweep runs a [sweep]"
         )
     config = config.copy()
