@@ -136,9 +136,13 @@ fn measured_from_csv(
     speed_rpm: f64,
     measure: Measure,
 ) -> Result<f64> {
-    let text = fs::read_to_string(path)
+    // A regular file within the data cap only: a FIFO would block, and
+    // /dev/zero would fill the memory.
+    let bytes = heligear_core::input::read_capped(path, heligear_core::input::MAX_DATA_FILE_BYTES)
+        .map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    let text = String::from_utf8(bytes)
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", path.display())))?;
-    let mut lines = text.lines();
+    let mut lines = heligear_core::input::strip_bom(&text).lines();
     let header: Vec<&str> = lines
         .next()
         .unwrap_or("")

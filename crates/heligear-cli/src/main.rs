@@ -411,11 +411,7 @@ fn params(args: &ParamsArgs) -> Result<ExitCode> {
     // The whole config validates, sweep included, before the base case is
     // shown; a step count the step guard refuses is reported, not refused.
     config.study_noting_step_guard().map_err(BadInput::from)?;
-    let mut table = config.table().clone();
-    table.remove("sweep");
-    table.remove("continuation");
-    table.remove("monte_carlo");
-    config = config.with_table(table);
+    config = config.single_case();
     // The base case is what params shows (a Monte Carlo study's nominal
     // values, nothing drawn), so its values must validate on their own (as
     // heligear.params does in Python).

@@ -196,3 +196,56 @@ fn an_image_format_given_as_the_data_format_says_where_it_goes() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(out.join("plots").join("spectra.png").is_file());
 }
+
+#[test]
+fn a_fifo_or_a_device_as_an_input_file_is_refused_at_once() {
+    // Each would block (a FIFO nobody writes) or fill the memory
+    // (/dev/zero) before the file could be judged.
+    let tmp = tempfile::tempdir().unwrap();
+    let fifo = tmp.path().join("pipe.toml");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo");
+    let base = fs::read_to_string(root().join("configs/measured-pitch.toml")).unwrap();
+    let pitch = tmp.path().join("pitch-from-zero.toml");
+    let pinion = base
+        .lines()
+        .find(|l| l.contains("_file") && l.contains(".csv"))
+        .expect("the measured-pitch config names a CSV file");
+    let key = pinion.split('=').next().unwrap().trim();
+    let gear_file = root().join("configs/measured-pitch-gear.csv");
+    fs::write(
+        &pitch,
+        base.replace(pinion, &format!("{key} = \"/dev/zero\""))
+            .replace(
+                "\"measured-pitch-gear.csv\"",
+                &format!("{:?}", path_str(&gear_file)),
+            ),
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    for (args, words) in [
+        (strings(&["params", &path_str(&fifo)]), "not a regular file"),
+        (strings(&["params", "/dev/zero"]), "not a regular file"),
+        (
+            strings(&["params", &path_str(&pitch)]),
+            "not a regular file",
+        ),
+        (
+            strings(&[
+                "estimate",
+                "configs/baseline.toml",
+                "--measured-csv",
+                "/dev/zero",
+                "--out",
+                &path_str(&out),
+            ]),
+            "not a regular file",
+        ),
+    ] {
+        let o = run(&args);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(words), "{args:?}: {err}");
+    }
+    assert!(!out.exists());
+}

@@ -475,3 +475,24 @@ fn params_of_a_monte_carlo_study_shows_its_nominal_pair() {
         .unwrap_or_else(|| panic!("{}", String::from_utf8_lossy(&a.stdout)));
     assert!((half - 50e-6).abs() < 1e-12, "{half}");
 }
+
+#[test]
+fn simulate_runs_the_nominal_case_alone() {
+    // `simulate` is one case, the config without its plans: a Monte Carlo
+    // config's nominal values, nothing drawn.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("one");
+    let mut args = vec![
+        "simulate",
+        "configs/monte-carlo.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(QUICK);
+    let r = heligear(&args);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let summary = fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 2, "{summary}");
+    let cases: Vec<_> = fs::read_dir(out.join("cases")).unwrap().collect();
+    assert_eq!(cases.len(), 1);
+}

@@ -797,3 +797,51 @@ fn a_family_of_more_curves_than_colours_is_coloured_by_the_second_parameter_with
     let rms = read_svg(dir.join("plots/summary_rms.svg"));
     assert_eq!(rms.panels[0].series.len(), 15);
 }
+
+#[test]
+fn a_value_near_the_largest_double_is_refused_not_looped_over() {
+    // 1e308 and 1.7e308 once kept the axis's tick loop running for ever.
+    for huge in ["1e308", "1.7e308"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("run");
+        write_run(
+            &dir,
+            &Fake {
+                summary_only: true,
+                ..Fake::default()
+            },
+        );
+        let path = dir.join("summary.csv");
+        let text = fs::read_to_string(&path).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let header: Vec<&str> = lines[0].split(',').collect();
+        let k = header.iter().position(|h| *h == "torsional_rms_g").unwrap();
+        let mut row: Vec<String> = lines[3].split(',').map(String::from).collect();
+        row[k] = huge.into();
+        lines[3] = row.join(",");
+        fs::write(&path, lines.join("\n") + "\n").unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_heligear"))
+            .args(["plot", dir.to_str().unwrap()])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if start.elapsed() > std::time::Duration::from_secs(120) {
+                child.kill().unwrap();
+                panic!("heligear plot of a summary value of {huge} did not end");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        };
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert_eq!(status.code(), Some(2), "{huge}: {err}");
+        assert!(
+            err.contains("beyond the 1e300 an axis can draw"),
+            "{huge}: {err}"
+        );
+    }
+}

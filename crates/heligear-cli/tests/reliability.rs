@@ -408,6 +408,8 @@ fn a_study_far_beyond_reason_asks_for_force_with_the_estimate_and_writes_nothing
         assert_eq!(o.status.code(), Some(2), "{err}");
         assert!(err.contains(fragment), "{err}");
         assert!(err.contains("--force"), "{err}");
+        // The advice fits: --summary-only is not advised where it is given.
+        assert_eq!(err.contains("--summary-only"), !summary_only, "{err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
         assert!(!dir.exists(), "nothing may be written");
     }
@@ -425,6 +427,8 @@ fn a_study_far_beyond_reason_asks_for_force_with_the_estimate_and_writes_nothing
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("GB of memory"), "{err}");
+    assert!(!err.contains("--summary-only"), "{err}");
+    assert!(err.contains("run fewer cases"), "{err}");
     assert!(!dir.exists(), "nothing may be written");
 }
 
@@ -556,4 +560,31 @@ fn partial_tables_with_crlf_line_ends_resume_as_heligears_own() {
     assert!(o.status.success(), "{err}");
     assert!(err.contains("3 of 4 cases already finished"), "{err}");
     assert_same_as_reference(&dir, &reference);
+}
+
+#[test]
+fn a_run_without_time_series_resumes_and_plots_as_it_wrote_them() {
+    // output.timeseries_mesh_periods = 0 writes each time series as its
+    // header alone: resume and plot take that file as heligear wrote it.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let args = quick(&["--set", "output.timeseries_mesh_periods=0"]);
+    let o = run(&with(args.clone(), &["--out", &path_str(&dir)]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let ts = fs::read_to_string(dir.join("cases/case-000/timeseries.csv")).unwrap();
+    assert_eq!(ts.lines().count(), 1, "{ts}");
+    mark_unfinished(&dir);
+    let o = run(&with(args, &["--resume", &path_str(&dir)]));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let line = err
+        .lines()
+        .find(|l| l.contains("cases already finished"))
+        .unwrap_or_else(|| panic!("no count of finished cases in: {err}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let of = words.iter().position(|w| *w == "of").unwrap();
+    assert_eq!(words[of - 1], words[of + 1], "every case kept: {err}");
+    assert!(!err.contains("could not be kept"), "{err}");
+    let o = run(&strings(&["plot", &path_str(&dir)]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 }

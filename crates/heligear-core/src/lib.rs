@@ -56,6 +56,7 @@ pub mod error;
 pub mod excitation;
 pub mod fourier;
 pub mod geometry;
+pub mod input;
 pub mod integrate;
 pub mod layout;
 pub mod measures;

@@ -40,12 +40,10 @@ impl PyConfig {
     }
 }
 
-/// The config the CLI's `simulate` and `params` run: no `[sweep]`, no `[continuation]`.
+/// The config the CLI's `simulate` and `params` run: no `[sweep]`, no
+/// `[continuation]`, no `[monte_carlo]`.
 pub(crate) fn without_sweep(config: &CoreConfig) -> CoreConfig {
-    let mut t = config.table().clone();
-    t.remove("sweep");
-    t.remove("continuation");
-    config.with_table(t)
+    config.single_case()
 }
 
 pub(crate) fn split_path(path: &str) -> Option<Vec<&str>> {
@@ -368,10 +366,15 @@ pub(crate) fn _config_from_state(
 #[pyfunction]
 pub(crate) fn load_config(py: Python<'_>, path: std::path::PathBuf) -> PyResult<PyConfig> {
     // A file that cannot be opened is an OSError of its kind, as open() raises.
-    if let Err(e) = std::fs::File::open(&path) {
-        return Err(os_error(&e, &path));
+    // A FIFO or a device is not opened (a FIFO would block): the core refuses
+    // it as not a regular file.
+    let meta = std::fs::metadata(&path).map_err(|e| os_error(&e, &path))?;
+    if meta.is_file() {
+        if let Err(e) = std::fs::File::open(&path) {
+            return Err(os_error(&e, &path));
+        }
     }
-    if path.is_dir() {
+    if meta.is_dir() {
         return Err(PyIsADirectoryError::new_err((
             21,
             "Is a directory",

@@ -10,12 +10,7 @@ use pyo3::prelude::*;
 pub(crate) fn base_report(py: Python<'_>, config: &PyConfig) -> PyResult<ParameterReport> {
     let whole = config.inner.clone();
     // A Monte Carlo study's base case is its nominal values, nothing drawn.
-    let single = {
-        let base = config.single_case();
-        let mut t = base.table().clone();
-        t.remove("monte_carlo");
-        base.with_table(t)
-    };
+    let single = config.single_case();
     let study = py
         .detach(move || {
             whole

@@ -105,6 +105,16 @@ def test_nan_and_infinities_reach_the_core_checks() -> None:
         assert str(e).startswith("<dict>: mesh.damping_ratio: expected a damping ratio in [0, 1)")
 
 
+def test_a_set_value_of_more_than_one_toml_value_is_refused() -> None:
+    # The text past the first value would be keys of their own, dropped.
+    config = heligear.load_config(BASELINE)
+    e = config_error(config.set, "operating.speed_rpm", "3000\npinion.teeth=3")
+    assert e.key == "operating.speed_rpm"
+    assert "more than one TOML value" in str(e)
+    assert config.get("operating.speed_rpm") == 1500
+    assert config.get("pinion.teeth") == 25
+
+
 def test_wrong_argument_types_raise_type_error() -> None:
     config = heligear.load_config(BASELINE)
     with pytest.raises(TypeError):
@@ -132,3 +142,13 @@ def test_forged_pickles_raise_value_error() -> None:
     with pytest.raises(ValueError, match="`row` is missing"):
         fn(forged)
     assert pickle.loads(pickle.dumps(r)).summary_row == r.summary_row
+
+
+def test_a_fifo_or_a_device_as_a_config_is_refused_at_once(tmp_path: Any) -> None:
+    import os
+
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    for path in [fifo, "/dev/zero"]:
+        e = config_error(heligear.load_config, path)
+        assert "not a regular file" in str(e)

@@ -234,6 +234,10 @@ def test_a_monte_carlo_study_runs_its_samples_and_reports_their_statistics(cli: 
     assert e["probability"]["low"] < 0.5 < e["probability"]["high"]
     with pytest.raises(KeyError):
         s.exceedance("nope", 1.0)
+    # A limit that is no number is refused, as monte_carlo.limits refuses it.
+    for limit in [float("nan"), float("inf")]:
+        with pytest.raises(ValueError, match="expected a finite number"):
+            s.exceedance("torsional_rms_g", limit)
     # The rank correlations are the CLI's sensitivity.csv, row for row.
     out = cli.fresh_dir()
     p = cli.run("sweep", str(ROOT / "configs" / "monte-carlo.toml"), "--out", str(out), "--summary-only", *args)

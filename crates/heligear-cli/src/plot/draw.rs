@@ -148,6 +148,22 @@ pub(super) fn prepare<'a>(fig: &'a Figure, looks: Option<&Looks>) -> Result<Prep
             }
         }
     }
+    // Values near the largest double leave an axis no room for its margin
+    // and ticks (the tick loop would never end): refused, not drawn.
+    for (axis, v) in [("x", x0), ("x", x1), ("y", y0), ("y", y1)] {
+        if !(v.is_finite() && v.abs() <= MAX_DRAWN_MAGNITUDE) {
+            let largest = series
+                .iter()
+                .flat_map(|s| s.runs.iter().flatten())
+                .map(|p| if axis == "x" { p.0 } else { p.1 })
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            return Err(crate::BadInput(format!(
+                "figure \"{}\": its {axis} values reach {largest:e}, beyond the {MAX_DRAWN_MAGNITUDE:e} an axis can draw",
+                fig.title
+            ))
+            .into());
+        }
+    }
     Ok(PreparedFigure {
         fig,
         series,
@@ -155,6 +171,10 @@ pub(super) fn prepare<'a>(fig: &'a Figure, looks: Option<&Looks>) -> Result<Prep
         y_range: (y0, y1),
     })
 }
+
+/// The largest magnitude an axis draws: far beyond any physical result, and
+/// far enough below `f64::MAX` for the axis's margin and ticks.
+const MAX_DRAWN_MAGNITUDE: f64 = 1e300;
 
 /// The width of a bar series' bars: the closest spacing of its abscissae
 /// (1 for a single bar).

@@ -12,6 +12,24 @@ pub(super) struct Csv {
     pub(super) rows: Vec<Vec<String>>,
 }
 
+/// Whether the CSV file at `path` has a line after its header, read from
+/// its first 64 kB only.
+fn has_rows(path: &Path) -> bool {
+    use std::io::Read;
+    let Ok(f) = fs::File::open(path) else {
+        return false;
+    };
+    let mut head = Vec::new();
+    if f.take(64 << 10).read_to_end(&mut head).is_err() {
+        return false;
+    }
+    match head.iter().position(|&b| b == b'\n') {
+        Some(end) => head[end + 1..].iter().any(|b| !b.is_ascii_whitespace()),
+        // A header longer than 64 kB: the rows are past what was read.
+        None => head.len() == 64 << 10,
+    }
+}
+
 impl Csv {
     pub(super) fn read(path: &Path) -> Result<Csv> {
         let text =
@@ -288,7 +306,9 @@ impl Run {
     pub(super) fn has_case_table(&self, case: &CaseRow, file: &str) -> bool {
         match self.datasets.get(file) {
             Some(d) => d.has(&case.name),
-            None => self.case_file(case, file).exists(),
+            // A header alone (a run of `output.timeseries_mesh_periods = 0`
+            // writes its time series so) is no table to draw.
+            None => has_rows(&self.case_file(case, file)),
         }
     }
 

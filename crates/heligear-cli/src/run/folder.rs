@@ -515,6 +515,7 @@ pub(crate) fn read_back(
                         OutputFormat::Csv => case_folder_complete(
                             &dir.join(layout::CASES_DIR).join(&r.name),
                             &schema.map,
+                            study.output.timeseries_mesh_periods > 0,
                         ),
                         OutputFormat::Parquet => {
                             packed.as_ref().is_some_and(|p| p.complete(&r.name))
@@ -578,20 +579,27 @@ pub(crate) fn read_back(
 /// Whether a case folder holds its three files, each whole: its header
 /// line (of the study's form) first and a newline last (a file cut or
 /// emptied by hand is not; a folder is renamed into place only once all
-/// three are written).
-fn case_folder_complete(dir: &Path, map: &CoordinateMap) -> bool {
+/// three are written). `timeseries_rows` is false when the study writes
+/// no time series (`output.timeseries_mesh_periods = 0`): its file is then
+/// the header alone, as heligear writes it.
+fn case_folder_complete(dir: &Path, map: &CoordinateMap, timeseries_rows: bool) -> bool {
     [
-        (layout::TIMESERIES_FILE, layout::timeseries_header(map)),
-        (layout::SPECTRUM_FILE, layout::spectrum_header(map)),
-        (layout::POINCARE_FILE, layout::poincare_header(map)),
+        (
+            layout::TIMESERIES_FILE,
+            layout::timeseries_header(map),
+            timeseries_rows,
+        ),
+        (layout::SPECTRUM_FILE, layout::spectrum_header(map), true),
+        (layout::POINCARE_FILE, layout::poincare_header(map), true),
     ]
     .iter()
-    .all(|(f, header)| whole_table_file(&dir.join(f), &csv::header_line(header)))
+    .all(|(f, header, rows)| whole_table_file(&dir.join(f), &csv::header_line(header), *rows))
 }
 
 /// Whether `path` starts with `header` (with its newline) and ends with a
-/// newline after at least one row, read from its two ends only.
-fn whole_table_file(path: &Path, header: &str) -> bool {
+/// newline after at least one row (or, without `rows`, is the header
+/// alone), read from its two ends only.
+fn whole_table_file(path: &Path, header: &str, rows: bool) -> bool {
     use std::io::{Read, Seek, SeekFrom};
     let Ok(mut f) = fs::File::open(path) else {
         return false;
@@ -599,6 +607,11 @@ fn whole_table_file(path: &Path, header: &str) -> bool {
     let mut head = vec![0u8; header.len()];
     let mut last = [0u8; 1];
     let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+    if !rows {
+        return len == header.len() as u64
+            && f.read_exact(&mut head).is_ok()
+            && head == header.as_bytes();
+    }
     len > header.len() as u64
         && f.read_exact(&mut head).is_ok()
         && head == header.as_bytes()

@@ -86,10 +86,7 @@ pub fn run_observed(
     }
     let mut config = load(&args.config)?;
     if !sweep {
-        let mut t = config.table().clone();
-        t.remove("sweep");
-        t.remove("continuation");
-        config = config.with_table(t);
+        config = config.single_case();
     }
     let study = config
         .study_with_threads(args.jobs)

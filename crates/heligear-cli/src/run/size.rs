@@ -143,13 +143,29 @@ pub(crate) fn check_size(
     }
     let (limit, what) = memory_limit;
     if memory.bytes > limit {
+        // Advice that fits: --summary-only only where it is not given.
+        let advice = if args.summary_only {
+            "run fewer cases (fewer samples or swept values, or the study in shards, --shard K/N, on several machines), record fewer mesh periods, use fewer --jobs, or pass --force to run it anyway"
+        } else {
+            "pass --summary-only (memory independent of the record's length), record fewer mesh periods, use fewer --jobs, or pass --force to run it anyway"
+        };
         return Err(BadInput(format!(
-            "{}: the study needs about {} of memory at its peak ({} runs in flight on {} threads), and {what} is {}; pass --summary-only (memory independent of the record's length), record fewer mesh periods, use fewer --jobs, or pass --force to run it anyway",
+            "{}: the study needs about {} of memory at its peak ({} runs in flight on {} threads), and {what} is {}; {advice}",
             study.source_name,
             human(memory.bytes),
             memory.in_flight,
             memory.threads,
             human(limit),
+        ))
+        .into());
+    }
+    if args.summary_only && steps > MAX_TOTAL_STEPS {
+        return Err(BadInput(format!(
+            "{}: the study is far beyond the usual size: {} cases, {:.2e} RK4 steps (limit {:.0e}); pass --force to run it anyway, or run it in shards on several machines (--shard K/N)",
+            study.source_name,
+            cases.len(),
+            steps,
+            MAX_TOTAL_STEPS,
         ))
         .into());
     }

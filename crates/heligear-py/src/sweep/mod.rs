@@ -268,6 +268,13 @@ impl PySweep {
         if !self.metric_names().iter().any(|n| n == metric) {
             return Err(PyKeyError::new_err(metric.to_string()));
         }
+        // As monte_carlo.limits refuses it: no run exceeds a limit that is
+        // no number, and no probability describes it.
+        if !limit.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "limit: expected a finite number, the limit of {metric}, got {limit}"
+            )));
+        }
         let column = self.column(metric).unwrap_or_default();
         to_python(py, &statistics::exceedance(metric, &column, limit))
     }

@@ -295,6 +295,12 @@ pub(crate) fn parse_override(text: &str) -> Result<Value, String> {
     const PREFIX: &str = "v = ";
     let doc = format!("{PREFIX}{text}");
     match doc.parse::<Table>() {
+        // Text past the value (`3000\npinion.teeth = 3`) would be keys of
+        // their own, dropped without a word: one override is one value.
+        Ok(t) if t.len() > 1 || !t.contains_key("v") => Err(format!(
+            "more than one TOML value in `{}`: give one PATH=VALUE per override",
+            text.escape_debug()
+        )),
         Ok(mut t) => Ok(t
             .remove("v")
             .unwrap_or_else(|| Value::String(text.to_string()))),
@@ -480,4 +486,30 @@ pub(crate) fn resolve_continuation(
         parameter: raw.parameter,
         direction,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_override_is_one_value_and_text_past_it_is_refused() {
+        assert_eq!(parse_override("3000"), Ok(Value::Integer(3000)));
+        assert_eq!(parse_override("Run 3"), Ok(Value::String("Run 3".into())));
+        for text in [
+            "3000\npinion.teeth=3",
+            "3000\n[pinion]\nteeth = 3",
+            "1\r\nx = 2",
+        ] {
+            let e = parse_override(text).unwrap_err();
+            assert!(
+                e.starts_with(&format!(
+                    "more than one TOML value in `{}`",
+                    text.escape_debug()
+                )),
+                "{e}"
+            );
+            assert!(e.ends_with("give one PATH=VALUE per override"), "{e}");
+        }
+    }
 }

@@ -100,14 +100,16 @@ impl Files {
         let text = {
             let mut read = self.read.lock().unwrap_or_else(|e| e.into_inner());
             read.entry(path.clone())
-                .or_insert_with(|| match std::fs::read(&path) {
-                    Err(e) => Err(format!("cannot read {shown}: {e}")),
-                    Ok(bytes) => String::from_utf8(bytes).map(Into::into).map_err(|e| {
-                        format!(
-                            "{shown} is not UTF-8 text (invalid byte at offset {})",
-                            e.utf8_error().valid_up_to()
-                        )
-                    }),
+                .or_insert_with(|| {
+                    match crate::input::read_capped(&path, crate::input::MAX_DATA_FILE_BYTES) {
+                        Err(e) => Err(format!("{shown}: {e}")),
+                        Ok(bytes) => String::from_utf8(bytes).map(Into::into).map_err(|e| {
+                            format!(
+                                "{shown} is not UTF-8 text (invalid byte at offset {})",
+                                e.utf8_error().valid_up_to()
+                            )
+                        }),
+                    }
                 })
                 .clone()
         }
@@ -118,7 +120,9 @@ impl Files {
 
 /// Parses the text of a numeric CSV table (see [`Files::table`]).
 pub(crate) fn parse_table(text: &str, path: &str) -> Result<DataTable, String> {
-    let mut lines = text
+    // A byte-order mark (spreadsheets' "CSV UTF-8") is no part of the
+    // first column's name, nor of a first comment line.
+    let mut lines = crate::input::strip_bom(text)
         .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
@@ -191,5 +195,13 @@ mod tests {
             .unwrap_err()
             .contains("no rows"));
         assert!(parse_table("tooth\n1\nnan\n", "p.csv").is_err());
+        // A byte-order mark before the header, or before a comment.
+        for text in [
+            "\u{feff}tooth,x\n1,2\n",
+            "\u{feff}# measured\ntooth,x\n1,2\n",
+        ] {
+            let t = parse_table(text, "p.csv").unwrap();
+            assert_eq!(t.columns, ["tooth", "x"], "{text:?}");
+        }
     }
 }

@@ -71,27 +71,15 @@ fn clipped_lines(message: &str) -> String {
 impl Config {
     /// Reads a config file. Non-UTF-8 bytes are refused with their offset.
     pub fn from_path(path: &std::path::Path) -> Result<Config, ConfigError> {
-        use std::io::Read;
         let name = path.display().to_string();
-        let read_error = |e: std::io::Error| ConfigError::Read {
-            source_name: name.clone(),
-            message: format!("cannot read: {e}"),
-        };
-        // A config is a few kB; a file beyond the cap (or a device such as
-        // /dev/zero) is not read to its end.
-        let mut bytes = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|f| f.take(MAX_CONFIG_BYTES + 1).read_to_end(&mut bytes))
-            .map_err(read_error)?;
-        if bytes.len() as u64 > MAX_CONFIG_BYTES {
-            return Err(ConfigError::Read {
-                source_name: name,
-                message: format!(
-                    "larger than {} MB: not a config file",
-                    MAX_CONFIG_BYTES >> 20
-                ),
-            });
-        }
+        // A config is a few kB; a file beyond the cap is not read to its
+        // end, and a FIFO or a device (/dev/zero) not at all.
+        let bytes = crate::input::read_capped(path, MAX_CONFIG_BYTES).map_err(|message| {
+            ConfigError::Read {
+                source_name: name.clone(),
+                message: message.replace("not a file heligear reads", "not a config file"),
+            }
+        })?;
         let text = String::from_utf8(bytes).map_err(|e| ConfigError::Read {
             source_name: name.clone(),
             message: format!(
@@ -186,6 +174,17 @@ impl Config {
                     .into(),
             })?;
         self.set(path.trim(), value.trim())
+    }
+
+    /// The config of one case, as `simulate` and `params` run it: without
+    /// its `[sweep]`, `[continuation]` and `[monte_carlo]` (a Monte Carlo
+    /// study's nominal values, nothing drawn).
+    pub fn single_case(&self) -> Config {
+        let mut t = self.table.clone();
+        for plan in ["sweep", "continuation", "monte_carlo"] {
+            t.remove(plan);
+        }
+        self.with_table(t)
     }
 
     /// Sets the value at a dotted path (see [`Config::set_assignment`]).

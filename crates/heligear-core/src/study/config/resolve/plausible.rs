@@ -17,6 +17,13 @@ pub const MAX_PLAUSIBLE_LINE_SPEED_M_S: f64 = 150.0;
 /// usual helix angle in radians was likely given in radians.
 const SMALL_HELIX_DEG: f64 = 1.0;
 
+/// Static mesh deflection below which the load barely holds the teeth
+/// together, m: 1 nm, a thousandth of a fine gear's pitch error (the
+/// baseline's 200 N m give 7.7 um). Below it the response is the backlash's
+/// impacts, and every measure taken relative to the static load (`K_v`, the
+/// dynamic factor) grows without bound.
+pub const MIN_PLAUSIBLE_STATIC_DEFLECTION_M: f64 = 1e-9;
+
 /// The warnings of one resolved case.
 pub(crate) fn warnings(raw: &RawConfig, pair: &GearPair) -> Vec<Warning> {
     let mut out = Vec::new();
@@ -29,6 +36,19 @@ pub(crate) fn warnings(raw: &RawConfig, pair: &GearPair) -> Vec<Warning> {
                 plain(pair.pinion_speed_rpm),
                 plain(line_speed.round()),
                 plain(MAX_PLAUSIBLE_LINE_SPEED_M_S)
+            ),
+        });
+    }
+    let deflection = pair.pinion_torque
+        / (pair.pinion.base_radius * pair.base_helix_angle.cos())
+        / pair.excitation.mesh_stiffness.mean;
+    if deflection.abs() < MIN_PLAUSIBLE_STATIC_DEFLECTION_M {
+        out.push(Warning {
+            key: "operating.pinion_torque_nm".into(),
+            message: format!(
+                "{} N m deflects the mesh statically by {:.3e} m, below 1 nm: the load barely holds the teeth together, the response is the backlash's impacts, and K_v and the other ratios to the static load grow without bound; check the unit (N m)",
+                plain(pair.pinion_torque),
+                deflection
             ),
         });
     }
@@ -91,6 +111,20 @@ mod tests {
         );
         // 30,000 rpm (114 m/s) is a turbo gear's speed: no warning.
         assert!(baseline(&["operating.speed_rpm=30000"])
+            .unwrap()
+            .warnings()
+            .is_empty());
+    }
+
+    #[test]
+    fn a_torque_that_barely_loads_the_mesh_warns_on_its_key() {
+        let s = baseline(&["operating.pinion_torque_nm=1e-300"]).unwrap();
+        let w = s.warnings();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert_eq!(w[0].key, "operating.pinion_torque_nm");
+        assert!(w[0].message.contains("below 1 nm"), "{}", w[0].message);
+        // 1 N m (0.04 um) is light, but it loads the mesh: no warning.
+        assert!(baseline(&["operating.pinion_torque_nm=1"])
             .unwrap()
             .warnings()
             .is_empty());
