@@ -225,33 +225,3 @@ fn force_replaces_only_heligears_files_and_refuses_beside_a_users() {
     // The plots of the earlier run went with it.
     assert!(!dir.join("plots").exists());
 }
-
-#[test]
-fn a_signal_ignored_at_the_start_stays_ignored_as_nohup_asks() {
-    // `nohup` starts the run with SIGHUP ignored (`trap '' HUP` here, which
-    // exec keeps): a SIGHUP then does not stop it, and it finishes.
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("nohup");
-    let args: Vec<String> = with(long_sweep(), &["--out", &path_str(&dir)]);
-    let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
-    let script = format!(
-        "trap '' HUP; exec '{}' {}",
-        env!("CARGO_BIN_EXE_heligear"),
-        quoted.join(" ")
-    );
-    let mut child = std::process::Command::new("sh")
-        .args(["-c", &script])
-        .current_dir(root())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let partial = dir.join("summary.partial.csv");
-    wait_until(&mut child, "2 rows", || whole_rows(&partial).len() >= 2);
-    send("HUP", child.id());
-    let out = child.wait_with_output().unwrap();
-    let err = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{err}");
-    assert!(!err.contains("interrupted"), "{err}");
-    assert_eq!(run_json(&dir)["finished"], true);
-}

@@ -17,29 +17,11 @@ const SIGNALS: [(i32, &str); 3] = [
     (signal_hook::consts::SIGHUP, "SIGHUP"),
 ];
 
-/// Whether `signal` is ignored as the process starts (`nohup` ignores
-/// SIGHUP, a shell's background job SIGINT): such a signal stays ignored,
-/// as its starter asked.
-#[cfg(unix)]
-fn ignored(signal: i32) -> bool {
-    // SAFETY: with a null new action, sigaction only writes the current
-    // one into `old`, a plain C struct that zeroed bytes initialise.
-    let mut old: libc::sigaction = unsafe { std::mem::zeroed() };
-    let r = unsafe { libc::sigaction(signal, std::ptr::null(), &mut old) };
-    r == 0 && old.sa_sigaction == libc::SIG_IGN
-}
-
-/// Starts watching the signals that are not ignored: the first sets
-/// `stop`.
+/// Starts watching the signals: the first sets `stop`.
 #[cfg(unix)]
 pub(crate) fn watch(stop: Arc<AtomicBool>) -> Interrupt {
     let signal = Arc::new(AtomicI32::new(0));
-    let watched: Vec<i32> = SIGNALS
-        .iter()
-        .map(|(s, _)| *s)
-        .filter(|s| !ignored(*s))
-        .collect();
-    if let Ok(mut signals) = signal_hook::iterator::Signals::new(watched) {
+    if let Ok(mut signals) = signal_hook::iterator::Signals::new(SIGNALS.map(|(s, _)| s)) {
         let seen = signal.clone();
         std::thread::spawn(move || {
             for s in signals.forever() {
