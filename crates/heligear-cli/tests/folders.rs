@@ -6,6 +6,7 @@
 mod support;
 
 use std::fs;
+use std::path::Path;
 use support::*;
 
 #[test]
@@ -147,6 +148,31 @@ fn sigterm_and_sighup_stop_a_sweep_as_ctrl_c_does_with_their_exit_codes() {
 }
 
 #[test]
+fn a_signal_ignored_at_the_start_stays_ignored_as_under_nohup() {
+    // `nohup` starts a run with SIGHUP ignored, and a shell starts its
+    // background jobs with SIGINT ignored: the sweep must go on through
+    // that signal, and still stop on SIGTERM.
+    for ignored in ["HUP", "INT"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join(ignored);
+        let mut child = spawn_ignoring(ignored, &with(long_sweep(), &["--out", &path_str(&dir)]));
+        let partial = dir.join("summary.partial.csv");
+        wait_until(&mut child, "2 rows", || whole_rows(&partial).len() >= 2);
+        send(ignored, child.id());
+        let after = whole_rows(&partial).len();
+        wait_until(&mut child, "a row after the ignored signal", || {
+            whole_rows(&partial).len() > after
+        });
+        send("TERM", child.id());
+        let out = child.wait_with_output().unwrap();
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(143), "SIG{ignored} ignored: {err}");
+        assert!(err.contains("interrupted by SIGTERM"), "{err}");
+        assert!(!err.contains(&format!("SIG{ignored}")), "{err}");
+    }
+}
+
+#[test]
 fn an_interrupt_during_one_long_case_stops_it_instead_of_waiting_for_it() {
     // One case of 40 million RK4 steps: the signal comes once it has
     // started, and the run must end interrupted with the case not
@@ -224,4 +250,86 @@ fn force_replaces_only_heligears_files_and_refuses_beside_a_users() {
     assert_eq!(fs::read_to_string(dir.join("notes.txt")).unwrap(), "mine");
     // The plots of the earlier run went with it.
     assert!(!dir.join("plots").exists());
+}
+
+/// The continuation of configs/speed-sweep.toml on one thread, summary
+/// only, with records long enough that the bisection of its steep steps
+/// (some 50 cases after the sweep) lasts seconds.
+fn refined_sweep() -> Vec<String> {
+    strings(&[
+        "sweep",
+        "configs/speed-sweep.toml",
+        "--summary-only",
+        "-j",
+        "1",
+        "--set",
+        "solver.transient_mesh_periods=3000",
+        "--set",
+        "solver.recorded_mesh_periods=16",
+    ])
+}
+
+fn refined_sweep_into(dir: &Path) -> Vec<String> {
+    with(refined_sweep(), &["--out", &path_str(dir)])
+}
+
+#[test]
+fn an_interrupt_during_the_bisection_leaves_the_run_unfinished_and_resumable() {
+    use std::io::BufRead;
+    let tmp = tempfile::tempdir().unwrap();
+    let reference = tmp.path().join("reference");
+    let o = run(&refined_sweep_into(&reference));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("steep steps bisected"),
+        "{}",
+        text(&o.stdout)
+    );
+
+    let dir = tmp.path().join("interrupted");
+    let mut command = heligear();
+    default_signals(&mut command);
+    let mut child = command
+        .args(refined_sweep_into(&dir))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // "results in" is printed once every case has finished, just before
+    // the steep steps are bisected.
+    let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    let mut seen = String::new();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        seen.push_str(&line);
+        seen.push('\n');
+        if line.contains("results in") {
+            break;
+        }
+    }
+    assert!(seen.contains("results in"), "{seen}");
+    send("INT", child.id());
+    let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
+    let out = child.wait_with_output().unwrap();
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{seen}{rest:?}\n{err}");
+    assert!(
+        err.contains("interrupted by SIGINT while the steep steps were bisected")
+            && err.contains("resume with: "),
+        "{err}"
+    );
+    assert_eq!(run_json(&dir)["finished"], false);
+    assert!(!dir.join("jumps.csv").exists());
+    assert!(!dir.join("hysteresis.csv").exists());
+
+    let o = run(&with(refined_sweep(), &["--resume", &path_str(&dir)]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(run_json(&dir)["finished"], true);
+    for f in ["summary.csv", "jumps.csv", "hysteresis.csv"] {
+        assert_eq!(
+            fs::read(dir.join(f)).unwrap(),
+            fs::read(reference.join(f)).unwrap(),
+            "{f}"
+        );
+    }
 }

@@ -114,6 +114,9 @@ def test_ctrl_c_inside_one_long_case_raises_keyboard_interrupt(call: str) -> Non
         [sys.executable, "-c", INTERRUPTED.replace("{call}", call), str(BASELINE)],
         stdout=subprocess.PIPE,
         text=True,
+        # Python raises KeyboardInterrupt only when SIGINT starts at its
+        # default; a runner started as a background job passes it ignored.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     assert p.stdout is not None
     assert p.stdout.readline().strip() == "ready"

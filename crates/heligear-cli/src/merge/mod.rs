@@ -113,7 +113,7 @@ pub(crate) fn merge(out: &Path, dirs: &[PathBuf], force: bool) -> Result<ExitCod
         for (s, names) in shards.iter().zip(&with_data) {
             if format == OutputFormat::Csv {
                 for name in names {
-                    check_case_folder(&s.dir.join(layout::CASES_DIR).join(name), s.shard)?;
+                    check_case_folder(&s.dir.join(layout::CASES_DIR).join(name), s.shard, &study)?;
                 }
             }
         }
@@ -236,7 +236,8 @@ pub(crate) fn merge(out: &Path, dirs: &[PathBuf], force: bool) -> Result<ExitCod
     };
     // The derived tables before the final ones: a folder with summary.csv
     // has them.
-    after::derived_tables(&config, &study, None, &records, &mut *sink).with_context(unfinished)?;
+    after::derived_tables(&config, &study, None, None, &records, &mut *sink)
+        .with_context(unfinished)?;
     let records = sink.finish().with_context(unfinished)?;
     let wall = sum(&shards, "/wall_time_s");
     if let (Some(tables), Some(writing)) = (

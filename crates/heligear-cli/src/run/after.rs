@@ -15,19 +15,25 @@ use heligear_core::layout::SummaryRecord;
 use heligear_core::study::outcome::RunKey;
 use heligear_core::{Config, Metrics, Study};
 use std::collections::BTreeMap;
+use std::sync::atomic::AtomicBool;
 
 /// Writes the tables derived from every run's summary `records` of
 /// `study` into `sink`, and says on stdout what they found. `config` is
 /// the config `study` was made from: the refinement of the steep steps
 /// runs its cases from it, summary only, on `threads` threads (they are
-/// written nowhere but as evidence in `jumps.csv`).
+/// written nowhere but as evidence in `jumps.csv`). When `stop` becomes
+/// true during the refinement, it ends there, `jumps.csv` and
+/// `hysteresis.csv` are not written, and the answer is
+/// [`Derived::Interrupted`]: the run is not finished, and a resume, whose
+/// cases are all finished, derives the tables again.
 pub(crate) fn derived_tables(
     config: &Config,
     study: &Study,
     threads: Option<usize>,
+    stop: Option<&AtomicBool>,
     records: &BTreeMap<RunKey, SummaryRecord>,
     sink: &mut dyn Sink,
-) -> Result<()> {
+) -> Result<Derived> {
     let metrics: BTreeMap<RunKey, Metrics> = records
         .iter()
         .filter_map(|(k, r)| r.metrics.clone().map(|m| (*k, m)))
@@ -41,8 +47,11 @@ pub(crate) fn derived_tables(
     if !study.sweep_paths.is_empty() && study.monte_carlo.is_none() {
         let (mut jumps, bands) = heligear_core::analysis::sweep_analysis(study, &metrics);
         let refined = heligear_core::analysis::refine::refine_jumps(
-            config, study, &metrics, &mut jumps, threads,
+            config, study, &metrics, &mut jumps, threads, stop,
         );
+        if refined.interrupted {
+            return Ok(Derived::Interrupted);
+        }
         sink.sweep_analysis(&jumps, &bands)?;
         let real = jumps.iter().filter(|j| j.kind == JumpKind::Jump).count();
         let steps = format!("{real} jumps and {} steep steps", jumps.len() - real);
@@ -77,7 +86,16 @@ pub(crate) fn derived_tables(
             );
         }
     }
-    Ok(())
+    Ok(Derived::Written)
+}
+
+/// What [`derived_tables`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Derived {
+    /// Every table was written.
+    Written,
+    /// The stop flag cut the refinement of the steep steps short.
+    Interrupted,
 }
 
 /// What a Monte Carlo study found, in a few lines: the sample count, and

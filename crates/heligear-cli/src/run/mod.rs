@@ -256,12 +256,9 @@ pub fn run_observed(
     }
     if done < total {
         run_json.write(false, done, None)?;
-        let by = signal
-            .name()
-            .map(|n| format!(" by {n}"))
-            .unwrap_or_default();
         eprintln!(
-            "interrupted{by}: {done} of {total} cases finished and kept in {}; resume with: {}",
+            "interrupted{}: {done} of {total} cases finished and kept in {}; resume with: {}",
+            signal.by(),
             dir.display(),
             resume()
         );
@@ -276,17 +273,39 @@ pub fn run_observed(
     };
     let records = sink.finish().with_context(unfinished)?;
     let wall = started.elapsed().as_secs_f64();
+    print::print_summary(&study, &records, &dir, wall)?;
+    match args.shard {
+        // The jumps and bands lie along the whole sweep: the merge finds them.
+        Some(shard) => print::shard_note(&study, shard, &cases, &dir),
+        None => {
+            let derived = after::derived_tables(
+                &config,
+                &study,
+                args.jobs,
+                Some(&stop),
+                &records,
+                &mut *sink,
+            )
+            .with_context(unfinished)?;
+            if derived == after::Derived::Interrupted {
+                run_json.write(false, records.len(), None)?;
+                eprintln!(
+                    "interrupted{} while the steep steps were bisected: all {total} cases finished and kept in {}, jumps.csv and hysteresis.csv not written; resume with: {}",
+                    signal.by(),
+                    dir.display(),
+                    resume()
+                );
+                return Ok((ExitCode::from(signal.exit_code()), dir));
+            }
+        }
+    }
+    // Finished only once every table is written: a run stopped in the
+    // derived tables is resumed like one stopped in its cases.
     run_json.set_data_time(sink.clock());
     run_json.set_measured_peak();
     run_json
         .write(true, records.len(), Some(wall))
         .with_context(unfinished)?;
-    print::print_summary(&study, &records, &dir, wall)?;
-    match args.shard {
-        // The jumps and bands lie along the whole sweep: the merge finds them.
-        Some(shard) => print::shard_note(&study, shard, &cases, &dir),
-        None => after::derived_tables(&config, &study, args.jobs, &records, &mut *sink)?,
-    }
     let failed = records.values().filter(|r| !r.is_ok()).count();
     Ok((
         if failed > 0 {

@@ -17,19 +17,57 @@ pub fn root() -> PathBuf {
         .unwrap()
 }
 
+/// The binary, started from the repository's root.
 pub fn heligear() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_heligear"));
     c.current_dir(root());
     c
 }
 
+/// Resets SIGINT, SIGTERM and SIGHUP to their defaults in `c`'s child,
+/// whatever the test runner was started with: a runner under `nohup`, or a
+/// background job of a script, passes them on ignored, and heligear keeps
+/// an ignored signal ignored. (The child is then forked, not spawned, and
+/// its peak resident set counts the runner's pages: not for the memory
+/// tests.)
+pub fn default_signals(c: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    // SAFETY: signal(2) is async-signal-safe, as pre_exec requires.
+    unsafe {
+        c.pre_exec(|| {
+            for s in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+                libc::signal(s, libc::SIG_DFL);
+            }
+            Ok(())
+        });
+    }
+}
+
+/// The binary with `args`, started through `sh` with `signal` (a name for
+/// the shell's `trap`, such as `HUP`) ignored, as `nohup` starts it.
+pub fn spawn_ignoring(signal: &str, args: &[String]) -> Child {
+    let mut c = Command::new("sh");
+    c.current_dir(root())
+        .arg("-c")
+        .arg(format!("trap '' {signal}; exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_heligear"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    default_signals(&mut c);
+    c.spawn().expect("start heligear through sh")
+}
+
 pub fn run(args: &[String]) -> Output {
     heligear().args(args).output().expect("run heligear")
 }
 
+/// The binary with `args` in the background, its signals at their
+/// defaults ([`default_signals`]), for the tests that interrupt it.
 pub fn spawn(args: &[String]) -> Child {
-    heligear()
-        .args(args)
+    let mut c = heligear();
+    default_signals(&mut c);
+    c.args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()

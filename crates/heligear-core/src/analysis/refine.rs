@@ -45,6 +45,7 @@ use crate::study::config::{parse_value, Config};
 use crate::study::sweep::for_each_case_summary;
 use crate::study::{Case, Study};
 use std::collections::{BTreeMap, HashMap};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 /// Bisections per step: the last bracket is 1/16 of the step.
@@ -140,6 +141,10 @@ pub struct RefineSummary {
     /// Steps whose refinement stopped short (a case failed, or the
     /// parameter could not be bisected).
     pub stopped: usize,
+    /// The stop flag was raised (a signal): the bisection ended where it
+    /// was, and the jumps it had not settled are left `not_refined`. A
+    /// front that stops on the flag writes none of them.
+    pub interrupted: bool,
 }
 
 /// A curve of the sweep: the path `k` it runs along and its first case
@@ -158,13 +163,17 @@ type Point = (Curve, u64);
 /// `study` was made from) on `threads` threads, and sets each one's kind,
 /// basis and evidence. `metrics` are the sweep's own runs: a plain sweep's
 /// ends are taken from them (a plain case run again gives the same bits);
-/// a continuation's ends are run again from the initial state.
+/// a continuation's ends are run again from the initial state. When `stop`
+/// becomes true the cases not started are skipped, those in flight stop
+/// within a mesh period, and the bisection ends at once
+/// ([`RefineSummary::interrupted`]).
 pub fn refine_jumps(
     config: &Config,
     study: &Study,
     metrics: &BTreeMap<crate::study::outcome::RunKey, Metrics>,
     jumps: &mut [Jump],
     threads: Option<usize>,
+    stop: Option<&AtomicBool>,
 ) -> RefineSummary {
     let mut summary = RefineSummary::default();
     let paths = &study.sweep_paths;
@@ -241,7 +250,9 @@ pub fn refine_jumps(
         base: &base,
         study,
         threads,
+        stop,
     };
+    let stopped_by_signal = || stop.is_some_and(|s| s.load(Ordering::SeqCst));
 
     // The ends.
     let mut wanted: Vec<(Curve, f64)> = Vec::new();
@@ -250,6 +261,7 @@ pub fn refine_jumps(
         wanted.push((*curve, f64::from_bits(*x1)));
     }
     summary.cases += runner.run(&wanted, &mut points);
+    summary.interrupted = stopped_by_signal();
     let value = |points: &HashMap<Point, Option<Metrics>>, curve: Curve, x: f64, column: &str| {
         points
             .get(&(curve, x.to_bits()))
@@ -270,6 +282,9 @@ pub fn refine_jumps(
         stopped[c] = chain.is_none();
     }
     for _ in 0..LEVELS {
+        if summary.interrupted {
+            break;
+        }
         // The middle of each bracket still going, as a value the config
         // takes (an integer parameter is bisected on integers).
         let mut middles: Vec<(usize, f64)> = Vec::new();
@@ -284,6 +299,7 @@ pub fn refine_jumps(
         }
         let wanted: Vec<(Curve, f64)> = middles.iter().map(|&(c, x)| (keys[c].0, x)).collect();
         summary.cases += runner.run(&wanted, &mut points);
+        summary.interrupted = stopped_by_signal();
         for (c, x) in middles {
             let (curve, _, _, column) = &keys[c];
             match value(&points, *curve, x, column) {
@@ -315,6 +331,7 @@ struct Runner<'a> {
     base: &'a Config,
     study: &'a Study,
     threads: Option<usize>,
+    stop: Option<&'a AtomicBool>,
 }
 
 impl Runner<'_> {
@@ -392,7 +409,7 @@ impl Runner<'_> {
             }
         }
         let results: Mutex<Vec<Option<Metrics>>> = Mutex::new(vec![None; cases.len()]);
-        let ran = for_each_case_summary(&cases, self.threads, None, |case, result| {
+        let ran = for_each_case_summary(&cases, self.threads, self.stop, |case, result| {
             if let Ok(s) = result {
                 results.lock().unwrap()[case.index] = Some(s.metrics());
             }

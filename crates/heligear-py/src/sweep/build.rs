@@ -187,14 +187,20 @@ impl PySweep {
             .collect();
         let (mut jumps, bands) = sweep_analysis(study, &metrics);
         // The steep steps bisected as the CLI bisects them (the same jumps
-        // as jumps.csv), with the GIL released while the cases run.
+        // as jumps.csv), with the GIL released while the cases run and
+        // Ctrl-C stopping them as it stops the sweep's cases.
         if let Some((config, jobs)) = refine {
             if !jumps.is_empty() {
-                py.detach(|| {
+                crate::run::interruptible(py, |stop| {
                     heligear_core::analysis::refine::refine_jumps(
-                        config, study, &metrics, &mut jumps, jobs,
+                        config,
+                        study,
+                        &metrics,
+                        &mut jumps,
+                        jobs,
+                        Some(stop),
                     )
-                });
+                })?;
             }
         }
         let analysis =
