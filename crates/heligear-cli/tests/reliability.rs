@@ -218,11 +218,10 @@ fn resume_with_a_changed_config_or_output_mode_is_refused_and_touches_nothing() 
     assert!(dir.join("summary.csv").exists());
 }
 
-#[test]
-fn continuation_sweep_resumed_midway_matches_the_uninterrupted_one() {
-    // Each run starts from its neighbour's final state: a resumed chain must
-    // continue from the state the last finished run ended in.
-    let args = strings(&[
+/// A continuation of configs/speed-sweep.toml along 5 speeds, short runs,
+/// summary only: 10 runs (up and down).
+fn short_continuation() -> Vec<String> {
+    strings(&[
         "sweep",
         "configs/speed-sweep.toml",
         "--set",
@@ -232,7 +231,14 @@ fn continuation_sweep_resumed_midway_matches_the_uninterrupted_one() {
         "--set",
         "sweep.operating.speed_rpm=[1000, 2000, 3000, 4000, 5000]",
         "--summary-only",
-    ]);
+    ])
+}
+
+#[test]
+fn continuation_sweep_resumed_midway_matches_the_uninterrupted_one() {
+    // Each run starts from its neighbour's final state: a resumed chain must
+    // continue from the state the last finished run ended in.
+    let args = short_continuation();
     let reference = reference_run("continuation", &args, 0);
     for keep in [1, 4, 7] {
         let tmp = tempfile::tempdir().unwrap();
@@ -255,6 +261,41 @@ fn continuation_sweep_resumed_midway_matches_the_uninterrupted_one() {
         assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
         assert_same_as_reference(&dir, &reference);
     }
+}
+
+#[test]
+fn a_continuation_state_beyond_the_divergence_limit_is_not_resumed_from() {
+    // The last finished run's final state edited to 0.5 m (50 times the
+    // 10 mm divergence limit, which no finished run can end beyond): that
+    // run is redone instead of starting the next run of the chain from it.
+    let args = short_continuation();
+    let reference = reference_run("continuation-tampered", &args, 0);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("c");
+    fs::create_dir_all(&dir).unwrap();
+    fs::copy(reference.join("run.json"), dir.join("run.json")).unwrap();
+    let keep = 4;
+    for name in ["summary", "analysis", "final_states"] {
+        let t = fs::read_to_string(reference.join(format!("{name}.csv"))).unwrap();
+        let mut lines: Vec<String> = t.split_inclusive('\n').map(str::to_string).collect();
+        lines.truncate(keep + 1);
+        if name == "final_states" {
+            // Column 1 is the first coordinate, a displacement in metres.
+            let mut fields: Vec<String> = lines[keep].split(',').map(str::to_string).collect();
+            fields[1] = "0.5".to_string();
+            lines[keep] = fields.join(",");
+        }
+        fs::write(dir.join(format!("{name}.partial.csv")), lines.concat()).unwrap();
+    }
+    let o = run(&with(args.clone(), &["--resume", &path_str(&dir)]));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains(&format!("{} of 10 cases already finished", keep - 1))
+            && err.contains("1 finished case could not be kept"),
+        "{err}"
+    );
+    assert_same_as_reference(&dir, &reference);
 }
 
 #[test]

@@ -453,6 +453,23 @@ fn merges_of_missing_duplicate_or_foreign_shards_are_refused() {
         &[&path_str(&lost), "missing", "shard 2/3"],
     );
     assert!(!out.exists());
+    // A case file cut short (its last 100 bytes, mid-number): refused as
+    // --resume refuses it, not hard-linked into OUT torn.
+    let torn = base.join("s2-torn");
+    copy_dir(s2, &torn);
+    let cut = torn.join("cases/case-003/timeseries.csv");
+    let len = fs::metadata(&cut).unwrap().len();
+    fs::OpenOptions::new()
+        .write(true)
+        .open(&cut)
+        .unwrap()
+        .set_len(len - 100)
+        .unwrap();
+    refused(
+        &merge(&out, &[s1, &torn, s3]),
+        &[&path_str(&torn.join("cases/case-003")), "cut", "shard 2/3"],
+    );
+    assert!(!out.exists());
 
     // OUT must be new or empty (or --force), and not a shard's folder.
     refused(&merge(s1, &[s1, s2, s3]), &["OUT is the shard folder"]);

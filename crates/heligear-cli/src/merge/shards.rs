@@ -437,8 +437,11 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
     Ok(resumed)
 }
 
-/// Refuses a shard's case folder `dir` (of a finished case) that lacks a file.
-pub(super) fn check_case_folder(dir: &Path, shard: Shard) -> Result<()> {
+/// Refuses a shard's case folder `dir` (of a finished case of `study`)
+/// that lacks a file, or whose files are not whole as `--resume` checks
+/// them: the header of the study's form first and a newline last (a file
+/// cut by hand or torn ends mid-line).
+pub(super) fn check_case_folder(dir: &Path, shard: Shard, study: &Study) -> Result<()> {
     for f in CASE_FILES {
         if !dir.join(f).is_file() {
             return Err(bad(format!(
@@ -446,6 +449,13 @@ pub(super) fn check_case_folder(dir: &Path, shard: Shard) -> Result<()> {
                 dir.join(f).display()
             )));
         }
+    }
+    let map = study.map();
+    if !folder::case_folder_complete(dir, &map, study.output.timeseries_mesh_periods > 0) {
+        return Err(bad(format!(
+            "{}: a case file is cut or does not start with its header (not as heligear wrote it); rerun shard {shard} with --force",
+            dir.display()
+        )));
     }
     Ok(())
 }

@@ -538,9 +538,16 @@ pub(crate) fn read_back(
             _ => continue,
         }
     }
+    // A state no finished run can end in (beyond its divergence limit, or
+    // not finite) is not kept, and its run is redone.
     for (key, line) in &state_lines {
         if let Ok((_, s)) = csv::parse_final_state_line(&schema.map, line) {
-            resumed.states.insert(*key, s);
+            let admissible = s.as_deref().is_none_or(|s| {
+                heligear_core::study::continuation::admissible_final_state(study, key.case, s)
+            });
+            if admissible {
+                resumed.states.insert(*key, s);
+            }
         }
     }
     // A run is finished when every table has its row and they agree.
@@ -582,7 +589,7 @@ pub(crate) fn read_back(
 /// three are written). `timeseries_rows` is false when the study writes
 /// no time series (`output.timeseries_mesh_periods = 0`): its file is then
 /// the header alone, as heligear writes it.
-fn case_folder_complete(dir: &Path, map: &CoordinateMap, timeseries_rows: bool) -> bool {
+pub(crate) fn case_folder_complete(dir: &Path, map: &CoordinateMap, timeseries_rows: bool) -> bool {
     [
         (
             layout::TIMESERIES_FILE,

@@ -59,6 +59,19 @@ pub fn chains(study: &Study) -> Option<Vec<Vec<RunKey>>> {
     )
 }
 
+/// Whether `state` can be the final state of a finished run of case
+/// `case` of `study`: as long as its state, finite, and every displacement
+/// within the case's divergence limit (a run beyond it fails instead, and
+/// keeps no state). A state read back that is not is not kept: the run is
+/// redone rather than start the next run of its chain from it.
+pub fn admissible_final_state(study: &Study, case: usize, state: &[f64]) -> bool {
+    let map = study.map();
+    let names = crate::solve::StateNames::of(&map);
+    let limit = study.case(case).solver.divergence_limit();
+    state.len() == names.names.len()
+        && crate::solve::check_state(|i| state[i], &names, 0, 0.0, limit).is_ok()
+}
+
 /// The runs of `candidates` (finished runs read back by a resume) that a
 /// resume can skip: the finished prefix of each chain (a chain runs in
 /// order, so an interruption leaves one), each with the state its successor
