@@ -222,10 +222,12 @@ fn check_mesh_tone(path: &Path, t: &[f64], a: &[f64], mesh_hz: f64, speed_rpm: f
     };
     let too_short = || -> anyhow::Error {
         BadInput(format!(
-            "{}: the record ({} s) is too short, or too coarsely sampled, to find its mesh tone near {} Hz",
+            "{}: the record ({} samples over {} s) is too short, or too coarsely sampled, to find its mesh tone near {} Hz: it needs 16 samples or more, at a sample rate above {} Hz (0.6 times the mesh frequency)",
             path.display(),
+            n,
             Sig(span),
-            Sig(mesh_hz)
+            Sig(mesh_hz),
+            Sig(0.6 * mesh_hz)
         ))
         .into()
     };

@@ -370,12 +370,9 @@ fn estimate_recovers_a_known_pitch_error_from_a_simulated_measurement() {
         serde_json::from_str(&fs::read_to_string(tmp.path().join("e/estimate.json")).unwrap())
             .unwrap();
     let est = v["estimate"]["amplitude_um"].as_f64().unwrap();
-    // The baseline's mesh frequency: 25 pinion teeth at 1500 rpm, 625 Hz.
-    assert!(
-        text(&o.stdout).contains("record: mesh tone at 625.0"),
-        "{}",
-        text(&o.stdout)
-    );
+    // The baseline's mesh frequency: 25 pinion teeth at 1500 rpm, 625 Hz,
+    // found in 16 mesh periods (a resolution of 39 Hz) within 0.01 Hz.
+    assert_mesh_tone_near_625(&text(&o.stdout));
     // The same record with its time axis stretched by 2 (time in other
     // units) is refused, not inverted to a wrong error.
     let csv = fs::read_to_string(&ts).unwrap();
@@ -463,4 +460,49 @@ fn estimate_recovers_a_known_pitch_error_from_a_simulated_measurement() {
     let o = heligear(&["estimate", "configs/baseline.toml", "--measured-g", "0.35"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not monotonic"));
+}
+
+#[test]
+fn estimate_reads_a_long_finely_sampled_record() {
+    // 30 s at 10 kHz, 300,000 rows, with the baseline's mesh tone (625 Hz)
+    // and its second order: the tone is found (one FFT). The grid of a
+    // direct DFT had 384,000 frequencies in the band and refused such a
+    // record as "too short".
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("long.csv");
+    let mut csv = String::from("time_s,a_g\n");
+    for k in 0..300_000 {
+        let t = k as f64 * 1e-4;
+        let w = std::f64::consts::TAU * 625.0 * t;
+        csv.push_str(&format!(
+            "{t:?},{:?}\n",
+            0.02 * w.sin() + 0.005 * (2.0 * w).cos()
+        ));
+    }
+    fs::write(&path, csv).unwrap();
+    let o = heligear(&[
+        "estimate",
+        "configs/baseline.toml",
+        "--measured-csv",
+        path.to_str().unwrap(),
+        "--column",
+        "a_g",
+    ]);
+    assert_mesh_tone_near_625(&format!("{}\n{}", text(&o.stdout), text(&o.stderr)));
+    assert!(
+        !text(&o.stderr).contains("too short"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+/// `out` says "record: mesh tone at F Hz" with F within 0.01 Hz of 625.
+fn assert_mesh_tone_near_625(out: &str) {
+    let f: f64 = out
+        .split("record: mesh tone at ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no mesh tone in:\n{out}"));
+    assert!((f - 625.0).abs() < 0.01, "{f} Hz\n{out}");
 }

@@ -585,7 +585,10 @@ pub fn amplitude_at(time: &[f64], signal: &[f64], f_hz: f64) -> Option<f64> {
 /// signal's unit, for comparing tones of one record): the largest Hann-windowed DFT
 /// amplitude on a grid of a quarter of the record's resolution, refined by
 /// a parabola through its neighbours (a tone is found to a small fraction
-/// of `1 / T`). `None` for a record too short to resolve the band.
+/// of `1 / T`). `None` for fewer than 16 samples, or fewer than three bins
+/// of that grid in the band below the Nyquist frequency (a record sampled
+/// at less than about twice `lo_hz`). Time and memory grow as n log n and
+/// 64 n bytes; a record's length has no other limit.
 pub fn strongest_tone(time: &[f64], signal: &[f64], lo_hz: f64, hi_hz: f64) -> Option<(f64, f64)> {
     let n = time.len().min(signal.len());
     if n < 16 || !(lo_hz > 0.0 && hi_hz > lo_hz) {
@@ -595,42 +598,35 @@ pub fn strongest_tone(time: &[f64], signal: &[f64], lo_hz: f64, hi_hz: f64) -> O
     if dt.is_nan() || dt <= 0.0 {
         return None;
     }
-    let span = n as f64 * dt;
-    let df = 0.25 / span;
-    let steps = ((hi_hz - lo_hz) / df).ceil() as usize;
-    if !(3..=200_000).contains(&steps) {
+    // One real FFT of the windowed record zero-padded to a power of two of
+    // at least 4 n samples: its bins are the DFT on a grid of a quarter of
+    // the resolution 1 / (n dt) or finer, at O(n log n) (a 30 s record at
+    // 10 kHz takes milliseconds).
+    let m = (4 * n).next_power_of_two();
+    let df = 1.0 / (m as f64 * dt);
+    let first = (lo_hz / df).ceil();
+    let last = (hi_hz / df).floor().min((m / 2) as f64);
+    if last < first + 2.0 {
         return None;
     }
+    let (first, last) = (first as usize, last as usize);
     let mean = signal[..n].iter().sum::<f64>() / n as f64;
-    let windowed: Vec<f64> = (0..n)
-        .map(|k| {
-            let hann = 0.5 - 0.5 * (std::f64::consts::TAU * k as f64 / (n - 1) as f64).cos();
-            hann * (signal[k] - mean)
-        })
-        .collect();
-    let amplitude = |f: f64| {
-        let w = std::f64::consts::TAU * f * dt;
-        // The phasor turned step by step (one complex product per sample).
-        let (c, s) = (w.cos(), -w.sin());
-        let (mut pr, mut pi) = (1.0f64, 0.0f64);
-        let (mut re, mut im) = (0.0, 0.0);
-        for v in &windowed {
-            re += v * pr;
-            im += v * pi;
-            (pr, pi) = (pr * c - pi * s, pr * s + pi * c);
-        }
-        re.hypot(im)
-    };
-    let values: Vec<f64> = (0..=steps)
-        .map(|j| amplitude(lo_hz + j as f64 * df))
-        .collect();
+    let fft = realfft::RealFftPlanner::<f64>::new().plan_fft_forward(m);
+    let mut input = fft.make_input_vec();
+    for (k, x) in input.iter_mut().take(n).enumerate() {
+        let hann = 0.5 - 0.5 * (std::f64::consts::TAU * k as f64 / (n - 1) as f64).cos();
+        *x = hann * (signal[k] - mean);
+    }
+    let mut output = fft.make_output_vec();
+    fft.process(&mut input, &mut output).ok()?;
+    let values: Vec<f64> = output[first..=last].iter().map(|c| c.norm()).collect();
     let (j, _) = values
         .iter()
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(b.1))?;
-    let f = lo_hz + j as f64 * df;
+    let f = (first + j) as f64 * df;
     let peak = values[j] / (0.25 * n as f64);
-    if j == 0 || j == steps {
+    if j == 0 || j == values.len() - 1 {
         return Some((f, peak));
     }
     let (a, b, c) = (values[j - 1], values[j], values[j + 1]);
@@ -724,5 +720,38 @@ mod tests {
         assert!((amp - 1.0).abs() < 0.1, "{amp}");
         let resolution = 1.0 / (t.len() as f64 * dt);
         assert!((f - 1.003 * f0).abs() < 0.05 * resolution, "{f}");
+    }
+
+    #[test]
+    fn a_long_finely_sampled_record_is_resolved_and_a_coarse_one_refused() {
+        // 30 s at 10 kHz (300,000 samples): a tone at 625.37 Hz with noise
+        // of ten times its amplitude spread over the band is found within
+        // 0.05 / T. The grid of quarter resolutions of that record has
+        // 384,000 points in 0.3..3.5 x 625 Hz, past the old DFT's cap.
+        let dt = 1e-4;
+        let n = 300_000;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+        let mut seed = 1u64;
+        let mut noise = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let a: Vec<f64> = t
+            .iter()
+            .map(|&t| 0.5 * (std::f64::consts::TAU * 625.37 * t).sin() + 10.0 * noise())
+            .collect();
+        let (f, amp) = strongest_tone(&t, &a, 0.3 * 625.0, 3.5 * 625.0).unwrap();
+        assert!((f - 625.37).abs() < 0.05 / 30.0, "{f}");
+        assert!((amp - 0.5).abs() < 0.05, "{amp}");
+        // Sampled at 300 Hz, the band from 187.5 Hz lies above Nyquist.
+        let t: Vec<f64> = (0..3000).map(|k| k as f64 / 300.0).collect();
+        let a: Vec<f64> = t
+            .iter()
+            .map(|&t| (std::f64::consts::TAU * 100.0 * t).sin())
+            .collect();
+        assert_eq!(strongest_tone(&t, &a, 187.5, 2187.5), None);
+        assert!(strongest_tone(&t, &a, 50.0, 140.0).is_some());
     }
 }
