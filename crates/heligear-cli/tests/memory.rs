@@ -285,17 +285,10 @@ fn the_memory_limit_is_what_the_process_can_get() {
     // its allocation; a 128-period run still goes through under it.
     let tmp = tempfile::tempdir().unwrap();
     let limited = |set: &str, out: &str| {
-        let bin = env!("CARGO_BIN_EXE_heligear");
-        let script = format!(
-            "ulimit -v 1000000 && exec '{bin}' simulate configs/baseline.toml --set {set} --out '{}'",
+        let o = under_address_limit(&format!(
+            "simulate configs/baseline.toml --set {set} --out '{}'",
             tmp.path().join(out).display()
-        );
-        let o = std::process::Command::new("sh")
-            .arg("-c")
-            .arg(script)
-            .current_dir(root())
-            .output()
-            .unwrap();
+        ));
         (o.status.code(), text(&o.stderr))
     };
     let (code, err) = limited("solver.recorded_mesh_periods=40000", "big");
@@ -309,4 +302,97 @@ fn the_memory_limit_is_what_the_process_can_get() {
     assert!(!tmp.path().join("big").exists(), "nothing may be written");
     let (code, err) = limited("solver.recorded_mesh_periods=128", "small");
     assert_eq!(code, Some(0), "{err}");
+}
+
+/// baseline.toml as a pair of `zp`/`zg` teeth of module 1 mm with the
+/// random per-tooth deviations of an ISO 1328-1 class 6 gear, whose
+/// hunting-tooth cycle is `lcm(zp, zg)` mesh periods.
+fn per_tooth(zp: usize, zg: usize, steps: usize) -> Vec<String> {
+    strings(&[
+        "configs/baseline.toml",
+        "--set",
+        "geometry.normal_module_mm=1",
+        "--set",
+        &format!("pinion.teeth={zp}"),
+        "--set",
+        &format!("gear.teeth={zg}"),
+        "--set",
+        "pitch_error.random={ class = 6, seed = 1 }",
+        "--set",
+        "solver.transient_mesh_periods=0",
+        "--set",
+        &format!("solver.steps_per_mesh_period={steps}"),
+    ])
+}
+
+#[test]
+fn the_memory_estimate_counts_the_tables_of_a_long_hunting_tooth_cycle() {
+    // 331/337 teeth: a cycle of 111,547 mesh periods, over which each lane's
+    // excitation and the kernel hold the tooth pairs' errors, and the record
+    // is folded over a pinion and a gear revolution (331 and 337 mesh
+    // periods of 256 steps per channel). The estimate once counted one mesh
+    // period of folds and no tables: 11 MB against some 60 MB.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("one");
+    let mut args = strings(&["simulate"]);
+    args.extend(per_tooth(331, 337, 256));
+    args.extend(strings(&["--summary-only", "--out", &path_str(&out)]));
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_estimate_within_10_percent(&out, "331/337 teeth, one case, summary only");
+}
+
+#[test]
+fn a_cycle_too_long_for_the_memory_is_refused_and_with_force_fails_its_case() {
+    // 997/991 teeth (ISO 1328-1 goes to 1000) at 8192 steps per mesh
+    // period: a cycle of 988,027 mesh periods, and folds over 997 and 991
+    // mesh periods whose tables need some 2.4 GB. Under an address-space
+    // limit of about 1 GB the run is refused before it starts, and with
+    // --force the case fails with the bytes its tables needed, instead of
+    // aborting the process.
+    let tmp = tempfile::tempdir().unwrap();
+    let limited = |force: bool, out: &str| {
+        let args: Vec<String> = per_tooth(997, 991, 8192)
+            .iter()
+            .map(|a| format!("'{a}'"))
+            .collect();
+        let o = under_address_limit(&format!(
+            "simulate {} --summary-only {} --out '{}'",
+            args.join(" "),
+            if force { "--force" } else { "" },
+            tmp.path().join(out).display()
+        ));
+        // The failed case's status is in the table on stdout.
+        (o.status.code(), text(&o.stderr) + &text(&o.stdout))
+    };
+    let (code, err) = limited(false, "refused");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("GB of memory at its peak") && err.contains("address-space limit (ulimit -v)"),
+        "{err}"
+    );
+    assert!(
+        !tmp.path().join("refused").exists(),
+        "nothing may be written"
+    );
+    let (code, err) = limited(true, "forced");
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("need about")
+            && err.contains("could not be allocated")
+            && err.contains("hunting-tooth cycle"),
+        "{err}"
+    );
+}
+
+/// heligear with `args` (shell words) under an address-space limit of
+/// about 1 GB (`ulimit -v 1000000`).
+fn under_address_limit(args: &str) -> std::process::Output {
+    let bin = env!("CARGO_BIN_EXE_heligear");
+    std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v 1000000 && exec '{bin}' {args}"))
+        .current_dir(root())
+        .output()
+        .unwrap()
 }

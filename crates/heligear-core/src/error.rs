@@ -125,6 +125,17 @@ pub enum SimulationError {
         /// Bytes asked for.
         bytes: f64,
     },
+    /// The tables of a run (its excitation on the RK4 grid, the kernel's
+    /// copy of them, and the record's folds over the shafts' turns) could
+    /// not be allocated, before the integration started. With per-tooth
+    /// errors they grow with the hunting-tooth cycle `lcm(z_p, z_g)`.
+    #[error("the run's {what} need about {} of memory, which could not be allocated: with per-tooth errors they grow with the hunting-tooth cycle lcm(z_p, z_g) and the gears' tooth counts (tooth counts with a common factor shorten the cycle), and with the steps per mesh period", crate::memory::human_bytes(*bytes))]
+    TablesOutOfMemory {
+        /// Which tables: `"excitation tables"` or `"folds of the record"`.
+        what: &'static str,
+        /// Bytes they need, every lane of the batch.
+        bytes: f64,
+    },
     /// The system cannot be integrated as it is (before any step): its
     /// elements do not make a system, or the RK4 grid cannot carry it.
     #[error("the system cannot be integrated: {reason}")]
@@ -141,7 +152,9 @@ impl SimulationError {
             SimulationError::NonFinite { time, .. }
             | SimulationError::DisplacementLimit { time, .. }
             | SimulationError::Interrupted { time, .. } => *time,
-            SimulationError::OutOfMemory { .. } | SimulationError::Unsupported { .. } => 0.0,
+            SimulationError::OutOfMemory { .. }
+            | SimulationError::TablesOutOfMemory { .. }
+            | SimulationError::Unsupported { .. } => 0.0,
         }
     }
 }

@@ -282,7 +282,34 @@ impl Excitation {
     /// With per-tooth errors the table also holds each pair's share of the
     /// stiffness on that grid, and each mesh period's pair errors over the
     /// hunting-tooth cycle.
+    ///
+    /// Panics when the table's memory cannot be allocated; see
+    /// [`try_tabulate`](Self::try_tabulate).
     pub fn tabulate(&self, steps_per_mesh_period: usize, mesh_frequency: f64) -> ExcitationTable {
+        self.try_tabulate(steps_per_mesh_period, mesh_frequency)
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// Bytes of its table on a grid of `steps_per_mesh_period` steps
+    /// ([`ExcitationTable::bytes_for`]).
+    pub fn table_bytes(&self, steps_per_mesh_period: usize) -> f64 {
+        ExcitationTable::bytes_for(
+            steps_per_mesh_period,
+            self.period_mesh_periods(),
+            self.slots(),
+        )
+    }
+
+    /// [`tabulate`](Self::tabulate), with the pair errors of the cycle (the
+    /// table's one buffer that grows with the hunting-tooth cycle, 8 bytes
+    /// per mesh period and tooth pair: 240 GB for 99,991/99,989 teeth)
+    /// reserved fallibly: memory that is not there is an error, not an
+    /// abort.
+    pub fn try_tabulate(
+        &self,
+        steps_per_mesh_period: usize,
+        mesh_frequency: f64,
+    ) -> Result<ExcitationTable, std::collections::TryReserveError> {
         let spp = steps_per_mesh_period;
         let period = self.period_mesh_periods();
         let grid = 2 * spp;
@@ -333,11 +360,11 @@ impl Excitation {
                             .map(move |s| k * s)
                     })
                     .collect();
-                let openings = (0..period)
-                    .flat_map(|n| {
-                        (0..slots).map(move |m| t.pair_error((n + period - m % period) % period))
-                    })
-                    .collect();
+                let mut openings = Vec::new();
+                openings.try_reserve_exact(period.saturating_mul(slots))?;
+                openings.extend((0..period).flat_map(|n| {
+                    (0..slots).map(move |m| t.pair_error((n + period - m % period) % period))
+                }));
                 (stiffness, openings)
             }
         };
@@ -352,7 +379,7 @@ impl Excitation {
                 acc
             })
             .collect();
-        ExcitationTable {
+        Ok(ExcitationTable {
             steps_per_mesh_period: spp,
             period_mesh_periods: period,
             slots,
@@ -360,7 +387,7 @@ impl Excitation {
             slot_stiffness,
             openings,
             error_acceleration,
-        }
+        })
     }
 }
 
@@ -382,6 +409,18 @@ pub struct ExcitationTable {
 }
 
 impl ExcitationTable {
+    /// Bytes of the table of `spp` steps per mesh period, an excitation
+    /// period of `period` mesh periods and `slots` tooth pairs: the grid's
+    /// `2 spp + 1` points (three values and each pair's stiffness), `e''`
+    /// at the `spp` steps, and with per-tooth errors the pair errors of
+    /// every mesh period of the cycle.
+    pub fn bytes_for(spp: usize, period: usize, slots: usize) -> f64 {
+        let pairs = if slots > 1 { slots } else { 0 };
+        8.0 * ((2 * spp + 1) as f64 * (3 + pairs) as f64
+            + period as f64 * pairs as f64
+            + spp as f64)
+    }
+
     /// Steps per mesh period of the grid.
     pub fn steps_per_mesh_period(&self) -> usize {
         self.steps_per_mesh_period

@@ -4,6 +4,7 @@
 //! coordinates of any system ([`system_angular_frequencies`]).
 
 use crate::model::law;
+use crate::model::law::PAIR_COORDINATES as P;
 use crate::params::{GearPair, Support};
 use crate::system::rotation::Element;
 use crate::system::{Direction, Reduction, System};
@@ -17,7 +18,7 @@ pub struct Mode {
     /// Natural frequency, Hz.
     pub frequency_hz: f64,
     /// Mass-orthonormal mode shape (`phi^T M phi = 1`) in `[y_p, y_g, z_p, z_g, x]`, m/sqrt(kg).
-    pub shape: [f64; 5],
+    pub shape: [f64; P],
     /// Share of kinetic energy in the transverse coordinates `y_p, y_g`.
     pub transverse_share: f64,
     /// Share of kinetic energy in the axial coordinates `z_p, z_g`.
@@ -38,9 +39,9 @@ pub struct Mode {
 /// The mesh direction is the gradient of the force law's own deflection
 /// ([`law::deflection`]). Rigid supports appear with zero stiffness;
 /// [`free_coordinates`] tells which coordinates move.
-pub fn matrices(pair: &GearPair) -> (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SVector<f64, 5>) {
+pub fn matrices(pair: &GearPair) -> (SMatrix<f64, P, P>, SMatrix<f64, P, P>, SVector<f64, P>) {
     let (c, s) = (pair.base_helix_angle.cos(), pair.base_helix_angle.sin());
-    let m = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::<f64, 5>::from([
+    let m = SMatrix::<f64, P, P>::from_diagonal(&SVector::<f64, P>::from([
         pair.pinion.mass,
         pair.gear.mass,
         pair.pinion.mass,
@@ -48,7 +49,7 @@ pub fn matrices(pair: &GearPair) -> (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SVe
         pair.equivalent_mass(),
     ]));
     let supports = pair.supports();
-    let kb = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::<f64, 5>::from([
+    let kb = SMatrix::<f64, P, P>::from_diagonal(&SVector::<f64, P>::from([
         supports[0].stiffness(),
         supports[1].stiffness(),
         supports[2].stiffness(),
@@ -58,7 +59,7 @@ pub fn matrices(pair: &GearPair) -> (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SVe
     // The deflection is linear: its value at each unit coordinate
     // [y_p, y_g, z_p, z_g, x] (read as [x, y_a, y_b, z_a, z_b]) is its
     // exact gradient, [-cos, cos, sin, -sin, cos].
-    let g = SVector::<f64, 5>::from_fn(|i, _| {
+    let g = SVector::<f64, P>::from_fn(|i, _| {
         let unit = |k: usize| if k == i { 1.0 } else { 0.0 };
         law::deflection_of([unit(4), unit(0), unit(1), unit(2), unit(3)], 0.0, c, s)
     });
@@ -67,7 +68,7 @@ pub fn matrices(pair: &GearPair) -> (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SVe
 
 /// Which of `[y_p, y_g, z_p, z_g, x]` can move: all but the coordinates of
 /// rigid supports.
-pub fn free_coordinates(pair: &GearPair) -> [bool; 5] {
+pub fn free_coordinates(pair: &GearPair) -> [bool; P] {
     let s = pair.supports();
     [
         !s[0].is_rigid(),
@@ -84,10 +85,10 @@ pub fn modes(pair: &GearPair) -> Vec<Mode> {
     let (m, kb, g) = matrices(pair);
     let km = pair.excitation.mesh_stiffness.mean;
     let k = kb + g * g.transpose() * km;
-    let free: Vec<usize> = (0..5).filter(|&i| free_coordinates(pair)[i]).collect();
+    let free: Vec<usize> = (0..P).filter(|&i| free_coordinates(pair)[i]).collect();
     let n = free.len();
     // The symmetric problem M^-1/2 K M^-1/2 on the free coordinates.
-    let inv_sqrt_m: Vec<f64> = (0..5).map(|i| 1.0 / m[(i, i)].sqrt()).collect();
+    let inv_sqrt_m: Vec<f64> = (0..P).map(|i| 1.0 / m[(i, i)].sqrt()).collect();
     let a = DMatrix::<f64>::from_fn(n, n, |r, c| {
         let (i, j) = (free[r], free[c]);
         inv_sqrt_m[i] * k[(i, j)] * inv_sqrt_m[j]
@@ -102,7 +103,7 @@ pub fn modes(pair: &GearPair) -> Vec<Mode> {
         .map(|i| {
             let lambda = eig.eigenvalues[i].max(0.0);
             let f = lambda.sqrt() / (2.0 * PI);
-            let mut phi = SVector::<f64, 5>::zeros();
+            let mut phi = SVector::<f64, P>::zeros();
             for (r, &j) in free.iter().enumerate() {
                 phi[j] = inv_sqrt_m[j] * eig.eigenvectors[(r, i)];
             }
@@ -111,7 +112,7 @@ pub fn modes(pair: &GearPair) -> Vec<Mode> {
             if phi[imax] < 0.0 {
                 phi = -phi;
             }
-            let ke: Vec<f64> = (0..5).map(|j| m[(j, j)] * phi[j] * phi[j]).collect();
+            let ke: Vec<f64> = (0..P).map(|j| m[(j, j)] * phi[j] * phi[j]).collect();
             let total: f64 = ke.iter().sum();
             let (t, ax, tor) = (
                 (ke[0] + ke[1]) / total,

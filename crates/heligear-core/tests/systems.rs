@@ -553,3 +553,23 @@ fn the_model_of_any_system_is_an_integrate_system_of_its_state_length() {
         "a 10-entry state of a 12-entry system is refused"
     );
 }
+
+#[test]
+fn the_pair_topology_is_the_pair_systems_map() {
+    // The pair's kernel is compiled for PairTopology (its sizes are
+    // constants); they must be those of the pair's system, read from its map.
+    use heligear_core::model::law::{
+        Assembled, PairTopology, Topology, PAIR_COORDINATES, PAIR_STATE, PAIR_TRANSLATIONS,
+    };
+    let (pair, _) = baseline();
+    let system = System::of_pair(&pair);
+    let map = system.map();
+    assert_eq!(map.len(), PAIR_COORDINATES);
+    assert_eq!(map.translations, PAIR_TRANSLATIONS);
+    assert_eq!(map.state_names().len(), PAIR_STATE);
+    let assembled = Assembled::of(&system);
+    assert_eq!(assembled.coordinates(), PairTopology.coordinates());
+    assert_eq!(assembled.translations(), PairTopology.translations());
+    assert_eq!(assembled.meshes(), PairTopology.meshes());
+    assert_eq!(assembled.shafts(), PairTopology.shafts());
+}

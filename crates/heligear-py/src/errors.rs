@@ -107,7 +107,9 @@ pub(crate) fn config_error(py: Python<'_>, e: &CoreConfigError) -> PyErr {
 }
 
 pub(crate) fn integration_error(py: Python<'_>, e: &SimulationError, case: &str) -> PyErr {
-    if let SimulationError::OutOfMemory { bytes, .. } = e {
+    if let SimulationError::OutOfMemory { bytes, .. }
+    | SimulationError::TablesOutOfMemory { bytes, .. } = e
+    {
         return memory_limit_error(py, format!("{case}: {e}"), *bytes, None);
     }
     let err = IntegrationError::new_err(e.to_string());

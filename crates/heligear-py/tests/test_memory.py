@@ -72,3 +72,49 @@ def test_a_sweep_keeping_every_result_counts_every_record() -> None:
     config.set("solver.recorded_mesh_periods", 40_000)
     with pytest.raises(heligear.MemoryLimitError, match="1000 records kept"):
         heligear.sweep(config, {"pitch_error.scale": list(range(1000))}, keep_results=True)
+
+
+PER_TOOTH = textwrap.dedent(
+    """
+    import resource, sys
+    import heligear
+
+    with open("/proc/self/status") as f:
+        vm = next(int(l.split()[1]) * 1024 for l in f if l.startswith("VmSize:"))
+    resource.setrlimit(resource.RLIMIT_AS, (vm + 1_500_000_000, resource.RLIM_INFINITY))
+
+    # 997/991 teeth with random per-tooth deviations at 8192 steps per
+    # mesh period: a hunting-tooth cycle of 988,027 mesh periods, and folds
+    # over 997 and 991 mesh periods, whose tables need some 2.4 GB even on
+    # the summary path.
+    config = heligear.load_config(sys.argv[1])
+    config.set("geometry.normal_module_mm", 1.0)
+    config.set("pinion.teeth", 997)
+    config.set("gear.teeth", 991)
+    config.set("pitch_error.random", {"class": 6, "seed": 1})
+    config.set("solver.transient_mesh_periods", 0)
+    config.set("solver.steps_per_mesh_period", 8192)
+    try:
+        heligear.sweep(config, {"pitch_error.scale": [1.0, 2.0]})
+    except heligear.MemoryLimitError as e:
+        assert e.needed > 2e9, e.needed
+        print("raised:", e)
+    else:
+        raise SystemExit("no MemoryLimitError")
+    """
+)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="RLIMIT_AS and /proc are Linux's")
+def test_a_hunting_tooth_cycle_beyond_the_memory_raises_memory_limit_error() -> None:
+    # The summary path keeps no record, but the excitation, the kernel and
+    # the folds over the shafts' revolutions grow with the cycle: counted,
+    # they are refused before any allocation instead of aborting Python.
+    out = subprocess.run(
+        [sys.executable, "-c", PER_TOOTH, str(BASELINE)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "raised:" in out.stdout, out.stdout

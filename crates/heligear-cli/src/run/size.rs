@@ -111,8 +111,11 @@ pub(crate) fn check_size(
         "a fixed 16 GB (the available memory is unknown here)",
     ));
     let map = study.map();
+    // The longest excitation period (a hunting-tooth cycle), for advice.
+    let mut cycle = 1;
     for i in cases.clone() {
         let s = study.shape(i);
+        cycle = cycle.max(s.period_mesh_periods);
         steps +=
             ((s.transient_mesh_periods + s.recorded_mesh_periods) * s.steps_per_mesh_period) as f64;
         if !args.summary_only {
@@ -143,11 +146,14 @@ pub(crate) fn check_size(
     }
     let (limit, what) = memory_limit;
     if memory.bytes > limit {
-        // Advice that fits: --summary-only only where it is not given.
-        let advice = if args.summary_only {
-            "run fewer cases (fewer samples or swept values, or the study in shards, --shard K/N, on several machines), record fewer mesh periods, use fewer --jobs, or pass --force to run it anyway"
+        // Advice that fits: --summary-only only where it is not given; with
+        // a hunting-tooth cycle of per-tooth errors, its tables.
+        let advice = if cycle > 1 && args.summary_only {
+            format!("with per-tooth errors its tables grow with the hunting-tooth cycle ({cycle} mesh periods here, lcm(z_p, z_g)), the tooth counts and the steps per mesh period: use fewer steps per mesh period, tooth counts with a common factor, fewer --jobs, or pass --force to run it anyway")
+        } else if args.summary_only {
+            "run fewer cases (fewer samples or swept values, or the study in shards, --shard K/N, on several machines), record fewer mesh periods, use fewer --jobs, or pass --force to run it anyway".to_string()
         } else {
-            "pass --summary-only (memory independent of the record's length), record fewer mesh periods, use fewer --jobs, or pass --force to run it anyway"
+            "pass --summary-only (memory independent of the record's length), record fewer mesh periods, use fewer --jobs, or pass --force to run it anyway".to_string()
         };
         return Err(BadInput(format!(
             "{}: the study needs about {} of memory at its peak ({} runs in flight on {} threads), and {what} is {}; {advice}",

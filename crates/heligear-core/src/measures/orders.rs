@@ -13,7 +13,19 @@
 
 use super::stats::RecordStats;
 use super::Amplitudes;
+use std::collections::TryReserveError;
 use std::f64::consts::PI;
+
+/// `n` values of `f(j)`, allocated fallibly.
+pub(crate) fn try_collect<T>(
+    n: usize,
+    f: impl FnMut(usize) -> T,
+) -> Result<Vec<T>, TryReserveError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)?;
+    v.extend((0..n).map(f));
+    Ok(v)
+}
 
 /// Shaft-order measures, in the order of the summary columns: pinion shaft
 /// orders 1 and 2, gear shaft orders 1 and 2, then the sidebands of mesh
@@ -55,33 +67,67 @@ impl RecordPlan {
 
     /// Online measures of `c` channels of `L` lanes for this plan.
     pub(crate) fn stats<const L: usize>(&self, c: usize) -> RecordStats<L> {
+        self.try_stats(c).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// [`stats`](Self::stats), its folds allocated fallibly (with per-tooth
+    /// errors they span a pinion and a gear revolution).
+    pub(crate) fn try_stats<const L: usize>(
+        &self,
+        c: usize,
+    ) -> Result<RecordStats<L>, TryReserveError> {
         let (a, b) = self.folds();
-        RecordStats::with_folds(c, self.spp * a, self.spp * b)
+        RecordStats::try_with_folds(c, self.spp * a, self.spp * b)
+    }
+
+    /// Bytes per lane of the folds of `c` channels ([`stats`](Self::stats)).
+    pub(crate) fn fold_bytes(&self, c: usize) -> f64 {
+        let (a, b) = self.folds();
+        8.0 * c as f64 * (self.spp * (a + b)) as f64
+    }
+
+    /// Bytes of the bases ([`bases`](Self::bases)), shared by the lanes:
+    /// per harmonic a cosine and a sine table of its fold, and while a
+    /// basis is made, the angles of its fold (two tables more, freed after).
+    pub(crate) fn bases_bytes(&self) -> f64 {
+        let (a, b) = self.folds();
+        let table = |periods: usize| 8.0 * (self.spp * periods) as f64;
+        let kept = match self.teeth {
+            Some(_) => table(a) * 6.0 + table(a) * 8.0 + table(b) * 8.0,
+            None => table(a) * 6.0,
+        };
+        kept + 2.0 * table(a.max(b))
     }
 
     /// The bases of the spectral measures, when the record holds `n`
     /// samples of whole folds; `None` otherwise (the amplitudes are then 0).
     pub(crate) fn bases(&self, n: usize) -> Option<Bases> {
+        self.try_bases(n).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// [`bases`](Self::bases), its tables allocated fallibly.
+    pub(crate) fn try_bases(&self, n: usize) -> Result<Option<Bases>, TryReserveError> {
         let (a, b) = self.folds();
         let whole = self.spp >= 1
             && self.spp * self.recorded == n
             && self.recorded.is_multiple_of(a)
             && (b == 0 || self.recorded.is_multiple_of(b));
         if !whole {
-            return None;
+            return Ok(None);
         }
         let basis = |periods: usize, ks: &[usize]| {
-            FoldBasis::new(self.spp * periods, self.spp * self.recorded, periods, ks)
+            FoldBasis::try_new(self.spp * periods, self.spp * self.recorded, periods, ks)
         };
-        Some(Bases {
-            mesh: basis(a, &[a, 2 * a, 3 * a]),
-            shaft: self.teeth.map(|[zp, zg]| {
-                [
-                    basis(zp, &[1, 2, zp - 1, zp + 1]),
-                    basis(zg, &[1, 2, zg - 1, zg + 1]),
-                ]
-            }),
-        })
+        Ok(Some(Bases {
+            mesh: basis(a, &[a, 2 * a, 3 * a])?,
+            shaft: match self.teeth {
+                Some([zp, zg]) => Some([
+                    basis(zp, &[1, 2, zp - 1, zp + 1])?,
+                    basis(zg, &[1, 2, zg - 1, zg + 1])?,
+                ]),
+                None => None,
+            },
+        }))
     }
 
     /// The amplitudes of every channel `c` and lane `l` of `stats`, as
@@ -156,35 +202,46 @@ pub(crate) struct FoldBasis {
 impl FoldBasis {
     /// Harmonics `ks` of a fold of `fold` samples that spans `periods` mesh
     /// periods, in a record of `n` samples.
-    fn new(fold: usize, n: usize, periods: usize, ks: &[usize]) -> Self {
+    /// Its tables are allocated fallibly (`8 F` bytes each, two per
+    /// harmonic and the angles).
+    fn try_new(
+        fold: usize,
+        n: usize,
+        periods: usize,
+        ks: &[usize],
+    ) -> Result<Self, TryReserveError> {
         let angle = |j: usize| 2.0 * PI * j as f64 / fold as f64;
-        let (cos, sin): (Vec<f64>, Vec<f64>) =
-            (0..fold).map(|j| (angle(j).cos(), angle(j).sin())).unzip();
+        let cos = try_collect(fold, |j| angle(j).cos())?;
+        let sin = try_collect(fold, |j| angle(j).sin())?;
         // Entry `k j mod F`, advanced without a division.
-        let table = |t: &[f64], k: usize| -> Vec<f64> {
+        let table = |t: &[f64], k: usize| -> Result<Vec<f64>, TryReserveError> {
             let k = k % fold.max(1);
             let mut at = 0;
-            (0..fold)
-                .map(|_| {
-                    let v = t[at];
-                    at += k;
-                    if at >= fold {
-                        at -= fold;
-                    }
-                    v
-                })
-                .collect()
+            try_collect(fold, |_| {
+                let v = t[at];
+                at += k;
+                if at >= fold {
+                    at -= fold;
+                }
+                v
+            })
         };
         let recorded = n.checked_div(fold).unwrap_or(0) * periods;
-        FoldBasis {
-            cos: ks.iter().map(|&k| table(&cos, k)).collect(),
-            sin: ks.iter().map(|&k| table(&sin, k)).collect(),
+        Ok(FoldBasis {
+            cos: ks
+                .iter()
+                .map(|&k| table(&cos, k))
+                .collect::<Result<_, _>>()?,
+            sin: ks
+                .iter()
+                .map(|&k| table(&sin, k))
+                .collect::<Result<_, _>>()?,
             // Bin k n / F = k (recorded / periods).
             scale: ks
                 .iter()
                 .map(|&k| bin_scale((k * recorded).checked_div(periods).unwrap_or(0), n))
                 .collect(),
-        }
+        })
     }
 
     /// The single-sided amplitudes of a folded record of `channels`

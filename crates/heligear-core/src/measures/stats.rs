@@ -66,16 +66,21 @@ impl<const L: usize> RecordStats<L> {
     /// >= 1`).
     #[cfg(test)]
     pub(crate) fn new(c: usize, spp: usize) -> Self {
-        Self::with_folds(c, spp, 0)
+        Self::try_with_folds(c, spp, 0).unwrap()
     }
 
     /// Empty measures of `c` channels folded over periods of `spp`
     /// samples and, when `second > 0`, also over periods of `second`
     /// samples.
-    pub(crate) fn with_folds(c: usize, spp: usize, second: usize) -> Self {
+    pub(crate) fn try_with_folds(
+        c: usize,
+        spp: usize,
+        second: usize,
+    ) -> Result<Self, std::collections::TryReserveError> {
         let spp = spp.max(1);
         let lanes = |v: f64| vec![[v; L]; c];
-        RecordStats {
+        let folded = |n: usize| super::orders::try_collect(n.saturating_mul(c), |_| [-0.0; L]);
+        Ok(RecordStats {
             spp,
             c,
             n: 0,
@@ -88,11 +93,11 @@ impl<const L: usize> RecordStats<L> {
             period2: lanes(-0.0),
             total1: lanes(-0.0),
             total2: lanes(-0.0),
-            fold: vec![[-0.0; L]; spp * c],
-            fold2: vec![[-0.0; L]; second * c],
+            fold: folded(spp)?,
+            fold2: folded(second)?,
             len2: second,
             pos2: 0,
-        }
+        })
     }
 
     /// Channels.

@@ -194,10 +194,21 @@ impl<const L: usize, const N: usize> Recorder<L, N> for SummaryRecorder<L> {
         };
         let laws: [Vec<SupportLaw>; L] = std::array::from_fn(|l| SupportLaw::of(&models[l]));
         let supports = map.supports.len();
+        // With per-tooth errors the folds span a pinion and a gear
+        // revolution: allocated fallibly, as the record is.
+        let channels = map.channels.len();
+        let failed = || SimulationError::TablesOutOfMemory {
+            what: "folds of the record",
+            bytes: L as f64 * plan.fold_bytes(channels) + plan.bases_bytes(),
+        };
+        let stats = plan.try_stats(channels).map_err(|_| failed())?;
+        let bases = plan
+            .try_bases(spp * solver.recorded_mesh_periods)
+            .map_err(|_| failed())?;
         Ok(SummaryRecorder {
-            stats: plan.stats(map.channels.len()),
+            stats,
             plan,
-            bases: plan.bases(spp * solver.recorded_mesh_periods),
+            bases,
             recorded_mesh_periods: solver.recorded_mesh_periods,
             steps_per_mesh_period: spp,
             period_mesh_periods: period,

@@ -61,6 +61,18 @@ pub trait Topology {
     fn shafts(&self) -> &[usize];
 }
 
+/// Coordinates of the pair, `[y_p, y_g, z_p, z_g, x]`: the length of
+/// [`System::of_pair`](crate::system::System::of_pair)'s map, known at
+/// compile time for the pair's kernel (the test
+/// `the_pair_topology_is_the_pair_systems_map` holds them together).
+pub const PAIR_COORDINATES: usize = 5;
+
+/// Translations of the pair: its four supported directions.
+pub const PAIR_TRANSLATIONS: usize = 4;
+
+/// Entries of the pair's state: its coordinates and their rates.
+pub const PAIR_STATE: usize = 2 * PAIR_COORDINATES;
+
 /// The pair's topology: `[y_p, y_g, z_p, z_g, x]`, one mesh, no shaft.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct PairTopology;
@@ -77,11 +89,11 @@ const PAIR_MESH: [MeshPorts; 1] = [MeshPorts {
 impl Topology for PairTopology {
     #[inline(always)]
     fn coordinates(&self) -> usize {
-        5
+        PAIR_COORDINATES
     }
     #[inline(always)]
     fn translations(&self) -> usize {
-        4
+        PAIR_TRANSLATIONS
     }
     #[inline(always)]
     fn meshes(&self) -> &[MeshPorts] {

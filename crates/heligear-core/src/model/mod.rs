@@ -68,7 +68,20 @@ impl Model {
     ///
     /// Every mesh of the system must mesh at the first one's frequency and
     /// repeat over the same cycle ([`Model::supports`]).
+    ///
+    /// Panics when its excitation tables cannot be allocated; see
+    /// [`try_new`](Self::try_new).
     pub fn new(system: &System, steps_per_period: usize) -> Self {
+        Model::try_new(system, steps_per_period).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// [`new`](Self::new), with the excitation tables allocated fallibly:
+    /// a hunting-tooth cycle too long for the memory there is is an error,
+    /// not an abort.
+    pub fn try_new(
+        system: &System,
+        steps_per_period: usize,
+    ) -> Result<Self, std::collections::TryReserveError> {
         if let Err(e) = Model::supports(system) {
             panic!("{e}");
         }
@@ -80,8 +93,8 @@ impl Model {
             .meshes
             .iter()
             .zip(&mesh_frequency)
-            .map(|(m, &w)| m.excitation.tabulate(steps_per_period, w))
-            .collect();
+            .map(|(m, &w)| m.excitation.try_tabulate(steps_per_period, w))
+            .collect::<Result<_, _>>()?;
         let (z, n) = {
             let p = system.meshes[0].pinion;
             let teeth = system.bodies[p].blank.expect("a gear").teeth as f64;
@@ -116,7 +129,7 @@ impl Model {
                 law
             })
             .collect();
-        Model {
+        Ok(Model {
             topology: Assembled::of(system),
             coefficients: Coefficients::of(system),
             map,
@@ -126,7 +139,7 @@ impl Model {
             nodes,
             node_of: reduction.node_of,
             system: system.clone(),
-        }
+        })
     }
 
     /// The model of the pair.
@@ -511,7 +524,7 @@ impl Model {
 pub const MAX_COORDINATES: usize = 64;
 
 /// The 10-entry state of the pair.
-pub type State = nalgebra::SVector<f64, 10>;
+pub type State = nalgebra::SVector<f64, { law::PAIR_STATE }>;
 
 /// The model as a first-order system of `N` states for the methods of
 /// [`integrate`](crate::integrate): any system, `N` its

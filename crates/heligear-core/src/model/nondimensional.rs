@@ -8,10 +8,13 @@
 //! excitation (higher harmonics included) and every support (rigid ones
 //! included) is the same in both forms.
 
+use super::law::{PAIR_COORDINATES as P, PAIR_STATE};
 use super::{Model, State};
 use crate::integrate::System;
 use crate::params::{GearPair, Nondimensional};
-use nalgebra::SVector;
+
+/// The pair's mesh coordinate `x`, the last of its coordinates.
+const X: usize = P - 1;
 
 /// The non-dimensional model, integrated in `tau = omega_n t` with state
 /// `[delta_1..delta_5, their tau-derivatives]`, `delta_1..4 = y_p/b', y_g/b',
@@ -61,33 +64,34 @@ impl NondimensionalModel {
     }
 
     /// The non-dimensional state of a dimensional state `y` at time `t`.
-    pub fn from_dimensional(&self, t: f64, y: &State) -> SVector<f64, 10> {
+    pub fn from_dimensional(&self, t: f64, y: &State) -> State {
         let b = self.params.nominal_displacement;
         let wn = self.params.natural_frequency;
         let ex = self.scaled.excitation(0, t * wn);
-        let mut d = SVector::<f64, 10>::zeros();
-        for i in 0..5 {
+        let mut d = State::zeros();
+        for i in 0..P {
             d[i] = y[i] / b;
-            d[5 + i] = y[5 + i] / (b * wn);
+            d[P + i] = y[P + i] / (b * wn);
         }
-        d[4] -= ex.error;
-        d[9] -= ex.error_rate;
+        // The mesh coordinate x is the last: delta_5 = x - e.
+        d[X] -= ex.error;
+        d[P + X] -= ex.error_rate;
         d
     }
 }
 
-impl System<10> for NondimensionalModel {
-    fn derivative(&self, tau: f64, d: &SVector<f64, 10>) -> SVector<f64, 10> {
+impl System<PAIR_STATE> for NondimensionalModel {
+    fn derivative(&self, tau: f64, d: &State) -> State {
         // Back to the scaled model's own coordinate x = delta_5 + e, its
         // right-hand side, and delta_5'' = x'' - e''.
         let phase = self.pair.mesh_frequency() * tau;
         let ex = self.scaled.excitation_at_phase(0, phase);
         let mut y = *d;
-        y[4] += ex.error;
-        y[9] += ex.error_rate;
+        y[X] += ex.error;
+        y[P + X] += ex.error_rate;
         let mut out = State::from_column_slice(&self.scaled.derivative_with(&[ex], y.as_slice()));
-        out[4] = d[9];
-        out[9] -= self.scaled.error_acceleration_at_phase(0, phase);
+        out[X] = d[P + X];
+        out[P + X] -= self.scaled.error_acceleration_at_phase(0, phase);
         out
     }
 }

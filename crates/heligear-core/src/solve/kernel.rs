@@ -31,6 +31,16 @@ pub const LANES: usize = 4;
 /// lanes and 24.6 for sixteen on an AMD EPYC (Zen 3, AVX2), `bench/README.md`.
 pub const WIDE_LANES: usize = 8;
 
+/// Bytes of the tables of a kernel of `lanes` lanes, `terms` terms and
+/// `meshes` meshes on a grid of `spp` steps per mesh period, for an
+/// excitation of `cycle` mesh periods: the grid's points, `e''` at the
+/// steps and, with several terms, each mesh period's openings.
+pub fn table_bytes(lanes: usize, terms: usize, spp: usize, cycle: usize, meshes: usize) -> f64 {
+    let openings = if terms == 1 { 1 } else { cycle };
+    (meshes * lanes * 8) as f64
+        * ((2 * spp + 1) as f64 * (terms + 2) as f64 + openings as f64 * terms as f64 + spp as f64)
+}
+
 /// The lanes a batch of this CPU integrates together: [`WIDE_LANES`] with
 /// AVX2 or AVX-512, else [`LANES`].
 pub fn lanes() -> usize {
@@ -152,7 +162,25 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology + Default> Kern
 
 impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N, T> {
     /// Builds the kernel from one model per lane, each of `topology`.
+    ///
+    /// Panics when its tables cannot be allocated; see
+    /// [`try_with_topology`](Self::try_with_topology).
     pub fn with_topology(models: &[Model; L], topology: T) -> Self {
+        Self::try_with_topology(models, topology).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// [`table_bytes`](self::table_bytes) of this kernel's lanes and terms.
+    pub fn table_bytes(spp: usize, cycle: usize, meshes: usize) -> f64 {
+        table_bytes(L, S, spp, cycle, meshes)
+    }
+
+    /// [`with_topology`](Self::with_topology), the openings of the cycle
+    /// (`L * S * 8` bytes a mesh period: the one table that grows with the
+    /// hunting-tooth cycle) reserved fallibly.
+    pub fn try_with_topology(
+        models: &[Model; L],
+        topology: T,
+    ) -> Result<Self, std::collections::TryReserveError> {
         let spp = models[0].steps_per_period();
         let cycle = models[0].period_mesh_periods();
         assert!(
@@ -185,7 +213,9 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
             }
         }
         let mut openings = Vec::new();
-        for n in 0..if S == 1 { 1 } else { cycle } {
+        let periods = if S == 1 { 1 } else { cycle };
+        openings.try_reserve_exact(periods.saturating_mul(meshes))?;
+        for n in 0..periods {
             for e in 0..meshes {
                 openings.push(std::array::from_fn(|m| {
                     let tooth_pairs = models[0].table(e).slots() > 1;
@@ -203,7 +233,7 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
                 error_acceleration.push(lane(&|md| md.table(e).error_acceleration(p)));
             }
         }
-        Kernel {
+        Ok(Kernel {
             law: LaneLaw::new(&std::array::from_fn(|l| models[l].coefficients())),
             topology,
             half: lane(&|m| 0.5 * m.step()),
@@ -216,7 +246,7 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
             steps_per_mesh_period: spp,
             cycle,
             scoped: models.iter().any(|m| m.coefficients().scoped()),
-        }
+        })
     }
 
     /// The topology.

@@ -15,6 +15,7 @@ use super::contact::{Contact, ContactCounts};
 use super::kernel::{Kernel, Lane, LaneState};
 use super::{check_state, BatchCase, InitialState, SolverSettings};
 use crate::error::SimulationError;
+use crate::excitation::ExcitationTable;
 use crate::model::law::{MeshPoint, MeshStates, Topology};
 use crate::model::Model;
 
@@ -175,8 +176,40 @@ fn run_lanes_impl<
     let solver = *cases[0].solver;
     let spp = solver.steps_per_mesh_period;
     let case = |l: usize| &cases[l.min(cases.len() - 1)];
-    let models: [Model; L] = std::array::from_fn(|l| case(l).problem.model(spp));
-    let kernel = Kernel::<L, S, N, T>::with_topology(&models, topology.clone());
+    // The tables first, fallibly: with per-tooth errors they grow with the
+    // hunting-tooth cycle, and a run that cannot hold them fails before
+    // any step instead of aborting the process.
+    let tables_failed = || {
+        let problem = &case(0).problem;
+        let cycle = problem.period_mesh_periods();
+        let excitation = ExcitationTable::bytes_for(spp, cycle, problem.slots());
+        let meshes = topology.meshes().len();
+        let bytes = (cases.len() * meshes) as f64 * excitation
+            + Kernel::<L, S, N, T>::table_bytes(spp, cycle, meshes);
+        (0..cases.len())
+            .map(|_| {
+                Err(SimulationError::TablesOutOfMemory {
+                    what: "excitation tables",
+                    bytes,
+                })
+            })
+            .collect()
+    };
+    let mut built: Vec<Model> = Vec::with_capacity(L);
+    for l in 0..L {
+        match case(l).problem.try_model(spp) {
+            Ok(m) => built.push(m),
+            Err(_) => return tables_failed(),
+        }
+    }
+    let models: [Model; L] = match built.try_into() {
+        Ok(m) => m,
+        Err(_) => unreachable!("L models"),
+    };
+    let Ok(kernel) = Kernel::<L, S, N, T>::try_with_topology(&models, topology.clone()) else {
+        drop(models);
+        return tables_failed();
+    };
     let n = topology.coordinates();
     let names = super::StateNames::of(models[0].map());
     // The excitation repeats every `cycle` mesh periods: mesh period `m`

@@ -32,7 +32,7 @@ pub mod method;
 pub(crate) mod record;
 
 use crate::error::SimulationError;
-use crate::model::law::{Assembled, PairTopology};
+use crate::model::law::{Assembled, PairTopology, PAIR_COORDINATES as P};
 use crate::model::Model;
 use crate::params::GearPair;
 use crate::system::{CoordinateMap, System};
@@ -335,12 +335,12 @@ pub(crate) fn one_lane<R: lanes::Recorder<1, 5>>(
     let t = &PairTopology;
     let Method::Rk4 = solver.method;
     match pair.excitation.slots() {
-        1 => run_lanes::<1, 1, 5, _, R>(one, t),
-        2 => run_lanes::<1, 2, 5, _, R>(one, t),
-        3 => run_lanes::<1, 3, 5, _, R>(one, t),
-        4 => run_lanes::<1, 4, 5, _, R>(one, t),
-        5 => run_lanes::<1, 5, 5, _, R>(one, t),
-        _ => run_lanes::<1, MAX_SLOTS, 5, _, R>(one, t),
+        1 => run_lanes::<1, 1, P, _, R>(one, t),
+        2 => run_lanes::<1, 2, P, _, R>(one, t),
+        3 => run_lanes::<1, 3, P, _, R>(one, t),
+        4 => run_lanes::<1, 4, P, _, R>(one, t),
+        5 => run_lanes::<1, 5, P, _, R>(one, t),
+        _ => run_lanes::<1, MAX_SLOTS, P, _, R>(one, t),
     }
     .pop()
     .expect("one lane gives one result")
@@ -391,6 +391,17 @@ impl Problem<'_> {
         match self {
             Problem::Pair(p) => Model::of_pair(p, steps_per_period),
             Problem::System(s) => Model::new(s, steps_per_period),
+        }
+    }
+
+    /// [`model`](Self::model), its excitation tables allocated fallibly.
+    pub fn try_model(
+        &self,
+        steps_per_period: usize,
+    ) -> Result<Model, std::collections::TryReserveError> {
+        match self {
+            Problem::Pair(p) => Model::try_new(&System::of_pair(p), steps_per_period),
+            Problem::System(s) => Model::try_new(s, steps_per_period),
         }
     }
 
@@ -665,10 +676,10 @@ fn run_chunk<F: lanes::RecorderFamily, const S: usize>(
 ) -> Vec<Result<F::Output, SimulationError>> {
     let t = &PairTopology;
     match chunk.len() {
-        1 => run_lanes::<1, S, 5, _, F::At<1, 5>>(chunk, t),
-        2 => run_lanes::<2, S, 5, _, F::At<2, 5>>(chunk, t),
-        3 | 4 => run_lanes::<LANES, S, 5, _, F::At<LANES, 5>>(chunk, t),
-        _ => run_lanes::<WIDE_LANES, S, 5, _, F::At<WIDE_LANES, 5>>(chunk, t),
+        1 => run_lanes::<1, S, P, _, F::At<1, P>>(chunk, t),
+        2 => run_lanes::<2, S, P, _, F::At<2, P>>(chunk, t),
+        3 | 4 => run_lanes::<LANES, S, P, _, F::At<LANES, P>>(chunk, t),
+        _ => run_lanes::<WIDE_LANES, S, P, _, F::At<WIDE_LANES, P>>(chunk, t),
     }
 }
 
@@ -677,9 +688,9 @@ fn run_pairs_chunk<F: lanes::RecorderFamily, const S: usize>(
 ) -> Vec<Result<F::Output, SimulationError>> {
     let t = &PairTopology;
     match chunk.len() {
-        1 => run_lanes::<1, S, 5, _, F::At<1, 5>>(chunk, t),
-        2..=4 => run_lanes::<LANES, S, 5, _, F::At<LANES, 5>>(chunk, t),
-        _ => run_lanes::<WIDE_LANES, S, 5, _, F::At<WIDE_LANES, 5>>(chunk, t),
+        1 => run_lanes::<1, S, P, _, F::At<1, P>>(chunk, t),
+        2..=4 => run_lanes::<LANES, S, P, _, F::At<LANES, P>>(chunk, t),
+        _ => run_lanes::<WIDE_LANES, S, P, _, F::At<WIDE_LANES, P>>(chunk, t),
     }
 }
 

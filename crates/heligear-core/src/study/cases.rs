@@ -4,7 +4,7 @@
 //! validated. A larger one holds none: validation streams through its cases
 //! a block at a time and keeps, per case, only its shape (steps and
 //! periods, [`CaseShape`]), its ISO 6336-1 `K_v` and which of the study's
-//! distinct step notes it has, 28 bytes a case; every other use makes the case again from the
+//! distinct step notes it has, 40 bytes a case; every other use makes the case again from the
 //! study's plan, which gives the same case every time. The study's
 //! fingerprint and distinct warnings are taken in the same pass.
 
@@ -32,37 +32,56 @@ pub struct CaseShape {
     /// Mesh periods recorded.
     pub recorded_mesh_periods: usize,
     /// Mesh periods of one period of the excitation (1 without per-tooth
-    /// errors).
+    /// errors; the hunting-tooth cycle with them, held up to `u32::MAX`).
     pub period_mesh_periods: usize,
+    /// Terms of the mesh force: the tooth pairs in mesh at once with
+    /// per-tooth errors, else 1.
+    pub slots: usize,
+    /// With per-tooth errors, the tooth counts `(z_p, z_g)` of the first
+    /// mesh: the record's folds span a revolution of each gear.
+    pub shaft_teeth: Option<[usize; 2]>,
 }
+
+/// Bytes a study of more than [`HOLD_CASES`] cases keeps of each case: its
+/// packed [`CaseShape`], its `K_v` and the index of its step note.
+pub(crate) const KEPT_BYTES_PER_CASE: usize = 7 * 4 + 8 + 4;
 
 impl CaseShape {
     /// The shape of `case`.
     pub fn of(case: &Case) -> CaseShape {
+        let problem = case.problem();
         CaseShape {
             steps_per_mesh_period: case.solver.steps_per_mesh_period,
             transient_mesh_periods: case.solver.transient_mesh_periods,
             recorded_mesh_periods: case.solver.recorded_mesh_periods,
-            period_mesh_periods: case.pair.excitation.period_mesh_periods().max(1),
+            period_mesh_periods: problem.period_mesh_periods().max(1),
+            slots: problem.slots(),
+            shaft_teeth: problem.shaft_teeth(),
         }
     }
 
-    fn pack(self) -> [u32; 4] {
+    fn pack(self) -> [u32; 7] {
         let c = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        let [zp, zg] = self.shaft_teeth.unwrap_or([0, 0]);
         [
             c(self.steps_per_mesh_period),
             c(self.transient_mesh_periods),
             c(self.recorded_mesh_periods),
             c(self.period_mesh_periods),
+            c(self.slots),
+            c(zp),
+            c(zg),
         ]
     }
 
-    fn unpack(p: [u32; 4]) -> CaseShape {
+    fn unpack(p: [u32; 7]) -> CaseShape {
         CaseShape {
             steps_per_mesh_period: p[0] as usize,
             transient_mesh_periods: p[1] as usize,
             recorded_mesh_periods: p[2] as usize,
             period_mesh_periods: p[3] as usize,
+            slots: p[4] as usize,
+            shaft_teeth: (p[5] > 0).then_some([p[5] as usize, p[6] as usize]),
         }
     }
 }
@@ -74,7 +93,7 @@ pub(crate) struct Cases {
     plan: Arc<Plan>,
     known: Range<usize>,
     held: Option<(Vec<Case>, Vec<CaseReport>)>,
-    shapes: Vec<[u32; 4]>,
+    shapes: Vec<[u32; 7]>,
     iso_kv: Vec<f64>,
     notes: Vec<String>,
     note_of: Vec<u32>,

@@ -13,8 +13,14 @@
 //! - the case files being written: the time-series window, as copied
 //!   columns and as text, [`TIMESERIES_BYTES_PER_VALUE`] a value;
 //! - a run on the summary path: one mesh period of the folded record per
-//!   channel and response signal, the mesh-order bases and the Poincaré
-//!   section.
+//!   channel and response signal (with per-tooth errors, the channels
+//!   folded over a pinion and a gear revolution), and the Poincaré section;
+//! - every run: its excitation on the RK4 grid, with per-tooth errors the
+//!   pair errors of each mesh period of the hunting-tooth cycle
+//!   ([`ExcitationTable::bytes_for`](crate::excitation::ExcitationTable::bytes_for));
+//! - every batch: the kernel's copy of its lanes' excitations
+//!   ([`table_bytes`](crate::solve::kernel::table_bytes)) and, on the
+//!   summary path, the bases of the spectral measures over those folds.
 //!
 //! A plain sweep runs batches of [`lanes`](crate::solve::lanes) cases per
 //! thread, so up to `threads * lanes` records are alive at once; a
@@ -41,7 +47,8 @@ pub const PLAN_BYTES_PER_CASE: f64 = 11.9e3;
 /// The part of [`PLAN_BYTES_PER_CASE`] that a study holding its cases
 /// spends on each case's parameters and report (362 MB measured for
 /// 100,000 cases planned by `heligear params`); a study of more than
-/// [`HOLD_CASES`](super::HOLD_CASES) cases keeps 28 bytes of each instead.
+/// [`HOLD_CASES`](super::HOLD_CASES) cases keeps
+/// [`KEPT_BYTES_PER_CASE`](super::cases::KEPT_BYTES_PER_CASE) of each instead.
 pub const HELD_CASE_BYTES: f64 = 3.6e3;
 
 /// Bytes per recorded sample of a thread's spectrum transform: realfft's
@@ -80,7 +87,7 @@ impl Study {
         let per_case = if self.holds_cases() {
             PLAN_BYTES_PER_CASE
         } else {
-            PLAN_BYTES_PER_CASE - HELD_CASE_BYTES + 28.0
+            PLAN_BYTES_PER_CASE - HELD_CASE_BYTES + super::cases::KEPT_BYTES_PER_CASE as f64
         };
         self.case_count() as f64 * per_case
     }
@@ -133,6 +140,18 @@ impl Study {
         } else {
             crate::solve::lanes()
         };
+        // The kernel of a batch of this many runs has lanes for them (1,
+        // else 4, else the wide kernel's: `solve::run_pairs_chunk`).
+        let per_batch = if self.continuation.is_some() {
+            1
+        } else {
+            runs.min(super::sweep::batch_width(work, threads))
+        };
+        let kernel_lanes = match per_batch {
+            0 | 1 => 1,
+            2..=4 => crate::solve::kernel::LANES,
+            _ => crate::solve::kernel::WIDE_LANES,
+        };
         let in_flight = match keep {
             Keep::All => runs,
             _ => runs.min(threads * lanes),
@@ -141,38 +160,68 @@ impl Study {
         let channels = map.channels.len();
         let responses = 2 * map.meshes.len() + map.supports.len();
         let mut record = 0.0f64;
+        // A batch's tables: the kernel's copy of the lanes' excitations and
+        // the bases of the record's spectral measures.
+        let mut batch = 0.0f64;
         let mut samples = 0.0f64;
         // The longest time-series window a case writes, in samples.
         let mut window = 0.0f64;
         for i in cases {
             let s = self.shape(i);
             let cycle = s.period_mesh_periods;
-            let bytes = match keep {
-                Keep::Summary => {
-                    // The folds of the channels and of the response
-                    // signals (measures::dynamics), and six more (17 of a
-                    // period for the pair's five channels and six
-                    // responses).
-                    (s.steps_per_mesh_period * (channels + responses + 6) * 8) as f64
-                        + (s.recorded_mesh_periods / cycle * map.state_len() * 8) as f64
+            let spp = s.steps_per_mesh_period;
+            let plan = crate::measures::orders::RecordPlan {
+                spp,
+                recorded: s.recorded_mesh_periods,
+                period: cycle,
+                teeth: s.shaft_teeth,
+            };
+            // Each lane's excitation on the grid: with per-tooth errors its
+            // pair errors over the hunting-tooth cycle.
+            let excitation = map.meshes.len() as f64
+                * crate::excitation::ExcitationTable::bytes_for(spp, cycle, s.slots);
+            // The kernel's terms: the pair's tooth pairs (up to
+            // MAX_SLOTS), a system's MAX_SLOTS with per-tooth errors.
+            let terms = match s.slots {
+                1 => 1,
+                n if map.len() == crate::model::law::PAIR_COORDINATES => {
+                    n.min(crate::solve::MAX_SLOTS)
                 }
-                Keep::UntilWritten => Simulation::record_bytes_for(
-                    &map,
-                    s.steps_per_mesh_period,
-                    s.recorded_mesh_periods,
-                    cycle,
-                ),
-                Keep::All => {
-                    Simulation::record_bytes_for(
-                        &map,
-                        s.steps_per_mesh_period,
-                        s.recorded_mesh_periods,
-                        cycle,
-                    ) + (s.steps_per_mesh_period * s.recorded_mesh_periods) as f64
-                        * SPECTRA_BYTES_PER_SAMPLE
-                }
+                _ => crate::solve::MAX_SLOTS,
+            };
+            let kernel = crate::solve::kernel::table_bytes(
+                kernel_lanes,
+                terms,
+                spp,
+                cycle,
+                map.meshes.len(),
+            );
+            let bytes = excitation
+                + match keep {
+                    Keep::Summary => {
+                        // The folds of the channels (over a pinion and a
+                        // gear revolution with per-tooth errors, else one
+                        // mesh period), of the response signals
+                        // (measures::dynamics) over one mesh period, and
+                        // six more periods.
+                        plan.fold_bytes(channels)
+                            + (spp * (responses + 6) * 8) as f64
+                            + (s.recorded_mesh_periods / cycle * map.state_len() * 8) as f64
+                    }
+                    Keep::UntilWritten => {
+                        Simulation::record_bytes_for(&map, spp, s.recorded_mesh_periods, cycle)
+                    }
+                    Keep::All => {
+                        Simulation::record_bytes_for(&map, spp, s.recorded_mesh_periods, cycle)
+                            + (spp * s.recorded_mesh_periods) as f64 * SPECTRA_BYTES_PER_SAMPLE
+                    }
+                };
+            let bases = match keep {
+                Keep::Summary => plan.bases_bytes(),
+                _ => 0.0,
             };
             record = record.max(bytes);
+            batch = batch.max(kernel + bases);
             samples = samples.max((s.steps_per_mesh_period * s.recorded_mesh_periods) as f64);
             window = window.max(
                 (self
@@ -198,8 +247,16 @@ impl Study {
             }
             _ => 0.0,
         };
+        // Batches alive at once (their tables live while they run): one per
+        // thread, fewer when the runs do not fill them.
+        let batches = runs.div_ceil(per_batch.max(1)).min(threads);
         MemoryEstimate {
-            bytes: BASE_BYTES + self.plan_bytes() + in_flight as f64 * record + transform + written,
+            bytes: BASE_BYTES
+                + self.plan_bytes()
+                + in_flight as f64 * record
+                + batches as f64 * batch
+                + transform
+                + written,
             in_flight,
             runs,
             threads,

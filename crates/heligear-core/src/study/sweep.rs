@@ -156,7 +156,7 @@ where
 /// the 4-lane one when the wide batches would be too few to keep every
 /// thread busy (7 cases on 2 threads run as 4 + 3 in parallel rather than 7
 /// in one 8-lane batch on one thread). Every width gives the same bits.
-fn batch_width(cases: usize, threads: usize) -> usize {
+pub(crate) fn batch_width(cases: usize, threads: usize) -> usize {
     let wide = lanes();
     if wide > LANES && cases.div_ceil(wide) < threads {
         LANES

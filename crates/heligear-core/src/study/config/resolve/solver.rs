@@ -157,14 +157,14 @@ pub(crate) fn resolve_solver(
         let up = |n: usize| n.div_ceil(period) * period;
         let (t, r) = (up(transient), up(recorded).max(period));
         let slots = pair.excitation.slots();
-        let table = 8 * ((2 * spp + 1) * (3 + slots) + period * slots + spp);
+        let table = pair.excitation.table_bytes(spp);
         let record = 8 * 12 * spp * r;
         (
             t,
             r,
             format!(
                 "{note}; per-tooth errors repeat every {period} mesh periods (the hunting-tooth cycle lcm(z_p, z_g)): transient {transient} -> {t} and record {recorded} -> {r} mesh periods, whole cycles; {slots} tooth pairs per stage; excitation table {} per case, full record {}",
-                bytes(table),
+                bytes(table as usize),
                 bytes(record)
             ),
         )
