@@ -345,6 +345,18 @@ fn an_unfinished_shard_is_refused_and_merges_once_resumed_as_that_shard() {
         ],
     );
     assert!(!out.join("run.json").exists(), "{err}");
+    // Copied elsewhere (off the machine it ran on), the hint resumes the
+    // copy, not the folder its run.json recorded.
+    let copied = base.join("s2-copied");
+    copy_dir(&s2, &copied);
+    let err = refused(
+        &merge(&out, &[set.shards[0].as_path(), &copied, &set.shards[2]]),
+        &["shard 2/3 is not finished"],
+    );
+    assert!(
+        err.contains(&format!("--resume {}, then merge again", path_str(&copied))),
+        "{err}"
+    );
 
     // Resumed as another shard, or whole: refused, naming the folder's.
     let resume = |extra: &[&str]| run(&with(sweep_args(extra), &["--resume", &path_str(&s2)]));

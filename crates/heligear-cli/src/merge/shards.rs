@@ -212,16 +212,17 @@ pub(super) fn check_set(given: Vec<ShardFolder>) -> Result<Vec<ShardFolder>> {
                     .and_then(Value::as_u64)
                     .map_or("?".to_string(), |n| n.to_string())
             };
-            let resume = s.text("resume_command").map_or_else(
-                || {
-                    format!(
-                        "heligear sweep CONFIG --shard {} --resume {}",
-                        s.shard,
-                        s.dir.display()
-                    )
+            // The recorded command names the folder the shard ran in;
+            // shards are often copied off their machines, so the folder
+            // given here replaces it (the command ends with --resume DIR).
+            let here = folder::shell_word(&s.dir.display().to_string());
+            let resume = match s.text("resume_command") {
+                Some(c) => match c.rfind(" --resume ") {
+                    Some(at) => format!("{} --resume {here}", &c[..at]),
+                    None => c.to_string(),
                 },
-                String::from,
-            );
+                None => format!("heligear sweep CONFIG --shard {} --resume {here}", s.shard),
+            };
             return Err(bad(format!(
                 "{}: shard {} is not finished ({} of {} cases; run.json finished: {}); resume it with: {resume}, then merge again",
                 s.dir.display(),

@@ -431,7 +431,8 @@ pub(crate) fn resume_command(args: &RunArgs, sweep: bool, dir: &Path) -> String 
     words.join(" ")
 }
 
-fn shell_word(s: &str) -> String {
+/// `s` as one word of a POSIX shell command (quoted unless plain).
+pub(crate) fn shell_word(s: &str) -> String {
     let plain = !s.is_empty()
         && s.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
