@@ -37,6 +37,17 @@ pub enum ConfigError {
         /// What was expected.
         message: String,
     },
+    /// Validation was asked to stop (a signal) before every case was
+    /// validated.
+    #[error("{source_name}: interrupted after validating {validated} of {cases} cases")]
+    Interrupted {
+        /// File or source name.
+        source_name: String,
+        /// Cases validated by then.
+        validated: usize,
+        /// Cases to validate.
+        cases: usize,
+    },
 }
 
 fn got(value: &str) -> String {

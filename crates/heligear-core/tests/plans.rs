@@ -155,3 +155,27 @@ fn validation_names_the_first_bad_sample_of_an_unheld_study() {
     assert_eq!(held, unheld);
     assert!(held.contains("(sample "), "{held}");
 }
+
+#[test]
+fn validation_stops_on_its_flag_before_its_next_block() {
+    // A raised flag stops validation before its first block: nothing is
+    // validated and the error says how far it got; a lowered one changes
+    // nothing.
+    use heligear_core::ConfigError;
+    use std::sync::atomic::AtomicBool;
+    let mut c = config("monte-carlo.toml");
+    c.set("monte_carlo.samples", "5000").unwrap();
+    match c.study_until(Some(1), Some(&AtomicBool::new(true))) {
+        Err(ConfigError::Interrupted {
+            validated, cases, ..
+        }) => assert_eq!((validated, cases), (0, 5000)),
+        other => panic!(
+            "expected Interrupted, got {:?}",
+            other.map(|s| s.case_count())
+        ),
+    }
+    let study = c
+        .study_until(Some(1), Some(&AtomicBool::new(false)))
+        .unwrap();
+    assert_eq!(study.fingerprint(), c.study().unwrap().fingerprint());
+}

@@ -5,7 +5,7 @@
 
 use crate::config::PyConfig;
 use crate::convert::to_python;
-use crate::errors::{config_error, warn_study, HeligearError};
+use crate::errors::{warn_study, HeligearError};
 use crate::run::{interruptible, jobs_arg};
 use heligear_core::analysis::calibration::{calibrate, CalibrationError};
 use heligear_core::analysis::claims::{Findings, ScalePoint};
@@ -25,9 +25,7 @@ fn validated_study(
 ) -> PyResult<Study> {
     let core = config.inner.clone();
     drop(config);
-    let study = py
-        .detach(|| core.study_with_threads(jobs))
-        .map_err(|e| config_error(py, &e))?;
+    let study = crate::run::planned(py, |stop| core.study_until(jobs, Some(stop)))?;
     warn_study(py, &study)?;
     Ok(study)
 }

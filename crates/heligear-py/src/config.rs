@@ -201,8 +201,9 @@ impl PyConfig {
     /// Raises ConfigError with the CLI's message.
     fn validate(&self, py: Python<'_>) -> PyResult<usize> {
         let config = self.inner.clone();
-        py.detach(move || config.study().map(|s| s.case_count()))
-            .map_err(|e| config_error(py, &e))
+        crate::run::planned(py, |stop| {
+            config.study_until(None, Some(stop)).map(|s| s.case_count())
+        })
     }
 
     /// The config as TOML text.

@@ -1,7 +1,7 @@
 //! The parameters and natural modes of a config's base case.
 
 use crate::config::PyConfig;
-use crate::errors::{config_error, warn_study, HeligearError};
+use crate::errors::{warn_study, HeligearError};
 use heligear_core::study::report::{parameter_report, ParameterReport};
 use pyo3::prelude::*;
 
@@ -11,13 +11,11 @@ pub(crate) fn base_report(py: Python<'_>, config: &PyConfig) -> PyResult<Paramet
     let whole = config.inner.clone();
     // A Monte Carlo study's base case is its nominal values, nothing drawn.
     let single = config.single_case();
-    let study = py
-        .detach(move || {
-            whole
-                .study_noting_step_guard()
-                .and_then(|_| single.study_noting_step_guard())
-        })
-        .map_err(|e| config_error(py, &e))?;
+    let study = crate::run::planned(py, |stop| {
+        whole
+            .study_noting_step_guard_until(Some(stop))
+            .and_then(|_| single.study_noting_step_guard_until(Some(stop)))
+    })?;
     warn_study(py, &study)?;
     Ok(parameter_report(&study.case(0), &study.report(0)))
 }

@@ -698,6 +698,8 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         None => PyArray1::from_vec(py, vec![f64::NAN; n * width]).reshape([n, width])?,
     };
     let recorded_mesh_periods: usize = state_item(d, "recorded_mesh_periods")?;
+    let steps_per_mesh_period: usize = state_item(d, "steps_per_mesh_period")?;
+    let spectrum_frequency = state_array(d, "spectrum_frequency_hz")?;
     // States before per-tooth errors: one Poincaré point per period.
     let n_poincare = poincare.shape()[0];
     let period_mesh_periods: usize = state_item_or(
@@ -730,7 +732,19 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         && (shaft || pair_contact_fractions.bind(py).len() == 0)
         && state.shape() == [n, width]
         && poincare.shape()[1] == width
-        && period_mesh_periods >= 1;
+        && period_mesh_periods >= 1
+        // The record is every step of the recorded periods (a count that
+        // wraps, such as 2^63 periods, is not), the state has positions
+        // and rates, the section one point per period of the excitation,
+        // and every spectrum the frequencies' length.
+        && recorded_mesh_periods.checked_mul(steps_per_mesh_period) == Some(n)
+        && width >= 2
+        && width % 2 == 0
+        && n_poincare == recorded_mesh_periods / period_mesh_periods
+        && spectrum_amplitude
+            .iter()
+            .all(|a| a.bind(py).len() == spectrum_frequency.bind(py).len())
+        && spectrum_frequency.bind(py).len() <= n / 2 + 1;
     if !lengths_ok {
         return Err(PyValueError::new_err(
             "not a heligear state: inconsistent lengths",
@@ -743,7 +757,7 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         row: state_item(d, "row")?,
         metrics,
         mesh_frequency_hz: state_item(d, "mesh_frequency_hz")?,
-        steps_per_mesh_period: state_item(d, "steps_per_mesh_period")?,
+        steps_per_mesh_period,
         recorded_mesh_periods,
         period_mesh_periods,
         shaft_teeth,
@@ -757,7 +771,7 @@ pub(crate) fn _result_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> P
         poincare: frozen(poincare)?.unbind(),
         state: frozen(state)?.unbind(),
         final_state,
-        spectrum_frequency: state_array(d, "spectrum_frequency_hz")?,
+        spectrum_frequency,
         spectrum_amplitude,
         amplitudes,
         shaft_amplitudes,

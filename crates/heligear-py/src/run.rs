@@ -81,6 +81,9 @@ pub(crate) struct CaseOutcome {
 
 enum RunFailure {
     Config(CoreConfigError),
+    /// Ctrl-C (an exception from a signal handler) while the study was
+    /// planned.
+    Interrupted(PyErr),
     /// The study needs more memory than is available: (message, needed,
     /// available).
     Memory(String, f64, f64),
@@ -134,6 +137,16 @@ pub(crate) fn interruptible<T: Send>(
         Some(e) => Err(e),
         None => Ok(value),
     }
+}
+
+/// `work` (a validation, given the stop flag) with the GIL released and
+/// Ctrl-C watched ([`interruptible`]): the signal stops it before its next
+/// block of cases and is raised; a config fault is raised as ConfigError.
+pub(crate) fn planned<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&AtomicBool) -> Result<T, CoreConfigError> + Send,
+) -> PyResult<T> {
+    interruptible(py, work)?.map_err(|e| config_error(py, &e))
 }
 
 /// Validates `config` and runs every case with the GIL released, through
@@ -190,7 +203,9 @@ fn build_study(
             return Ok(Arc::clone(s));
         }
     }
-    let study = py.detach(move || config.study_with_threads(jobs).map_err(RunFailure::Config))?;
+    let study = interruptible(py, |stop| config.study_until(jobs, Some(stop)))
+        .map_err(RunFailure::Interrupted)?
+        .map_err(RunFailure::Config)?;
     let study = Arc::new(study);
     if reuse {
         let mut kept = kept();
@@ -304,6 +319,7 @@ pub(crate) fn run_study_of(
 fn failure(py: Python<'_>, f: RunFailure) -> PyErr {
     match f {
         RunFailure::Config(e) => config_error(py, &e),
+        RunFailure::Interrupted(e) => e,
         RunFailure::Memory(m, needed, available) => {
             memory_limit_error(py, m, needed, Some(available))
         }

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pickle
 from typing import Any
 
+import numpy as np
 import pytest
 
 import heligear
@@ -141,6 +142,21 @@ def test_forged_pickles_raise_value_error() -> None:
     del forged["row"]
     with pytest.raises(ValueError, match="`row` is missing"):
         fn(forged)
+    # Lengths that do not fit one another: a shortened frequency axis, a
+    # 2-entry final state (with the state series of the old states, none),
+    # a Poincaré section of 3 columns, and 2**63 recorded periods (whose
+    # sample count wraps to 0).
+    old = {k: v for k, v in state.items() if k != "state"}
+    for base, key, value in [
+        (state, "spectrum_frequency_hz", np.asarray(state["spectrum_frequency_hz"])[:-1]),
+        (old, "final_state", np.zeros(2)),
+        (state, "poincare", np.zeros((5, 3))),
+        (state, "recorded_mesh_periods", 2**63),
+    ]:
+        forged = dict(base)
+        forged[key] = value
+        with pytest.raises(ValueError, match="not a heligear state"):
+            fn(forged)
     assert pickle.loads(pickle.dumps(r)).summary_row == r.summary_row
 
 

@@ -126,3 +126,47 @@ def test_ctrl_c_inside_one_long_case_raises_keyboard_interrupt(call: str) -> Non
     out, _ = p.communicate(timeout=120)
     assert out.strip() == "KeyboardInterrupt", out
     assert p.returncode == 0
+
+
+PLANNING = """
+import sys
+import heligear
+
+config = heligear.load_config(sys.argv[1])
+config.set("monte_carlo.samples", 1_000_000)
+print("ready", flush=True)
+n = None
+try:
+    n = config.validate()
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+print("returned" if n is not None else "done", flush=True)
+"""
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT is a POSIX signal")
+def test_ctrl_c_while_a_million_samples_are_planned_raises_inside_the_call() -> None:
+    # Validating a 1,000,000-sample plan takes about a minute: Ctrl-C must
+    # stop it from inside the call (validation reads the stop flag before
+    # each block of 1024 cases). Before, the call ran to its end and the
+    # signal was raised after it had returned, outside the try.
+    import signal
+    import subprocess
+
+    from conftest import ROOT
+
+    p = subprocess.Popen(
+        [sys.executable, "-c", PLANNING, str(ROOT / "configs" / "monte-carlo.toml")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    assert p.stdout is not None
+    assert p.stdout.readline().strip() == "ready"
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    # The timeout only guards the test run.
+    out, err = p.communicate(timeout=300)
+    assert out.split() == ["interrupted", "done"], out + err
+    assert p.returncode == 0, out + err

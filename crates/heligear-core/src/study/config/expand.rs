@@ -33,7 +33,7 @@ pub(crate) enum Hold {
 
 /// How a config is validated into a study.
 #[derive(Debug, Clone, Default)]
-pub(crate) struct Validation {
+pub(crate) struct Validation<'a> {
     /// Threads of a large sweep's validation.
     pub(crate) threads: Option<usize>,
     /// Whether the study holds its cases.
@@ -42,6 +42,9 @@ pub(crate) struct Validation {
     pub(crate) known: Option<std::ops::Range<usize>>,
     /// The step guard's verdict, recorded in every case instead of refusing.
     pub(crate) steps: Option<StepVerdict>,
+    /// When set and it becomes true, validation stops before its next
+    /// block of cases ([`ConfigError::Interrupted`]).
+    pub(crate) stop: Option<&'a std::sync::atomic::AtomicBool>,
 }
 
 /// Validates the table of a config into a study: every case of the sweep
@@ -51,13 +54,14 @@ pub(crate) fn study(
     source_name: &str,
     table: &Table,
     base_dir: Option<&std::path::Path>,
-    how: Validation,
+    how: Validation<'_>,
 ) -> Result<Study, ConfigError> {
     let Validation {
         threads,
         hold,
         known,
         steps,
+        stop,
     } = how;
     let files = Files::new(base_dir);
     let mut base = table.clone();
@@ -203,6 +207,13 @@ pub(crate) fn study(
     let make = |i: usize| plan.make(i);
     let mut first_is_system = false;
     for start in known.clone().step_by(block) {
+        if stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed)) {
+            return Err(ConfigError::Interrupted {
+                source_name: source_name.to_string(),
+                validated: start - known.start,
+                cases: known.len(),
+            });
+        }
         let range = start..(start + block).min(known.end);
         let made: Vec<Result<(Case, CaseReport), ConfigError>> = match &pool {
             Some(pool) => pool.install(|| range.into_par_iter().map(make).collect()),

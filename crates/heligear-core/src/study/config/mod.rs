@@ -26,6 +26,7 @@ use crate::error::ConfigError;
 use crate::study::Study;
 pub(crate) use expand::parse_value;
 use expand::set_path;
+use std::sync::atomic::AtomicBool;
 use toml::{Table, Value};
 
 pub use check::value_text;
@@ -225,8 +226,17 @@ impl Config {
     /// this step count: ..."). Every other check refuses as in
     /// [`study`](Self::study).
     pub fn study_noting_step_guard(&self) -> Result<Study, ConfigError> {
+        self.study_noting_step_guard_until(None)
+    }
+
+    /// [`study_noting_step_guard`](Self::study_noting_step_guard), stopping
+    /// when `stop` becomes true ([`study_until`](Self::study_until)).
+    pub fn study_noting_step_guard_until(
+        &self,
+        stop: Option<&AtomicBool>,
+    ) -> Result<Study, ConfigError> {
         const KEY: &str = "solver.steps_per_mesh_period";
-        let refused = match self.study() {
+        let refused = match self.study_until(None, stop) {
             Err(e @ ConfigError::Invalid { .. })
                 if e.key() == Some(KEY) && e.to_string().contains("highest natural frequency") =>
             {
@@ -255,6 +265,7 @@ impl Config {
         // refusal stands as it was given.
         match relaxed.validate(expand::Validation {
             steps: Some(verdict),
+            stop,
             ..expand::Validation::default()
         }) {
             Err(e) if e.key() == Some(KEY) => Err(refused),
@@ -265,8 +276,21 @@ impl Config {
     /// [`study`](Self::study) validating large sweeps on at most `threads`
     /// threads (all cores when `None`); the result does not depend on it.
     pub fn study_with_threads(&self, threads: Option<usize>) -> Result<Study, ConfigError> {
+        self.study_until(threads, None)
+    }
+
+    /// [`study_with_threads`](Self::study_with_threads), stopping when
+    /// `stop` becomes true: validation reads it before each block of 1024
+    /// cases and then returns [`ConfigError::Interrupted`] (the planning of
+    /// a million Monte Carlo samples takes about a minute).
+    pub fn study_until(
+        &self,
+        threads: Option<usize>,
+        stop: Option<&AtomicBool>,
+    ) -> Result<Study, ConfigError> {
         self.validate(expand::Validation {
             threads,
+            stop,
             ..expand::Validation::default()
         })
     }
@@ -301,7 +325,7 @@ impl Config {
         })
     }
 
-    fn validate(&self, how: expand::Validation) -> Result<Study, ConfigError> {
+    fn validate(&self, how: expand::Validation<'_>) -> Result<Study, ConfigError> {
         expand::study(
             &self.source_name,
             &self.table,
