@@ -169,7 +169,7 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
         Self::try_with_topology(models, topology).unwrap_or_else(|e| panic!("{e}"))
     }
 
-    /// [`table_bytes`](self::table_bytes) of this kernel's lanes and terms.
+    /// The free function `table_bytes` of this kernel's lanes and terms.
     pub fn table_bytes(spp: usize, cycle: usize, meshes: usize) -> f64 {
         table_bytes(L, S, spp, cycle, meshes)
     }

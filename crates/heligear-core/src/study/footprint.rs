@@ -48,7 +48,7 @@ pub const PLAN_BYTES_PER_CASE: f64 = 11.9e3;
 /// spends on each case's parameters and report (362 MB measured for
 /// 100,000 cases planned by `heligear params`); a study of more than
 /// [`HOLD_CASES`](super::HOLD_CASES) cases keeps
-/// [`KEPT_BYTES_PER_CASE`](super::cases::KEPT_BYTES_PER_CASE) of each instead.
+/// 40 bytes of each instead (its shape, `K_v` and step note).
 pub const HELD_CASE_BYTES: f64 = 3.6e3;
 
 /// Bytes per recorded sample of a thread's spectrum transform: realfft's
