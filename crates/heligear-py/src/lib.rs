@@ -31,7 +31,8 @@ use heligear_core::system::CoordinateMap;
 use heligear_core::{Form, Metrics};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
-use result::{_result_from_state, simulate, PyResult_};
+use result::{simulate, PyResult_};
+use result_state::_result_from_state;
 use sweep::{_sweep_from_state, PySweep};
 
 mod analysis;
@@ -42,6 +43,7 @@ mod errors;
 mod params;
 mod pickle;
 mod result;
+mod result_state;
 mod run;
 mod sweep;
 

@@ -107,25 +107,10 @@ def test_ctrl_c_inside_one_long_case_raises_keyboard_interrupt(call: str) -> Non
     # One long case: the kernel checks the stop flag every mesh period, and
     # the caller checks Python's signals while it waits, so Ctrl-C raises
     # KeyboardInterrupt in the middle of the case instead of after it.
-    import signal
-    import subprocess
-
-    p = subprocess.Popen(
-        [sys.executable, "-c", INTERRUPTED.replace("{call}", call), str(BASELINE)],
-        stdout=subprocess.PIPE,
-        text=True,
-        # Python raises KeyboardInterrupt only when SIGINT starts at its
-        # default; a runner started as a background job passes it ignored.
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    assert p.stdout is not None
-    assert p.stdout.readline().strip() == "ready"
-    time.sleep(0.5)
-    p.send_signal(signal.SIGINT)
     # The timeout only guards the test run: the case itself would take far longer.
-    out, _ = p.communicate(timeout=120)
+    code, out, _ = ctrl_c_after_ready(INTERRUPTED.replace("{call}", call), str(BASELINE), 120)
     assert out.strip() == "KeyboardInterrupt", out
-    assert p.returncode == 0
+    assert code == 0
 
 
 PLANNING = """
@@ -150,23 +135,32 @@ def test_ctrl_c_while_a_million_samples_are_planned_raises_inside_the_call() -> 
     # stop it from inside the call (validation reads the stop flag before
     # each block of 1024 cases). Before, the call ran to its end and the
     # signal was raised after it had returned, outside the try.
+    from conftest import ROOT
+
+    # The timeout only guards the test run.
+    code, out, err = ctrl_c_after_ready(PLANNING, str(ROOT / "configs" / "monte-carlo.toml"), 300)
+    assert out.split() == ["interrupted", "done"], out + err
+    assert code == 0, out + err
+
+
+def ctrl_c_after_ready(script: str, arg: str, timeout: float) -> tuple[int, str, str]:
+    """Runs `script` with `arg` in a child Python, sends it SIGINT 0.5 s
+    after it prints "ready", and returns its exit code, stdout and stderr."""
     import signal
     import subprocess
 
-    from conftest import ROOT
-
     p = subprocess.Popen(
-        [sys.executable, "-c", PLANNING, str(ROOT / "configs" / "monte-carlo.toml")],
+        [sys.executable, "-c", script, arg],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # Python raises KeyboardInterrupt only when SIGINT starts at its
+        # default; a runner started as a background job passes it ignored.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     assert p.stdout is not None
     assert p.stdout.readline().strip() == "ready"
     time.sleep(0.5)
     p.send_signal(signal.SIGINT)
-    # The timeout only guards the test run.
-    out, err = p.communicate(timeout=300)
-    assert out.split() == ["interrupted", "done"], out + err
-    assert p.returncode == 0, out + err
+    out, err = p.communicate(timeout=timeout)
+    return p.returncode, out, err
