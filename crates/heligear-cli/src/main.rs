@@ -3,6 +3,7 @@
 // written as plain text (`[sweep]`, `<channel>`), not as rustdoc markup.
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
+mod checksums;
 mod dataset;
 mod estimate;
 mod files;
@@ -134,6 +135,12 @@ struct PlotArgs {
     /// With a config file: override a config value, PATH=VALUE (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
+    /// Read data files (measured deviations, tabulated stiffness or
+    /// transmission error) only from inside the config's folder, and quote
+    /// none of their content in errors: for a service that runs configs it
+    /// did not write.
+    #[arg(long)]
+    confine_data_files: bool,
 }
 
 #[derive(clap::ValueEnum, Debug, Clone, Copy)]
@@ -279,6 +286,12 @@ struct ConfigArgs {
     /// Override a config value, e.g. --set operating.speed_rpm=3000 (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
+    /// Read data files (measured deviations, tabulated stiffness or
+    /// transmission error) only from inside the config's folder, and quote
+    /// none of their content in errors: for a service that runs configs it
+    /// did not write.
+    #[arg(long)]
+    confine_data_files: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -345,6 +358,9 @@ impl From<ConfigError> for BadInput {
 
 fn load(args: &ConfigArgs) -> Result<Config, BadInput> {
     let mut config = Config::from_path(&args.config)?;
+    if args.confine_data_files {
+        config = config.with_data_files(heligear_core::study::config::DataFiles::Confined);
+    }
     for s in &args.set {
         config.set_assignment(s)?;
     }

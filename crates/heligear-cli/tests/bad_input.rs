@@ -249,3 +249,68 @@ fn a_fifo_or_a_device_as_an_input_file_is_refused_at_once() {
     }
     assert!(!out.exists());
 }
+
+#[test]
+fn confined_data_files_are_read_only_from_the_configs_folder_and_never_quoted() {
+    // Issue 32 D25: a config names a file outside its folder. Local use
+    // reads it, and the fault quotes its line; --confine-data-files (a
+    // service running configs it did not write) refuses it unread, as it
+    // refuses `..` and a link out of the folder, and quotes nothing of a
+    // file in the folder either.
+    let tmp = tempfile::tempdir().unwrap();
+    let secret = tmp.path().join("secret.csv");
+    fs::write(&secret, "tooth,deviation_um\n1,hunter2\n").unwrap();
+    let folder = tmp.path().join("cfg");
+    fs::create_dir(&folder).unwrap();
+    fs::write(folder.join("own.csv"), "tooth,deviation_um\n1,swordfish\n").unwrap();
+    std::os::unix::fs::symlink(&secret, folder.join("link.csv")).unwrap();
+    fs::copy(
+        root().join("configs/measured-pitch-gear.csv"),
+        folder.join("measured-pitch-gear.csv"),
+    )
+    .unwrap();
+    let base = fs::read_to_string(root().join("configs/measured-pitch.toml")).unwrap();
+    let pinion = base
+        .lines()
+        .find(|l| l.contains("pinion_single_pitch_file"))
+        .expect("the measured-pitch config names the pinion's file");
+    let config = folder.join("c.toml");
+    for name in [path_str(&secret), "../secret.csv".into(), "link.csv".into()] {
+        let line = format!("pinion_single_pitch_file = {name:?}");
+        fs::write(&config, base.replace(pinion, &line)).unwrap();
+        let o = run(&strings(&["params", &path_str(&config)]));
+        assert_eq!(o.status.code(), Some(2));
+        assert!(text(&o.stderr).contains("hunter2"), "{}", text(&o.stderr));
+        let o = run(&strings(&[
+            "params",
+            &path_str(&config),
+            "--confine-data-files",
+        ]));
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(!err.contains("hunter2"), "{err}");
+        assert!(err.contains("confined to the config's folder"), "{err}");
+        assert!(err.contains("pinion_single_pitch_file"), "{err}");
+    }
+    let line = "pinion_single_pitch_file = \"own.csv\"";
+    fs::write(&config, base.replace(pinion, line)).unwrap();
+    let o = run(&strings(&[
+        "params",
+        &path_str(&config),
+        "--confine-data-files",
+    ]));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(!err.contains("swordfish"), "{err}");
+    assert!(
+        err.contains("line 2, column 2: not a finite number"),
+        "{err}"
+    );
+    // The config's own files are read as before.
+    let o = run(&strings(&[
+        "params",
+        "configs/measured-pitch.toml",
+        "--confine-data-files",
+    ]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}

@@ -315,6 +315,21 @@ fn a_killed_parquet_sweep_resumes_to_the_uninterrupted_run() {
     let f = fs::OpenOptions::new().write(true).open(&partial).unwrap();
     f.set_len(len - 100).unwrap();
     drop(f);
+    // Issue 32 D14: 8 bytes of 0xff in the middle of the first run's part
+    // of the time series (the part stays a readable Parquet file with one
+    // value wrong): its checksum no longer holds, and the run is redone.
+    let partial = dir.join("timeseries.parquet.partial");
+    let bytes = fs::read(&partial).unwrap();
+    let name_len = u32::from_le_bytes(bytes[4..8].try_into().unwrap()) as usize;
+    let at = 8 + name_len;
+    let part_len = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) as usize;
+    let middle = at + 8 + part_len / 2;
+    {
+        use std::io::{Seek, SeekFrom, Write};
+        let mut f = fs::OpenOptions::new().write(true).open(&partial).unwrap();
+        f.seek(SeekFrom::Start(middle as u64)).unwrap();
+        f.write_all(&[0xff; 8]).unwrap();
+    }
     assert!(!dir.join("timeseries.parquet").exists());
     // Resuming as CSV is refused and changes nothing.
     let before = tree(&dir);
@@ -329,14 +344,17 @@ fn a_killed_parquet_sweep_resumes_to_the_uninterrupted_run() {
     let o = run(&with(args, &["--resume", &path_str(&dir)]));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let err = text(&o.stderr);
+    // The damaged run, and the torn one if its row was written, are redone.
+    let kept = err
+        .lines()
+        .find_map(|l| l.split_once(&format!(" of {LONG_CASES} cases already finished")))
+        .and_then(|(before, _)| before.split_whitespace().last()?.parse::<usize>().ok())
+        .unwrap_or_else(|| panic!("no count of kept cases in: {err}"));
     assert!(
-        err.contains(&format!("{rows} of {LONG_CASES} cases already finished"))
-            || err.contains(&format!(
-                "{} of {LONG_CASES} cases already finished; 1 finished case could not be kept",
-                rows - 1
-            )),
-        "{err}"
+        kept + 1 == rows || kept + 2 == rows,
+        "{rows} rows, {kept} kept: {err}"
     );
+    assert!(err.contains("could not be kept"), "{err}");
     assert_same_run(&dir, &reference);
 }
 

@@ -85,6 +85,15 @@ fn a_row_cut_by_a_kill_is_redone_on_resume() {
         format!("{}{}{}{}", a[0], a[1], a[2], a[3]),
     )
     .unwrap();
+    // The checksums of the runs whose rows were written; the line of the
+    // cut run was not.
+    let sums = fs::read_to_string(reference.join("checksums.csv")).unwrap();
+    let c: Vec<&str> = sums.split_inclusive('\n').collect();
+    fs::write(
+        dir.join("checksums.partial.csv"),
+        format!("{}{}{}", c[0], c[2], c[1]),
+    )
+    .unwrap();
     fs::write(dir.join(".run.json.tmp"), "{").unwrap();
     let o = run(&with(args, &["--resume", &path_str(&dir)]));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
@@ -247,7 +256,7 @@ fn continuation_sweep_resumed_midway_matches_the_uninterrupted_one() {
         fs::copy(reference.join("run.json"), dir.join("run.json")).unwrap();
         // The first `keep` runs of the chain (up 1000..5000, then down) as a
         // kill leaves them: in run order, which is also key order here.
-        for name in ["summary", "analysis", "final_states"] {
+        for name in ["summary", "analysis", "final_states", "checksums"] {
             let t = fs::read_to_string(reference.join(format!("{name}.csv"))).unwrap();
             let lines: Vec<&str> = t.split_inclusive('\n').collect();
             let n = keep.min(lines.len() - 1);
@@ -275,7 +284,8 @@ fn a_continuation_state_beyond_the_divergence_limit_is_not_resumed_from() {
     fs::create_dir_all(&dir).unwrap();
     fs::copy(reference.join("run.json"), dir.join("run.json")).unwrap();
     let keep = 4;
-    for name in ["summary", "analysis", "final_states"] {
+    let mut edited = String::new();
+    for name in ["summary", "analysis", "final_states", "checksums"] {
         let t = fs::read_to_string(reference.join(format!("{name}.csv"))).unwrap();
         let mut lines: Vec<String> = t.split_inclusive('\n').map(str::to_string).collect();
         lines.truncate(keep + 1);
@@ -283,6 +293,14 @@ fn a_continuation_state_beyond_the_divergence_limit_is_not_resumed_from() {
             // Column 1 is the first coordinate, a displacement in metres.
             let mut fields: Vec<String> = lines[keep].split(',').map(str::to_string).collect();
             fields[1] = "0.5".to_string();
+            lines[keep] = fields.join(",");
+            edited = lines[keep].clone();
+        }
+        if name == "checksums" {
+            // The edit made with its checksum: only the range check can
+            // refuse the state.
+            let mut fields: Vec<String> = lines[keep].split(',').map(str::to_string).collect();
+            fields[3] = format!("{:08x}", crc32fast::hash(edited.as_bytes()));
             lines[keep] = fields.join(",");
         }
         fs::write(dir.join(format!("{name}.partial.csv")), lines.concat()).unwrap();
@@ -628,4 +646,64 @@ fn a_run_without_time_series_resumes_and_plots_as_it_wrote_them() {
     assert!(!err.contains("could not be kept"), "{err}");
     let o = run(&strings(&["plot", &path_str(&dir)]));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+#[test]
+fn resume_redoes_runs_whose_numbers_or_case_files_were_edited() {
+    // Issue 32 D14: edits that keep every row and file well-formed. A
+    // finished 4-case sweep turned back into an interrupted one, with
+    // case-000's summary row holding another (valid) number, case-001's
+    // time series cut at a line boundary, and one number of case-002's time
+    // series changed. Each of the three is redone (its row and files no
+    // longer hash to its checksums); case-003 is kept.
+    let args = quick(&["--set", &scales(4, 2.0)]);
+    let reference = reference_run("edited-reference", &args, 0);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("edited");
+    let o = run(&with(args.clone(), &["--out", &path_str(&dir)]));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for stem in ["summary", "analysis", "checksums"] {
+        fs::rename(
+            dir.join(format!("{stem}.csv")),
+            dir.join(format!("{stem}.partial.csv")),
+        )
+        .unwrap();
+    }
+    mark_unfinished(&dir);
+    let summary = dir.join("summary.partial.csv");
+    let text_of = |p: &Path| fs::read_to_string(p).unwrap();
+    let mut lines: Vec<String> = text_of(&summary)
+        .split_inclusive('\n')
+        .map(str::to_string)
+        .collect();
+    let mut fields: Vec<String> = lines[1].trim_end().split(',').map(str::to_string).collect();
+    let metric = (0..fields.len())
+        .rev()
+        .find(|&k| fields[k].parse::<f64>().is_ok_and(f64::is_finite))
+        .unwrap();
+    let value: f64 = fields[metric].parse().unwrap();
+    fields[metric] = format!("{:e}", value * 1.5 + 1.0);
+    lines[1] = format!("{}\n", fields.join(","));
+    fs::write(&summary, lines.concat()).unwrap();
+    let series = |case: &str| dir.join("cases").join(case).join("timeseries.csv");
+    let t = text_of(&series("case-001"));
+    let rows: Vec<&str> = t.split_inclusive('\n').collect();
+    fs::write(series("case-001"), rows[..rows.len() / 2].concat()).unwrap();
+    let t = text_of(&series("case-002"));
+    let mut rows: Vec<String> = t.split_inclusive('\n').map(str::to_string).collect();
+    let mut fields: Vec<String> = rows[5].trim_end().split(',').map(str::to_string).collect();
+    let v: f64 = fields[1].parse().unwrap();
+    fields[1] = format!("{}", v * 2.0 + 1e-9);
+    rows[5] = format!("{}\n", fields.join(","));
+    fs::write(series("case-002"), rows.concat()).unwrap();
+
+    let o = run(&with(args, &["--resume", &path_str(&dir)]));
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("1 of 4 cases already finished")
+            && err.contains("3 finished cases could not be kept"),
+        "{err}"
+    );
+    assert_same_as_reference(&dir, &reference);
 }

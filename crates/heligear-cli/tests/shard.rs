@@ -301,6 +301,26 @@ fn the_shards_of_a_parquet_run_merge_into_the_unsharded_run() {
     assert!(!out.join("cases").exists());
     assert_eq!(run_json(&out)["format"], "parquet");
     ok(&run(&strings(&["plot", &path_str(&out)])));
+
+    // Issue 32 D14: 8 bytes of 0xff written into the middle of a shard's
+    // part (a double's bytes: the file stays a readable Parquet file, with
+    // one value wrong) are refused by its checksum, naming the dataset.
+    let damaged = set.base.join("s2-damaged");
+    copy_dir(&set.shards[1], &damaged);
+    let dataset = damaged.join("timeseries.parquet");
+    let len = fs::metadata(&dataset).unwrap().len();
+    {
+        use std::io::{Seek, SeekFrom, Write};
+        let mut f = fs::OpenOptions::new().write(true).open(&dataset).unwrap();
+        f.seek(SeekFrom::Start(len / 3)).unwrap();
+        f.write_all(&[0xff; 8]).unwrap();
+    }
+    let again = set.base.join("merged-damaged");
+    refused(
+        &merge(&again, &[&set.shards[0], &damaged, &set.shards[2]]),
+        &[&path_str(&dataset), "CRC-32", "shard 2/3"],
+    );
+    assert!(!again.exists());
 }
 
 /// A copy of folder `from` at `to`.
@@ -480,6 +500,52 @@ fn merges_of_missing_duplicate_or_foreign_shards_are_refused() {
     refused(
         &merge(&out, &[s1, &torn, s3]),
         &[&path_str(&torn.join("cases/case-003")), "cut", "shard 2/3"],
+    );
+    assert!(!out.exists());
+
+    // Issue 32 D14: edits that leave every row and file well-formed are
+    // refused by the shard's checksums: a finished row holding another
+    // number, a time series cut at a line boundary, a number of a time
+    // series changed.
+    let edited = base.join("s2-row");
+    copy_dir(s2, &edited);
+    let summary = edited.join("summary.csv");
+    let t = fs::read_to_string(&summary).unwrap();
+    let mut lines: Vec<String> = t.split_inclusive('\n').map(str::to_string).collect();
+    let mut fields: Vec<String> = lines[1].trim_end().split(',').map(str::to_string).collect();
+    let k = (0..fields.len())
+        .rev()
+        .find(|&k| fields[k].parse::<f64>().is_ok_and(f64::is_finite))
+        .unwrap();
+    fields[k] = format!("{:e}", fields[k].parse::<f64>().unwrap() * 1.5 + 1.0);
+    lines[1] = format!("{}\n", fields.join(","));
+    fs::write(&summary, lines.concat()).unwrap();
+    refused(
+        &merge(&out, &[s1, &edited, s3]),
+        &[&path_str(&summary), "CRC-32", "shard 2/3"],
+    );
+    let lines_cut = base.join("s2-lines");
+    copy_dir(s2, &lines_cut);
+    let series = lines_cut.join("cases/case-003/timeseries.csv");
+    let t = fs::read_to_string(&series).unwrap();
+    let rows: Vec<&str> = t.split_inclusive('\n').collect();
+    fs::write(&series, rows[..rows.len() / 2].concat()).unwrap();
+    refused(
+        &merge(&out, &[s1, &lines_cut, s3]),
+        &[&path_str(&series), "CRC-32", "shard 2/3"],
+    );
+    let number = base.join("s2-number");
+    copy_dir(s2, &number);
+    let series = number.join("cases/case-003/timeseries.csv");
+    let t = fs::read_to_string(&series).unwrap();
+    let mut rows: Vec<String> = t.split_inclusive('\n').map(str::to_string).collect();
+    let mut fields: Vec<String> = rows[5].trim_end().split(',').map(str::to_string).collect();
+    fields[1] = format!("{}", fields[1].parse::<f64>().unwrap() * 2.0 + 1e-9);
+    rows[5] = format!("{}\n", fields.join(","));
+    fs::write(&series, rows.concat()).unwrap();
+    refused(
+        &merge(&out, &[s1, &number, s3]),
+        &[&path_str(&series), "CRC-32", "shard 2/3"],
     );
     assert!(!out.exists());
 

@@ -2,6 +2,7 @@
 
 use crate::convert::{from_toml, mapping_to_table, table_to_dict, to_toml};
 use crate::errors::{config_error, py_str_repr, short_repr, type_name};
+use heligear_core::study::config::DataFiles;
 use heligear_core::{Config as CoreConfig, ConfigError as CoreConfigError};
 use pyo3::exceptions::{
     PyFileNotFoundError, PyIsADirectoryError, PyKeyError, PyOSError, PyPermissionError,
@@ -139,6 +140,24 @@ impl PyConfig {
     #[getter]
     fn base_dir(&self) -> Option<PathBuf> {
         self.inner.base_dir().map(Path::to_path_buf)
+    }
+
+    /// A copy that reads data files (measured deviations, tabulated
+    /// stiffness or transmission error) only from inside `base_dir`, links
+    /// followed, and whose errors quote none of their content: for a
+    /// worker or a service that runs configs it did not write.
+    /// `heligear.distributed` runs its chunks with it. A config without a
+    /// `base_dir` then names no data file.
+    fn confined(&self) -> Self {
+        PyConfig {
+            inner: self.inner.clone().with_data_files(DataFiles::Confined),
+        }
+    }
+
+    /// Whether data files are confined to `base_dir` (see `confined`).
+    #[getter]
+    fn is_confined(&self) -> bool {
+        self.inner.data_files() == DataFiles::Confined
     }
 
     /// Sets the value at a dotted path, creating tables on the way:
@@ -285,7 +304,7 @@ impl PyConfig {
     fn __reduce__<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (String, String, Option<PathBuf>))> {
+    ) -> PyResult<(Bound<'py, PyAny>, (String, String, Option<PathBuf>, bool))> {
         let restore = py
             .import("heligear._heligear")?
             .getattr("_config_from_state")?;
@@ -295,6 +314,7 @@ impl PyConfig {
                 self.inner.to_toml_string(),
                 self.inner.source_name().to_string(),
                 self.base_dir(),
+                self.is_confined(),
             ),
         ))
     }
@@ -345,17 +365,20 @@ fn in_dir(config: CoreConfig, dir: Option<PathBuf>) -> CoreConfig {
     }
 }
 
-/// Unpickles a Config (its TOML text, source name and base folder; pickles
-/// of versions before the base folder have none).
+/// Unpickles a Config (its TOML text, source name, base folder and whether
+/// its data files are confined; pickles of earlier versions lack the last
+/// two).
 #[pyfunction]
-#[pyo3(signature = (text, source_name, base_dir = None))]
+#[pyo3(signature = (text, source_name, base_dir = None, confined = false))]
 pub(crate) fn _config_from_state(
     py: Python<'_>,
     text: &str,
     source_name: &str,
     base_dir: Option<PathBuf>,
+    confined: bool,
 ) -> PyResult<PyConfig> {
-    PyConfig::from_toml(py, text, source_name, base_dir)
+    let config = PyConfig::from_toml(py, text, source_name, base_dir)?;
+    Ok(if confined { config.confined() } else { config })
 }
 
 /// Reads a config file (TOML). Messages name the path as given, like the

@@ -92,6 +92,28 @@ def test_datasets_equal_the_case_files(runs: tuple[Path, Path], name: str) -> No
     assert at == len(data["case"])
 
 
+@pytest.mark.parametrize("name", ["timeseries", "spectrum", "poincare"])
+def test_pages_carry_checksums_that_pyarrow_checks(
+    runs: tuple[Path, Path], name: str, tmp_path: Path
+) -> None:
+    _, pq_dir = runs
+    path = pq_dir / f"{name}.parquet"
+    checked = pq.read_table(path, page_checksum_verification=True)
+    assert checked.equals(pq.read_table(path))
+    # 8 bytes of 0xff among the values of the middle row group's last
+    # column: read without the check, a wrong value; with it, refused.
+    meta = pq.ParquetFile(path).metadata
+    group = meta.row_group(meta.num_row_groups // 2)
+    column = group.column(group.num_columns - 1)
+    at = column.data_page_offset + column.total_compressed_size // 2
+    damaged = tmp_path / f"{name}.parquet"
+    data = bytearray(path.read_bytes())
+    data[at : at + 8] = b"\xff" * 8
+    damaged.write_bytes(bytes(data))
+    with pytest.raises((OSError, ValueError), match="(?i)crc|checksum"):
+        pq.read_table(damaged, page_checksum_verification=True)
+
+
 def test_duckdb_queries_the_datasets(runs: tuple[Path, Path]) -> None:
     csv_dir, pq_dir = runs
     con = duckdb.connect()

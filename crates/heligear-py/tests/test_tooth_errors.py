@@ -379,3 +379,48 @@ def test_states_without_the_tooth_error_items_still_load(perfect: heligear.Resul
         del forged[key]
         with pytest.raises(ValueError, match="not a heligear state"):
             fn(forged)
+
+
+def test_a_confined_config_reads_no_file_outside_its_folder(tmp_path: Path) -> None:
+    # Issue 32 D25: a config a worker did not write names a system file.
+    # Anywhere (local use) it is read and its fault quotes the line; a
+    # confined config (what heligear.distributed workers run) refuses it
+    # unread, and faults in its own folder's files quote nothing of them.
+    secret = tmp_path / "outside" / "secret.csv"
+    secret.parent.mkdir()
+    secret.write_text("tooth,deviation_um\n1,hunter2\n")
+    folder = tmp_path / "configs"
+    folder.mkdir()
+    (folder / "own.csv").write_text("tooth,deviation_um\n1,swordfish\n")
+    (folder / "link.csv").symlink_to(secret)
+    text = MEASURED.read_text()
+    key = "pitch_error.pinion_single_pitch_file"
+    for name in [str(secret), "../outside/secret.csv", "link.csv"]:
+        config = fast_config(heligear.Config.from_toml(text, "measured.toml", base_dir=folder))
+        config.set(key, name)
+        with pytest.raises(heligear.ConfigError) as info:
+            config.validate()
+        assert "hunter2" in str(info.value), name
+        confined = config.confined()
+        assert confined.is_confined and not config.is_confined
+        with pytest.raises(heligear.ConfigError) as info:
+            confined.validate()
+        assert info.value.key == key
+        assert "hunter2" not in str(info.value)
+        assert "confined to the config's folder" in str(info.value), str(info.value)
+        # A pickled confined config stays confined.
+        again = pickle.loads(pickle.dumps(confined))
+        assert again.is_confined and again == confined
+    config = fast_config(heligear.Config.from_toml(text, "measured.toml", base_dir=folder)).confined()
+    config.set(key, "own.csv")
+    with pytest.raises(heligear.ConfigError) as info:
+        config.validate()
+    assert "swordfish" not in str(info.value)
+    assert "line 2, column 2: not a finite number" in str(info.value), str(info.value)
+    # A confined config without a folder names no data file.
+    bare = fast_config(heligear.Config.from_toml(text, "measured.toml")).confined()
+    with pytest.raises(heligear.ConfigError, match="has none"):
+        bare.validate()
+    # The config's own files, beside it, are read as before.
+    beside = fast_config(heligear.load_config(MEASURED)).confined()
+    assert beside.validate() >= 1

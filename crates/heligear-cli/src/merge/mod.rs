@@ -109,11 +109,25 @@ pub(crate) fn merge(out: &Path, dirs: &[PathBuf], force: bool) -> Result<ExitCod
         })
         .collect();
     let mut datasets: Vec<(&str, Vec<Located>)> = Vec::new();
+    let keys = layout::keys_by_name(&study);
+    // A run's checksum of its part in `table`.
+    let sums_of = |table: &str, name: &str| -> Option<u32> {
+        let i = pq::TABLES.iter().position(|t| *t == table)?;
+        keys.get(name)
+            .and_then(|k| resumed.files.get(k))
+            .map(|f| f[i])
+    };
     if !summary_only {
         for (s, names) in shards.iter().zip(&with_data) {
             if format == OutputFormat::Csv {
                 for name in names {
-                    check_case_folder(&s.dir.join(layout::CASES_DIR).join(name), s.shard, &study)?;
+                    let sums = keys.get(name).and_then(|k| resumed.files.get(k)).copied();
+                    check_case_folder(
+                        &s.dir.join(layout::CASES_DIR).join(name),
+                        s.shard,
+                        &study,
+                        sums,
+                    )?;
                 }
             }
         }
@@ -122,7 +136,7 @@ pub(crate) fn merge(out: &Path, dirs: &[PathBuf], force: bool) -> Result<ExitCod
                 let located = shards
                     .iter()
                     .zip(&with_data)
-                    .map(|(s, names)| locate_parts(s, table, names))
+                    .map(|(s, names)| locate_parts(s, table, names, &sums_of))
                     .collect::<Result<_>>()?;
                 datasets.push((table, located));
             }
@@ -155,6 +169,7 @@ pub(crate) fn merge(out: &Path, dirs: &[PathBuf], force: bool) -> Result<ExitCod
         config: ConfigArgs {
             config: PathBuf::from(study.source_name.clone()),
             set: Vec::new(),
+            confine_data_files: false,
         },
         out: Some(out.to_path_buf()),
         jobs: None,

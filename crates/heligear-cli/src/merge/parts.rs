@@ -63,7 +63,14 @@ pub(super) fn dataset_parts(f: &mut File) -> std::io::Result<HashMap<String, (u6
 
 /// Where the parts of `names` (a shard's finished runs with data, in case
 /// order) lie in the shard's dataset of `table`: `(name, start, length)`.
-pub(super) fn locate_parts(s: &ShardFolder, table: &str, names: &[String]) -> Result<Located> {
+/// Each part is read whole, and its CRC-32 must be the run's checksum
+/// `sums(table, name)`: a byte overwritten in a part is refused here.
+pub(super) fn locate_parts(
+    s: &ShardFolder,
+    table: &str,
+    names: &[String],
+    sums: &dyn Fn(&str, &str) -> Option<u32>,
+) -> Result<Located> {
     let src = s.dir.join(pq::dataset_file(table));
     let mut f = File::open(&src).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
@@ -87,6 +94,15 @@ pub(super) fn locate_parts(s: &ShardFolder, table: &str, names: &[String]) -> Re
                     s.shard
                 ))
             })?;
+            let crc = crate::checksums::crc_of_range(&mut f, start, len)
+                .with_context(|| format!("reading {}", src.display()))?;
+            if Some(crc) != sums(table, name) {
+                return Err(bad(format!(
+                    "{}: the data of case {name} is not the data the shard wrote (its CRC-32 is not the one checksums.csv holds); rerun shard {} with --force",
+                    src.display(),
+                    s.shard
+                )));
+            }
             Ok((name.clone(), start, len))
         })
         .collect::<Result<_>>()?;

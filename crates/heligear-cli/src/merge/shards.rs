@@ -3,6 +3,7 @@
 //! their case folders checked and linked.
 
 use super::*;
+use crate::checksums::{self, RunSums};
 use crate::files::remove_case_folder;
 use layout::CASE_FILES;
 
@@ -367,11 +368,15 @@ pub(super) fn read_rows(
 }
 
 /// The summary and analysis rows of every shard, read back and checked as
-/// a resume checks the rows it keeps.
+/// a resume checks the rows it keeps: each row must hash to its run's line
+/// of the shard's `checksums.csv`, whose case-data checksums come back in
+/// [`Resumed::files`] (checked against the files by [`check_case_folder`]
+/// and [`super::parts::locate_parts`]).
 pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resumed> {
     let schema = SummarySchema::of(study);
     let keys = layout::keys_by_name(study);
     let analysis_header: Vec<String> = layout::ANALYSIS_HEADER.map(String::from).to_vec();
+    let sums_header: Vec<String> = checksums::HEADER.map(String::from).to_vec();
     let mut resumed = Resumed::default();
     for s in shards {
         let range = s.shard.range(study.case_count());
@@ -386,8 +391,38 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
                 range.len()
             )));
         }
+        let sums_file = s.dir.join(layout::finished_file(checksums::STEM));
+        let mut sums = BTreeMap::new();
+        for (key, line) in read_rows(&sums_file, &sums_header, &keys, study, s.shard, &range)? {
+            let name = key.name_in(study);
+            match RunSums::parse(&line) {
+                Some((n, run)) if n == name => sums.insert(key, run),
+                _ => {
+                    return Err(bad(format!(
+                        "{}: case {name}: not a line of checksums as heligear writes them; rerun shard {} with --force",
+                        sums_file.display(),
+                        s.shard
+                    )))
+                }
+            };
+        }
+        let edited = |file: &Path, key: &RunKey| {
+            bad(format!(
+                "{}: case {}: the row is not the one the shard wrote (its CRC-32 is not the one {} holds); rerun shard {} with --force",
+                file.display(),
+                key.name_in(study),
+                sums_file.display(),
+                s.shard
+            ))
+        };
         let file = s.dir.join(layout::finished_file(layout::SUMMARY));
-        for (key, line) in read_rows(&file, &schema.header(), &keys, study, s.shard, &range)? {
+        let summary_rows = read_rows(&file, &schema.header(), &keys, study, s.shard, &range)?;
+        for (key, line) in &summary_rows {
+            if checksums::crc(line.as_bytes()) != sums[key].summary {
+                return Err(edited(&file, key));
+            }
+        }
+        for (key, line) in summary_rows {
             let case = &study.case(key.case);
             let r = csv::parse_summary_line(&schema, &line)
                 .map_err(|e| bad(format!("{}: case {}: {e}", file.display(), case.name)))?;
@@ -413,6 +448,9 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
         }
         let file = s.dir.join(layout::finished_file(layout::ANALYSIS));
         for (key, line) in read_rows(&file, &analysis_header, &keys, study, s.shard, &range)? {
+            if checksums::crc(line.as_bytes()) != sums[&key].analysis {
+                return Err(edited(&file, &key));
+            }
             let case = &study.case(key.case);
             let a = csv::parse_analysis_line(&line)
                 .map_err(|e| bad(format!("{}: case {}: {e}", file.display(), case.name)))?;
@@ -434,6 +472,11 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
             }
             resumed.analysis.insert(key, a.record);
         }
+        for (key, run) in sums {
+            if let Some(files) = run.files {
+                resumed.files.insert(key, files);
+            }
+        }
     }
     Ok(resumed)
 }
@@ -441,8 +484,15 @@ pub(super) fn read_tables(shards: &[ShardFolder], study: &Study) -> Result<Resum
 /// Refuses a shard's case folder `dir` (of a finished case of `study`)
 /// that lacks a file, or whose files are not whole as `--resume` checks
 /// them: the header of the study's form first and a newline last (a file
-/// cut by hand or torn ends mid-line).
-pub(super) fn check_case_folder(dir: &Path, shard: Shard, study: &Study) -> Result<()> {
+/// cut by hand or torn ends mid-line), and each file's CRC-32 the one of
+/// `sums` (the run's checksums: a file cut at a line boundary or with a
+/// number changed).
+pub(super) fn check_case_folder(
+    dir: &Path,
+    shard: Shard,
+    study: &Study,
+    sums: Option<[u32; 3]>,
+) -> Result<()> {
     for f in CASE_FILES {
         if !dir.join(f).is_file() {
             return Err(bad(format!(
@@ -457,6 +507,16 @@ pub(super) fn check_case_folder(dir: &Path, shard: Shard, study: &Study) -> Resu
             "{}: a case file is cut or does not start with its header (not as heligear wrote it); rerun shard {shard} with --force",
             dir.display()
         )));
+    }
+    let found = folder::case_file_sums(dir);
+    for (i, f) in CASE_FILES.iter().enumerate() {
+        let (is, was) = (found.map(|s| s[i]), sums.map(|s| s[i]));
+        if is.is_none() || is != was {
+            return Err(bad(format!(
+                "{}: not the file the shard wrote (its CRC-32 is not the one checksums.csv holds); rerun shard {shard} with --force",
+                dir.join(f).display()
+            )));
+        }
     }
     Ok(())
 }

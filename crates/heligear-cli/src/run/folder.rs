@@ -2,6 +2,7 @@
 //! what a resume checks and reads back, and the command that resumes it.
 
 use super::RESULTS_REVISION;
+use crate::checksums::{self, RunSums};
 use crate::sink::{parquet, Resumed};
 use crate::{BadInput, RunArgs};
 use anyhow::{anyhow, Result};
@@ -49,7 +50,12 @@ pub(crate) fn output_dir(args: &RunArgs, study: &Study) -> PathBuf {
 /// What heligear writes into an output folder, files and folders.
 fn own_entries() -> Vec<String> {
     let mut names = Vec::new();
-    for stem in [layout::SUMMARY, layout::ANALYSIS, layout::FINAL_STATES] {
+    for stem in [
+        layout::SUMMARY,
+        layout::ANALYSIS,
+        layout::FINAL_STATES,
+        checksums::STEM,
+    ] {
         names.push(layout::finished_file(stem));
         names.push(layout::partial_file(stem));
     }
@@ -415,6 +421,9 @@ pub(crate) fn resume_command(args: &RunArgs, sweep: bool, dir: &Path) -> String 
         words.push("--set".into());
         words.push(shell_word(s));
     }
+    if args.config.confine_data_files {
+        words.push("--confine-data-files".into());
+    }
     if args.summary_only {
         words.push("--summary-only".into());
     }
@@ -460,8 +469,9 @@ pub(crate) struct ReadBack {
 ///
 /// A row is kept only when it parses to what its status allows, names a
 /// run of this study, agrees with that run (its branch and swept values),
-/// appears once, and, when the run writes case files, its case folder is
-/// complete. A run is kept when all its tables keep a row for it and the
+/// appears once, hashes with the run's other rows and case data to the
+/// run's line of `checksums` (see [`crate::checksums`]), and, when the run
+/// writes case files, its case folder is complete. A run is kept when all its tables keep a row for it and the
 /// rows agree on whether it failed; a continuation keeps only the finished
 /// prefix of each chain.
 pub(crate) fn read_back(
@@ -487,7 +497,8 @@ pub(crate) fn read_back(
     } = take(layout::SUMMARY, &schema.header())?;
     let analysis_header: Vec<String> = layout::ANALYSIS_HEADER.map(String::from).to_vec();
     let analysis_lines = take(layout::ANALYSIS, &analysis_header)?.rows;
-    let state_lines = if study.continuation.is_some() {
+    let continuation = study.continuation.is_some();
+    let state_lines = if continuation {
         take(
             layout::FINAL_STATES,
             &layout::final_states_header(&schema.map),
@@ -496,6 +507,11 @@ pub(crate) fn read_back(
     } else {
         BTreeMap::new()
     };
+    let sum_lines = take(
+        checksums::STEM,
+        checksums::HEADER.map(String::from).as_ref(),
+    )?
+    .rows;
     let packed = match (case_files, format) {
         (true, OutputFormat::Parquet) => Some(parquet::PackedRuns::scan(dir)?),
         _ => None,
@@ -503,30 +519,55 @@ pub(crate) fn read_back(
     let mut resumed = Resumed::default();
     for (key, line) in &summary_lines {
         let values = study.case_values(key.case);
-        match csv::parse_summary_line(&schema, line) {
-            Ok(r) => {
-                let agrees = r.branch == key.branch
-                    && r.values
-                        .iter()
-                        .map(String::as_str)
-                        .eq(values.iter().map(|v| v.label()));
-                let files = !case_files
-                    || !r.is_ok()
-                    || match format {
-                        OutputFormat::Csv => case_folder_complete(
-                            &dir.join(layout::CASES_DIR).join(&r.name),
-                            &schema.map,
-                            study.output.timeseries_mesh_periods > 0,
-                        ),
-                        OutputFormat::Parquet => {
-                            packed.as_ref().is_some_and(|p| p.complete(&r.name))
-                        }
-                    };
-                if agrees && files {
-                    resumed.summary.insert(*key, r);
+        let Ok(r) = csv::parse_summary_line(&schema, line) else {
+            continue;
+        };
+        let agrees = r.branch == key.branch
+            && r.values
+                .iter()
+                .map(String::as_str)
+                .eq(values.iter().map(|v| v.label()));
+        // The run's checksums, and its rows and files as they were written:
+        // a row edited, or a file cut or edited, is not kept.
+        let Some(sums) = sum_lines
+            .get(key)
+            .and_then(|l| RunSums::parse(l))
+            .filter(|(name, _)| *name == r.name)
+            .map(|(_, sums)| sums)
+        else {
+            continue;
+        };
+        let state_line = if continuation {
+            state_lines.get(key).map(String::as_str)
+        } else {
+            None
+        };
+        let rows = analysis_lines
+            .get(key)
+            .is_some_and(|a| sums.rows_agree(line, a, state_line))
+            && (!continuation || state_line.is_some());
+        let files = if !case_files || !r.is_ok() {
+            Some(None)
+        } else {
+            let found = match format {
+                OutputFormat::Csv => {
+                    let folder = dir.join(layout::CASES_DIR).join(&r.name);
+                    let whole = case_folder_complete(
+                        &folder,
+                        &schema.map,
+                        study.output.timeseries_mesh_periods > 0,
+                    );
+                    whole.then(|| case_file_sums(&folder)).flatten()
                 }
+                OutputFormat::Parquet => packed.as_ref().and_then(|p| p.sums(&r.name)),
+            };
+            found.filter(|f| sums.files == Some(*f)).map(Some)
+        };
+        if let (true, true, Some(files)) = (agrees, rows, files) {
+            if let Some(f) = files {
+                resumed.files.insert(*key, f);
             }
-            Err(_) => continue,
+            resumed.summary.insert(*key, r);
         }
     }
     // A row of another case's parameters (a folder whose run.json was
@@ -552,7 +593,6 @@ pub(crate) fn read_back(
         }
     }
     // A run is finished when every table has its row and they agree.
-    let continuation = study.continuation.is_some();
     let consistent = |key: &RunKey, ok: bool| {
         resumed.analysis.get(key).is_some_and(|a| a.is_some() == ok)
             && (!continuation || resumed.states.get(key).is_some_and(|s| s.is_some() == ok))
@@ -602,6 +642,16 @@ pub(crate) fn case_folder_complete(dir: &Path, map: &CoordinateMap, timeseries_r
     ]
     .iter()
     .all(|(f, header, rows)| whole_table_file(&dir.join(f), &csv::header_line(header), *rows))
+}
+
+/// The CRC-32 of each of a case folder's files, in
+/// [`layout::CASE_FILES`] order; `None` when one cannot be read.
+pub(crate) fn case_file_sums(dir: &Path) -> Option<[u32; 3]> {
+    let mut sums = [0; 3];
+    for (f, sum) in layout::CASE_FILES.iter().zip(&mut sums) {
+        *sum = checksums::crc_of_file(&dir.join(f)).ok()?;
+    }
+    Some(sums)
 }
 
 /// Whether `path` starts with `header` (with its newline) and ends with a

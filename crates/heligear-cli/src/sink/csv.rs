@@ -3,12 +3,14 @@
 //! `cases/<run>/{timeseries,spectrum,poincare}.csv`.
 //!
 //! A run is finished when its summary row is in the partial file with its
-//! newline; its case files, final state and analysis row are written before
-//! it. Each case folder is written under a temporary name and renamed when
+//! newline, and its line of checksums after it (see [`crate::checksums`]);
+//! its case files, final state and analysis row are written before it.
+//! Each case folder is written under a temporary name and renamed when
 //! complete.
 
 use super::stream::Stream;
 use super::{DataClock, Resumed, Sink, SinkOptions};
+use crate::checksums::{self, RunSums};
 use crate::files::{atomic_write, remove_case_folder, tmp_name};
 use anyhow::{anyhow, Context, Result};
 use heligear_core::analysis::monte_carlo::MonteCarloSummary;
@@ -29,6 +31,7 @@ pub(super) struct CsvSink<'a> {
     summary: Stream,
     analysis: Stream,
     states: Option<Stream>,
+    checksums: Stream,
     records: Mutex<BTreeMap<RunKey, SummaryRecord>>,
     clock: DataClock,
 }
@@ -42,17 +45,43 @@ impl<'a> CsvSink<'a> {
     ) -> Result<Self> {
         let schema = SummarySchema::of(study);
         let name = |k: &RunKey| k.name(&study.case(k.case)).into_owned();
-        let summary_rows = resumed
+        let summary_rows: BTreeMap<RunKey, String> = resumed
             .summary
             .iter()
             .map(|(k, r)| (*k, csv::summary_line(&schema, r)))
             .collect();
-        let analysis_rows = resumed
+        let analysis_rows: BTreeMap<RunKey, String> = resumed
             .analysis
             .iter()
             .map(|(k, r)| {
                 let hash = study.case_fingerprint(k.case);
                 (*k, csv::analysis_line(&name(k), r.as_ref(), &hash))
+            })
+            .collect();
+        let state_rows: Option<BTreeMap<RunKey, String>> = study.continuation.as_ref().map(|_| {
+            resumed
+                .states
+                .iter()
+                .map(|(k, s)| {
+                    (
+                        *k,
+                        csv::final_state_line(&schema.map, &name(k), s.as_deref()),
+                    )
+                })
+                .collect()
+        });
+        // The kept runs' checksums, of their rows as written again.
+        let checksum_rows = summary_rows
+            .iter()
+            .filter_map(|(k, summary)| {
+                let analysis = analysis_rows.get(k)?;
+                let state = match &state_rows {
+                    Some(rows) => Some(rows.get(k)?.as_str()),
+                    None => None,
+                };
+                let files = resumed.files.get(k).copied();
+                let sums = RunSums::of_rows(summary, analysis, state, files);
+                Some((*k, sums.line(&name(k))))
             })
             .collect();
         let summary = Stream::open(dir, layout::SUMMARY, &schema.header(), summary_rows)?;
@@ -62,30 +91,24 @@ impl<'a> CsvSink<'a> {
             &layout::ANALYSIS_HEADER,
             analysis_rows,
         )?;
-        let states = match &study.continuation {
-            Some(_) => {
-                let rows = resumed
-                    .states
-                    .iter()
-                    .map(|(k, s)| {
-                        (
-                            *k,
-                            csv::final_state_line(&schema.map, &name(k), s.as_deref()),
-                        )
-                    })
-                    .collect();
-                Some(Stream::open(
-                    dir,
-                    layout::FINAL_STATES,
-                    &layout::final_states_header(&schema.map),
-                    rows,
-                )?)
-            }
+        let states = match state_rows {
+            Some(rows) => Some(Stream::open(
+                dir,
+                layout::FINAL_STATES,
+                &layout::final_states_header(&schema.map),
+                rows,
+            )?),
             None => None,
         };
+        let checksums = Stream::open(dir, checksums::STEM, &checksums::HEADER, checksum_rows)?;
         // A finished run's tables now live on in the partial ones, and come
         // back when the run finishes again.
-        for stem in [layout::SUMMARY, layout::ANALYSIS, layout::FINAL_STATES] {
+        for stem in [
+            layout::SUMMARY,
+            layout::ANALYSIS,
+            layout::FINAL_STATES,
+            checksums::STEM,
+        ] {
             let _ = fs::remove_file(dir.join(layout::finished_file(stem)));
         }
         Ok(CsvSink {
@@ -96,6 +119,7 @@ impl<'a> CsvSink<'a> {
             summary,
             analysis,
             states,
+            checksums,
             records: Mutex::new(resumed.summary),
             clock: DataClock::default(),
         })
@@ -111,12 +135,42 @@ impl CsvSink<'_> {
             .unwrap_or_else(|p| p.into_inner())
             .clone()
     }
+
+    /// Writes the rows of one finished run whose case data (written by the
+    /// caller) has the checksums `files`: the final state and analysis row
+    /// first, then the summary row that marks the run finished, then its
+    /// checksums.
+    pub(super) fn record_rows(&self, outcome: &Outcome, files: Option<[u32; 3]>) -> Result<()> {
+        let key = outcome.key;
+        let name = key.name_in(self.study);
+        let state = match &self.states {
+            Some(states) => {
+                let line = csv::final_state_line(&self.schema.map, &name, outcome.final_state());
+                states.push(key, line.clone())?;
+                Some(line)
+            }
+            None => None,
+        };
+        let analysis = AnalysisRecord::of(outcome);
+        let hash = self.study.case_fingerprint(key.case);
+        let analysis = csv::analysis_line(&name, analysis.as_ref(), &hash);
+        self.analysis.push(key, analysis.clone())?;
+        let record = SummaryRecord::of(self.study, outcome);
+        let summary = csv::summary_line(&self.schema, &record);
+        self.summary.push(key, summary.clone())?;
+        self.records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(key, record);
+        let sums = RunSums::of_rows(&summary, &analysis, state.as_deref(), files);
+        self.checksums.push(key, sums.line(&name))
+    }
 }
 
 impl Sink for CsvSink<'_> {
     fn record(&self, outcome: &Outcome) -> Result<()> {
         let key = outcome.key;
-        let name = key.name_in(self.study);
+        let mut files = None;
         if self.options.case_files {
             if let Ok(m) = &outcome.result {
                 let sim = m
@@ -125,36 +179,17 @@ impl Sink for CsvSink<'_> {
                     .expect("a run that writes case files keeps its record");
                 let pair = &self.study.case(key.case).pair;
                 let teeth = [pair.pinion.teeth, pair.gear.teeth].map(|z| z as usize);
-                write_case(
+                files = Some(write_case(
                     &self.dir,
-                    &name,
+                    &key.name_in(self.study),
                     sim,
                     teeth,
                     &self.study.output,
                     &self.clock,
-                )?;
+                )?);
             }
         }
-        // The final state and analysis row first: a summary row is the mark
-        // of a finished run.
-        if let Some(states) = &self.states {
-            states.push(
-                key,
-                csv::final_state_line(&self.schema.map, &name, outcome.final_state()),
-            )?;
-        }
-        let analysis = AnalysisRecord::of(outcome);
-        let hash = self.study.case_fingerprint(key.case);
-        self.analysis
-            .push(key, csv::analysis_line(&name, analysis.as_ref(), &hash))?;
-        let record = SummaryRecord::of(self.study, outcome);
-        self.summary
-            .push(key, csv::summary_line(&self.schema, &record))?;
-        self.records
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .insert(key, record);
-        Ok(())
+        self.record_rows(outcome, files)
     }
 
     fn finished(&self) -> usize {
@@ -166,6 +201,7 @@ impl Sink for CsvSink<'_> {
         if let Some(states) = &self.states {
             states.finish()?;
         }
+        self.checksums.finish()?;
         self.analysis.finish()?;
         self.summary.finish()?;
         Ok(std::mem::take(
@@ -201,8 +237,9 @@ impl Sink for CsvSink<'_> {
     }
 }
 
-/// Writes `cases/<name>/` under a temporary name, then renames it.
-/// `teeth` are `(z_p, z_g)`, for the shaft orders of the spectrum's bins.
+/// Writes `cases/<name>/` under a temporary name, then renames it; returns
+/// the CRC-32 of each file, in [`layout::CASE_FILES`] order. `teeth` are
+/// `(z_p, z_g)`, for the shaft orders of the spectrum's bins.
 ///
 /// Each file is built in memory with a shortest round-trip float formatter
 /// (zmij: the digits of ryu, exponents written e+16, about twice as fast)
@@ -216,7 +253,7 @@ fn write_case(
     teeth: [usize; 2],
     output: &heligear_core::study::OutputSettings,
     clock: &DataClock,
-) -> Result<()> {
+) -> Result<[u32; 3]> {
     let started = std::time::Instant::now();
     let tables = [
         (layout::TIMESERIES_FILE, tables::timeseries(sim, output)),
@@ -228,24 +265,31 @@ fn write_case(
     fs::create_dir_all(&cases).with_context(|| format!("creating {}", cases.display()))?;
     let final_dir = cases.join(name);
     let tmp = tmp_name(&final_dir);
-    let result = (|| -> std::io::Result<()> {
+    let result = (|| -> std::io::Result<[u32; 3]> {
         remove_case_folder(&tmp)?;
         fs::create_dir(&tmp)?;
         let mut b = Vec::with_capacity(1 << 20);
-        for (file, t) in &tables {
+        let mut sums = [0; 3];
+        for ((file, t), sum) in tables.iter().zip(&mut sums) {
             b.clear();
             table_csv(t, &mut b);
+            *sum = checksums::crc(&b);
             fs::write(tmp.join(file), &b)?;
         }
         remove_case_folder(&final_dir)?;
-        fs::rename(&tmp, &final_dir)
+        fs::rename(&tmp, &final_dir)?;
+        Ok(sums)
     })();
-    if let Err(e) = result {
-        let _ = remove_case_folder(&tmp);
-        return Err(anyhow!(e).context(format!("writing case files in {}", final_dir.display())));
+    match result {
+        Ok(sums) => {
+            clock.writing_since(formed);
+            Ok(sums)
+        }
+        Err(e) => {
+            let _ = remove_case_folder(&tmp);
+            Err(anyhow!(e).context(format!("writing case files in {}", final_dir.display())))
+        }
     }
-    clock.writing_since(formed);
-    Ok(())
 }
 
 /// A table as CSV text: its header, then one line per row; real numbers in

@@ -51,6 +51,9 @@ pub struct Resumed {
     pub analysis: BTreeMap<RunKey, Option<AnalysisRecord>>,
     /// Final states of a continuation (`None` after a failed run).
     pub states: BTreeMap<RunKey, Option<Vec<f64>>>,
+    /// The checksums of the case files (or dataset parts) of the runs that
+    /// wrote them, checked against the files (see [`crate::checksums`]).
+    pub files: BTreeMap<RunKey, [u32; 3]>,
 }
 
 /// What a sink writes besides the tables.

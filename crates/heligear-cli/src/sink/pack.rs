@@ -74,9 +74,13 @@ impl PackIndex {
         Ok(index)
     }
 
-    /// Whether run `name` has a part.
-    pub fn contains(&self, name: &str) -> bool {
-        self.parts.contains_key(name)
+    /// The CRC-32 of run `name`'s part in the dataset at `path` (the file
+    /// this index was read from), read whole; `None` when it has no part or
+    /// the part cannot be read.
+    pub fn crc_of(&self, path: &Path, name: &str) -> Option<u32> {
+        let &(start, len) = self.parts.get(name)?;
+        let mut f = File::open(path).ok()?;
+        crate::checksums::crc_of_range(&mut f, start, len).ok()
     }
 }
 

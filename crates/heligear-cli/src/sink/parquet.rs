@@ -91,18 +91,30 @@ pub fn partial_files() -> [String; 3] {
 }
 
 /// The runs an interrupted folder's growing datasets hold whole.
-pub struct PackedRuns([PackIndex; 3]);
+pub struct PackedRuns {
+    files: [PathBuf; 3],
+    index: [PackIndex; 3],
+}
 
 impl PackedRuns {
     /// Reads the growing datasets in `dir`.
     pub fn scan(dir: &Path) -> Result<PackedRuns> {
-        let [a, b, c] = TABLES.map(|t| PackIndex::scan(&pack::partial_file(dir, t)));
-        Ok(PackedRuns([a?, b?, c?]))
+        let files = TABLES.map(|t| pack::partial_file(dir, t));
+        let [a, b, c] = files.clone().map(|f| PackIndex::scan(&f));
+        Ok(PackedRuns {
+            files,
+            index: [a?, b?, c?],
+        })
     }
 
-    /// Whether run `name` has its data in every dataset.
-    pub fn complete(&self, name: &str) -> bool {
-        self.0.iter().all(|i| i.contains(name))
+    /// The CRC-32 of run `name`'s part in each dataset, by table; `None`
+    /// unless every dataset holds one.
+    pub fn sums(&self, name: &str) -> Option<[u32; 3]> {
+        let mut sums = [0; 3];
+        for ((index, file), sum) in self.index.iter().zip(&self.files).zip(&mut sums) {
+            *sum = index.crc_of(file, name)?;
+        }
+        Some(sums)
     }
 }
 
@@ -243,13 +255,24 @@ impl<'a> ParquetSink<'a> {
         durable_write(&self.dir.join(SUMMARY_FILE), &bytes)
     }
 
-    /// Appends run `name`'s tables to the datasets.
-    fn write_parts(&self, packs: &[Pack; 3], name: &str, tables: [(&str, Table); 3]) -> Result<()> {
-        for ((pack, format), (_, t)) in packs.iter().zip(&self.formats).zip(tables) {
+    /// Appends run `name`'s tables to the datasets; returns the CRC-32 of
+    /// each part, by table.
+    fn write_parts(
+        &self,
+        packs: &[Pack; 3],
+        name: &str,
+        tables: [(&str, Table); 3],
+    ) -> Result<[u32; 3]> {
+        let mut sums = [0; 3];
+        for (((pack, format), (_, t)), sum) in
+            packs.iter().zip(&self.formats).zip(tables).zip(&mut sums)
+        {
             let part = format.part(name, t)?;
-            pack.append(name, &part.slices(), part.len())?;
+            let slices = part.slices();
+            *sum = crate::checksums::crc_of_slices(&slices);
+            pack.append(name, &slices, part.len())?;
         }
-        Ok(())
+        Ok(sums)
     }
 }
 
@@ -257,6 +280,7 @@ impl Sink for ParquetSink<'_> {
     fn record(&self, outcome: &Outcome) -> Result<()> {
         let key = outcome.key;
         let name = key.name_in(self.study);
+        let mut files = None;
         if let Some(packs) = &self.packs {
             if let Ok(m) = &outcome.result {
                 let sim = m
@@ -273,12 +297,12 @@ impl Sink for ParquetSink<'_> {
                     ("poincare", tables::poincare(sim)),
                 ];
                 let formed = self.clock.tables_since(started);
-                self.write_parts(packs, &name, tables)?;
+                files = Some(self.write_parts(packs, &name, tables)?);
                 self.clock.writing_since(formed);
             }
         }
         // The CSV tables last: their summary row marks the run finished.
-        self.tables.record(outcome)
+        self.tables.record_rows(outcome, files)
     }
 
     fn finished(&self) -> usize {
@@ -379,12 +403,13 @@ impl PartFormat {
     }
 
     /// Run `name`'s table `t` as a part: encoded directly (see
-    /// [`super::part`]), or by the Arrow writer when it has no rows or more
-    /// than one row group's.
+    /// [`super::part`]), with its pages' CRC-32, or by the Arrow writer
+    /// (whose pages carry none) when it has no rows or more than one row
+    /// group's.
     fn part(&self, name: &str, t: Table) -> Result<Part> {
         let rows = t.rows();
         if rows > 0 && rows <= part::MAX_ROWS {
-            part::encode(&self.template, name, t)
+            part::encode(&self.template, name, t, true)
         } else {
             Ok(Part::whole(self.arrow_part(name, t)?))
         }
@@ -503,6 +528,56 @@ mod tests {
         Table { columns }
     }
 
+    /// A part with its pages' checksums reads back (the reader checking
+    /// each page's CRC-32) as the Arrow writer's part without them, value
+    /// for value; and a byte changed in any page's values is refused by
+    /// the reader, not read as another value.
+    #[test]
+    fn parts_carry_page_checksums_that_the_reader_checks() {
+        use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+        let tmp = tempfile::tempdir().unwrap();
+        let read = |b: &[u8]| -> std::result::Result<Vec<RecordBatch>, String> {
+            let path = tmp.path().join("part.parquet");
+            fs::write(&path, b).unwrap();
+            let file = fs::File::open(&path).unwrap();
+            let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+                .and_then(|r| r.build())
+                .map_err(|e| e.to_string())?;
+            reader
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map_err(|e| e.to_string())
+        };
+        let map = CoordinateMap::of_pair(Form::Physical);
+        for t in TABLES {
+            let format = PartFormat::of("0123abcd", t, &map).unwrap();
+            for rows in [1, 24_577] {
+                let part = part::encode(&format.template, "case-007", table(t, &map, rows), true)
+                    .unwrap()
+                    .slices()
+                    .concat();
+                let arrow = format.arrow_part("case-007", table(t, &map, rows)).unwrap();
+                assert_ne!(part, arrow, "{t}: no checksums written");
+                // Arrow compares floats' bytes: NaN reads as the same NaN.
+                assert!(
+                    read(&part).unwrap() == read(&arrow).unwrap(),
+                    "{t}, {rows} rows: other values"
+                );
+                // 0xff over the last value of the last column (the one
+                // value of its last page, for both row counts).
+                let mut damaged = part.clone();
+                let n = damaged.len();
+                let footer = u32::from_le_bytes(damaged[n - 8..n - 4].try_into().unwrap()) as usize;
+                let at = n - 8 - footer - 8;
+                damaged[at..at + 8].fill(0xff);
+                let err = read(&damaged).expect_err("a damaged page was read");
+                assert!(
+                    err.to_lowercase().contains("checksum") || err.to_lowercase().contains("crc"),
+                    "{t}, {rows} rows: {err}"
+                );
+            }
+        }
+    }
+
     /// A part encoded directly is the Arrow writer's, byte for byte: one
     /// page, several pages (a page closes at 24,576 rows), every table and
     /// both forms.
@@ -515,10 +590,11 @@ mod tests {
                 let format = PartFormat::of("0123abcd", t, map).unwrap();
                 for rows in [1, 2, 129, 4096, 24_576, 24_577, 60_000] {
                     for name in ["case-000", "case-0042-up"] {
-                        let direct = part::encode(&format.template, name, table(t, map, rows))
-                            .unwrap()
-                            .slices()
-                            .concat();
+                        let direct =
+                            part::encode(&format.template, name, table(t, map, rows), false)
+                                .unwrap()
+                                .slices()
+                                .concat();
                         let arrow = format.arrow_part(name, table(t, map, rows)).unwrap();
                         if direct != arrow {
                             let at = direct

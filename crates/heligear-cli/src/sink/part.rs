@@ -12,7 +12,13 @@
 //! into the file's buffer) and compared the name of every row for the
 //! `case` column's statistics.
 //!
-//! The bytes are the Arrow writer's, byte for byte (a test compares them):
+//! Each page header carries the CRC-32 of its page (the Parquet format's
+//! `crc` field), which the Arrow writer does not write: a reader that
+//! checks page checksums (pyarrow's `page_checksum_verification`, the
+//! `parquet` crate with its `crc` feature, as heligear's own reader) then
+//! refuses a damaged page rather than reading a wrong value.
+//!
+//! Without the checksums, the bytes are the Arrow writer's, byte for byte (a test compares them):
 //! the pages' headers, one data page per 24,576 rows (the Arrow writer's
 //! pages of 20,000 rows or more at a batch size of 8192), the `case` dictionary page with one
 //! entry and its data pages of one run-length-encoded run of
@@ -77,6 +83,8 @@ impl PartTemplate {
 pub(super) struct Part {
     pieces: Vec<Piece>,
     len: usize,
+    /// Whether its page headers carry their pages' CRC-32.
+    checksums: bool,
 }
 
 enum Piece {
@@ -87,16 +95,22 @@ enum Piece {
 }
 
 impl Part {
-    fn new() -> Part {
+    fn new(checksums: bool) -> Part {
         Part {
             pieces: Vec::new(),
             len: 0,
+            checksums,
         }
+    }
+
+    /// The checksum a page header of `page` carries, if parts carry them.
+    fn crc(&self, page: &[u8]) -> Option<u32> {
+        self.checksums.then(|| crc32fast::hash(page))
     }
 
     /// A part formed elsewhere, whole.
     pub(super) fn whole(bytes: Vec<u8>) -> Part {
-        let mut p = Part::new();
+        let mut p = Part::new(false);
         p.formed(bytes);
         p
     }
@@ -139,7 +153,8 @@ impl Part {
         let mut dictionary = Vec::with_capacity(4 + name.len());
         dictionary.extend_from_slice(&u32::try_from(name.len())?.to_le_bytes());
         dictionary.extend_from_slice(name.as_bytes());
-        self.formed(dictionary_page_header(1, dictionary.len())?);
+        let crc = self.crc(&dictionary);
+        self.formed(dictionary_page_header(1, dictionary.len(), crc)?);
         self.formed(dictionary);
         let data_start = self.len;
         let mut pages = 0;
@@ -148,7 +163,8 @@ impl Part {
             // Bit width 0, one repeated run of index 0.
             let mut page = vec![0u8];
             varint(&mut page, (n as u64) << 1);
-            self.formed(data_page_header(n, page.len(), RLE_DICTIONARY)?);
+            let crc = self.crc(&page);
+            self.formed(data_page_header(n, page.len(), RLE_DICTIONARY, crc)?);
             self.formed(page);
             pages += 1;
         }
@@ -192,8 +208,10 @@ impl Part {
         let mut pages = 0;
         for first in (0..rows).step_by(PAGE_VALUES) {
             let n = PAGE_VALUES.min(rows - first);
-            self.formed(data_page_header(n, 8 * n, PLAIN)?);
-            self.values(values.slice_with_length(8 * first, 8 * n));
+            let page = values.slice_with_length(8 * first, 8 * n);
+            let crc = self.crc(page.as_slice());
+            self.formed(data_page_header(n, 8 * n, PLAIN, crc)?);
+            self.values(page);
             pages += 1;
         }
         let size = (self.len - start) as i64;
@@ -216,9 +234,15 @@ impl Part {
     }
 }
 
-/// Run `name`'s table `t` as a part of the dataset of `template`. The
-/// table must have rows, and its columns must be the schema's after `case`.
-pub(super) fn encode(template: &PartTemplate, name: &str, t: Table) -> Result<Part> {
+/// Run `name`'s table `t` as a part of the dataset of `template`, its page
+/// headers with their pages' CRC-32 when `checksums`. The table must have
+/// rows, and its columns must be the schema's after `case`.
+pub(super) fn encode(
+    template: &PartTemplate,
+    name: &str,
+    t: Table,
+    checksums: bool,
+) -> Result<Part> {
     let rows = t.rows();
     if rows == 0 {
         bail!("a part of no rows");
@@ -231,7 +255,7 @@ pub(super) fn encode(template: &PartTemplate, name: &str, t: Table) -> Result<Pa
             schema.num_columns() - 1
         );
     }
-    let mut part = Part::new();
+    let mut part = Part::new(checksums);
     part.formed(MAGIC.to_vec());
     let mut columns = Vec::with_capacity(schema.num_columns());
     columns.push(part.case_column(schema.column(0), name, rows)?);
@@ -329,21 +353,34 @@ fn i32_field(out: &mut Vec<u8>, delta: u8, v: i32) {
 }
 
 /// The start of a `PageHeader`: type, uncompressed and compressed size
-/// (the same, uncompressed).
-fn page_header_start(page_type: i32, size: usize) -> Result<Vec<u8>> {
+/// (the same, uncompressed), and the page's CRC-32 (field 4) if given.
+/// Returns the header so far and the id of its last field.
+fn page_header_start(page_type: i32, size: usize, crc: Option<u32>) -> Result<(Vec<u8>, u8)> {
     let size = i32::try_from(size)?;
     let mut h = Vec::with_capacity(24);
     i32_field(&mut h, 1, page_type);
     i32_field(&mut h, 1, size);
     i32_field(&mut h, 1, size);
-    Ok(h)
+    match crc {
+        Some(crc) => {
+            // The format's i32 holds the CRC's 32 bits.
+            i32_field(&mut h, 1, crc as i32);
+            Ok((h, 4))
+        }
+        None => Ok((h, 3)),
+    }
 }
 
 /// The header of a data page (v1) of `values` required values in `size`
-/// bytes, no levels.
-fn data_page_header(values: usize, size: usize, encoding: i32) -> Result<Vec<u8>> {
-    let mut h = page_header_start(DATA_PAGE, size)?;
-    h.push(2 << 4 | 12); // field 5, data_page_header
+/// bytes, no levels, with the page's CRC-32 if given.
+fn data_page_header(
+    values: usize,
+    size: usize,
+    encoding: i32,
+    crc: Option<u32>,
+) -> Result<Vec<u8>> {
+    let (mut h, last) = page_header_start(DATA_PAGE, size, crc)?;
+    h.push((5 - last) << 4 | 12); // field 5, data_page_header
     i32_field(&mut h, 1, i32::try_from(values)?);
     i32_field(&mut h, 1, encoding);
     i32_field(&mut h, 1, RLE); // definition levels
@@ -354,10 +391,10 @@ fn data_page_header(values: usize, size: usize, encoding: i32) -> Result<Vec<u8>
 }
 
 /// The header of a PLAIN dictionary page of `values` entries in `size`
-/// bytes.
-fn dictionary_page_header(values: usize, size: usize) -> Result<Vec<u8>> {
-    let mut h = page_header_start(DICTIONARY_PAGE, size)?;
-    h.push(4 << 4 | 12); // field 7, dictionary_page_header
+/// bytes, with the page's CRC-32 if given.
+fn dictionary_page_header(values: usize, size: usize, crc: Option<u32>) -> Result<Vec<u8>> {
+    let (mut h, last) = page_header_start(DICTIONARY_PAGE, size, crc)?;
+    h.push((7 - last) << 4 | 12); // field 7, dictionary_page_header
     i32_field(&mut h, 1, i32::try_from(values)?);
     i32_field(&mut h, 1, PLAIN);
     h.push(1 << 4 | 2); // is_sorted: false, as the Arrow writer has it

@@ -28,7 +28,9 @@ show on the Dask dashboard as ``heligear-chunk``; ``progress=True`` shows
 Needs ``dask[distributed]`` and pyarrow on the client and on every worker
 (``pip install heligear[dask]``), and the same heligear version on both.
 Configs that name data files (per-tooth deviations in CSV files) need them
-at the same path on the workers.
+at the same path on the workers, inside the config's folder (``base_dir``):
+a worker runs its chunk with ``config.confined()``, which reads no file
+outside that folder and quotes none of a file's content in its errors.
 """
 
 from __future__ import annotations
@@ -404,6 +406,9 @@ def _run_chunk(
             f"this Dask worker has heligear {__version__} and the client heligear {version}: "
             "install the same version on the workers as on the client"
         )
+    # A worker runs what clients send it: data files from the config's
+    # folder only, and no file's content in an error.
+    config = config.confined()
     if bounds is None:
         table = _local_sweep(config, jobs=jobs).to_arrow()
     else:

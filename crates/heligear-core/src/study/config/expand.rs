@@ -54,6 +54,7 @@ pub(crate) fn study(
     source_name: &str,
     table: &Table,
     base_dir: Option<&std::path::Path>,
+    data_files: super::DataFiles,
     how: Validation<'_>,
 ) -> Result<Study, ConfigError> {
     let Validation {
@@ -63,7 +64,7 @@ pub(crate) fn study(
         steps,
         stop,
     } = how;
-    let files = Files::new(base_dir);
+    let files = Files::new(base_dir, data_files);
     let mut base = table.clone();
     let sweep = base.remove("sweep");
     let continuation = base.remove("continuation");

@@ -9,11 +9,29 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+/// Which data files a config may name.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum DataFiles {
+    /// Any file the process can read: a relative name is found in the
+    /// config's folder, an absolute one where it is. Faults quote the
+    /// offending field, to be fixed by the user who wrote the file.
+    #[default]
+    Anywhere,
+    /// Only files inside the config's folder (after following links), for
+    /// a worker or a service that runs configs it did not write: an
+    /// absolute name, `..` or a link that leads out of the folder is
+    /// refused without reading it, a config without a folder names no data
+    /// file, and faults name the file, its line and its column but quote
+    /// none of its content.
+    Confined,
+}
+
 /// Where a config's relative file names are found, and the files already
 /// read (a sweep resolves every case, and each would read them again).
 #[derive(Debug, Default)]
 pub(crate) struct Files {
     base: Option<PathBuf>,
+    policy: DataFiles,
     read: Mutex<HashMap<PathBuf, Result<std::sync::Arc<str>, String>>>,
 }
 
@@ -26,6 +44,8 @@ pub(crate) struct DataTable {
     pub(crate) rows: Vec<(usize, Vec<f64>)>,
     /// FNV-1a 64-bit hash of the bytes, for the provenance.
     pub(crate) hash: u64,
+    /// What its faults may quote.
+    pub(crate) quote: Quote,
 }
 
 impl DataTable {
@@ -37,13 +57,14 @@ impl DataTable {
         c: &Checker,
     ) -> Result<Vec<f64>, ConfigError> {
         let k = self.columns.iter().position(|h| h == name).ok_or_else(|| {
+            let has = match self.quote {
+                Quote::Fields => format!(" (the header has {:?})", self.columns),
+                Quote::Nothing => String::new(),
+            };
             c.err(
                 key,
                 format!("{:?}", self.path),
-                &format!(
-                    "{}: no column {name:?} (the header has {:?})",
-                    self.path, self.columns
-                ),
+                &format!("{}: no column {name:?}{has}", self.path),
             )
         })?;
         Ok(self.rows.iter().map(|(_, r)| r[k]).collect())
@@ -71,11 +92,45 @@ impl DataTable {
 impl Files {
     /// Files relative to `base` (the config's folder; the working folder
     /// when `None`).
-    pub(crate) fn new(base: Option<&Path>) -> Self {
+    pub(crate) fn new(base: Option<&Path>, policy: DataFiles) -> Self {
         Files {
             base: base.map(Path::to_path_buf),
+            policy,
             read: Mutex::default(),
         }
+    }
+
+    /// Refuses `path` (the file `name` names) unless it lies inside the
+    /// config's folder once links are followed ([`DataFiles::Confined`]).
+    fn confine(&self, name: &str, path: &Path) -> Result<(), String> {
+        let Some(base) = &self.base else {
+            return Err(format!(
+                "{name:?}: data files are confined to the config's folder, and this config has none (give it the folder its files are in)"
+            ));
+        };
+        let outside = || {
+            format!(
+                "{name:?}: data files are confined to the config's folder {}, and this name leads out of it",
+                base.display()
+            )
+        };
+        if Path::new(name).is_absolute()
+            || Path::new(name)
+                .components()
+                .any(|c| matches!(c, std::path::Component::ParentDir))
+        {
+            return Err(outside());
+        }
+        let folder = base
+            .canonicalize()
+            .map_err(|e| format!("the config's folder {}: {e}", base.display()))?;
+        let file = path
+            .canonicalize()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        if !file.starts_with(&folder) {
+            return Err(outside());
+        }
+        Ok(())
     }
 
     fn path_of(&self, name: &str) -> PathBuf {
@@ -97,6 +152,11 @@ impl Files {
     ) -> Result<DataTable, ConfigError> {
         let path = self.path_of(name);
         let shown = path.display().to_string();
+        let confined = self.policy == DataFiles::Confined;
+        if confined {
+            self.confine(name, &path)
+                .map_err(|m| c.err(key, format!("{name:?}"), &m))?;
+        }
         let text = {
             let mut read = self.read.lock().unwrap_or_else(|e| e.into_inner());
             read.entry(path.clone())
@@ -114,12 +174,37 @@ impl Files {
                 .clone()
         }
         .map_err(|m| c.err(key, format!("{name:?}"), &m))?;
-        parse_table(&text, &shown).map_err(|m| c.err(key, format!("{name:?}"), &m))
+        let quote = if confined {
+            Quote::Nothing
+        } else {
+            Quote::Fields
+        };
+        let mut table = parse_table_as(&text, &shown, quote)
+            .map_err(|m| c.err(key, format!("{name:?}"), &m))?;
+        table.quote = quote;
+        Ok(table)
     }
 }
 
+/// What a fault in a data file quotes of its content.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) enum Quote {
+    /// The offending field and the header's names.
+    #[default]
+    Fields,
+    /// Nothing: the file, the line and the column number alone.
+    Nothing,
+}
+
 /// Parses the text of a numeric CSV table (see [`Files::table`]).
+#[cfg(test)]
 pub(crate) fn parse_table(text: &str, path: &str) -> Result<DataTable, String> {
+    parse_table_as(text, path, Quote::Fields)
+}
+
+/// Parses the text of a numeric CSV table, its faults quoting what `quote`
+/// allows.
+pub(crate) fn parse_table_as(text: &str, path: &str, quote: Quote) -> Result<DataTable, String> {
     // A byte-order mark (spreadsheets' "CSV UTF-8") is no part of the
     // first column's name, nor of a first comment line.
     let mut lines = crate::input::strip_bom(text)
@@ -144,12 +229,18 @@ pub(crate) fn parse_table(text: &str, path: &str) -> Result<DataTable, String> {
         let row = fields
             .iter()
             .zip(&columns)
-            .map(|(f, col)| {
+            .enumerate()
+            .map(|(k, (f, col))| {
                 f.parse::<f64>()
                     .ok()
                     .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        format!("{path}, line {line}, column {col}: {f:?} is not a finite number")
+                    .ok_or_else(|| match quote {
+                        Quote::Fields => format!(
+                            "{path}, line {line}, column {col}: {f:?} is not a finite number"
+                        ),
+                        Quote::Nothing => {
+                            format!("{path}, line {line}, column {}: not a finite number", k + 1)
+                        }
                     })
             })
             .collect::<Result<Vec<f64>, String>>()?;
@@ -168,6 +259,7 @@ pub(crate) fn parse_table(text: &str, path: &str) -> Result<DataTable, String> {
         columns,
         rows,
         hash,
+        quote,
     })
 }
 

@@ -41,6 +41,7 @@ pub use resolve::harmonics::contact_line_coefficients;
 pub use resolve::solver::{AUTO_STEPS_PER_NATURAL_PERIOD, MIN_STEPS_PER_NATURAL_PERIOD};
 
 pub use expand::MAX_SWEEP_CASES;
+pub use files::DataFiles;
 
 /// A config: the TOML table of a file (or text) and where it came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,6 +50,8 @@ pub struct Config {
     table: Table,
     /// Where the data files it names are found (the file's folder).
     base_dir: Option<std::path::PathBuf>,
+    /// Which data files it may name.
+    data_files: DataFiles,
 }
 
 /// The largest config file read, bytes.
@@ -111,6 +114,7 @@ impl Config {
             source_name: source_name.to_string(),
             table,
             base_dir: None,
+            data_files: DataFiles::default(),
         })
     }
 
@@ -120,6 +124,7 @@ impl Config {
             source_name: source_name.to_string(),
             table,
             base_dir: None,
+            data_files: DataFiles::default(),
         }
     }
 
@@ -129,6 +134,7 @@ impl Config {
             source_name: self.source_name.clone(),
             table,
             base_dir: self.base_dir.clone(),
+            data_files: self.data_files,
         }
     }
 
@@ -144,6 +150,19 @@ impl Config {
     /// The folder data files are found in, when set.
     pub fn base_dir(&self) -> Option<&std::path::Path> {
         self.base_dir.as_deref()
+    }
+
+    /// The same config, naming only the data files `policy` allows:
+    /// [`DataFiles::Confined`] for a worker or a service that runs configs
+    /// it did not write (see [`DataFiles`]).
+    pub fn with_data_files(mut self, policy: DataFiles) -> Self {
+        self.data_files = policy;
+        self
+    }
+
+    /// Which data files the config may name.
+    pub fn data_files(&self) -> DataFiles {
+        self.data_files
     }
 
     /// Where the config came from.
@@ -330,6 +349,7 @@ impl Config {
             &self.source_name,
             &self.table,
             self.base_dir.as_deref(),
+            self.data_files,
             how,
         )
     }
