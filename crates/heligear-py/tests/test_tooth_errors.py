@@ -276,11 +276,16 @@ def test_pickled_configs_keep_their_folder(tmp_path: Path, monkeypatch: pytest.M
     assert again.copy().base_dir == MEASURED.parent
     monkeypatch.chdir(tmp_path)
     assert again.validate() == 1
-    # Pickles of earlier versions: text and source name only.
-    fn, (text, source, _) = config.__reduce__()
+    # Pickles of earlier versions: text and source name only, then with the
+    # base folder but not the confinement.
+    fn, (text, source, base_dir, confined) = config.__reduce__()
+    assert confined is False
     old = fn(text, source)
     assert old.base_dir is None
     assert old.to_toml() == config.to_toml()
+    older = fn(text, source, base_dir)
+    assert older.base_dir == MEASURED.parent
+    assert not older.is_confined
 
 
 def test_a_wrong_tooth_count_names_the_key(cli: Cli) -> None:
