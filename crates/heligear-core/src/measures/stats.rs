@@ -121,31 +121,39 @@ impl<const L: usize> RecordStats<L> {
             &self.shift[..c],
         );
         let fold = &mut self.fold[self.pos * c..self.pos * c + c];
+        // Per channel, every accumulator is read into registers before any
+        // is written back: the accumulators live in separate buffers the
+        // compiler cannot prove apart, and reading all before writing any
+        // lets it operate on whole vectors of lanes without that proof.
         for k in 0..c {
+            let v = a[k];
+            let (s0, hi0, lo0) = (sum[k], max[k], min[k]);
+            let (q1, q2, f0, sh) = (p1[k], p2[k], fold[k], shift[k]);
+            let (mut s1, mut hi, mut lo) = ([0.0; L], [0.0; L], [0.0; L]);
+            let (mut r1, mut r2, mut f1) = ([0.0; L], [0.0; L], [0.0; L]);
             for l in 0..L {
-                let v = a[k][l];
-                sum[k][l] += v;
+                s1[l] = s0[l] + v[l];
                 // Compare-selects rather than f64::max/min, whose NaN
                 // fix-ups cost three instructions each: the extremes start
                 // at -inf/+inf and take only non-NaN samples, so they are
                 // never NaN and give the same values (a NaN sample, which
                 // the divergence check never lets through, would be skipped
                 // by both).
-                let (hi, lo) = (max[k][l], min[k][l]);
-                max[k][l] = if v > hi { v } else { hi };
-                min[k][l] = if v < lo { v } else { lo };
-                let d = v - shift[k][l];
-                p1[k][l] += d;
-                p2[k][l] += d * d;
-                fold[k][l] += v;
+                hi[l] = if v[l] > hi0[l] { v[l] } else { hi0[l] };
+                lo[l] = if v[l] < lo0[l] { v[l] } else { lo0[l] };
+                let d = v[l] - sh[l];
+                r1[l] = q1[l] + d;
+                r2[l] = q2[l] + d * d;
+                f1[l] = f0[l] + v[l];
             }
+            (sum[k], max[k], min[k]) = (s1, hi, lo);
+            (p1[k], p2[k], fold[k]) = (r1, r2, f1);
         }
         if self.len2 > 0 {
             let fold = &mut self.fold2[self.pos2 * c..self.pos2 * c + c];
             for k in 0..c {
-                for l in 0..L {
-                    fold[k][l] += a[k][l];
-                }
+                let (v, f0) = (a[k], fold[k]);
+                fold[k] = std::array::from_fn(|l| f0[l] + v[l]);
             }
             self.pos2 += 1;
             if self.pos2 == self.len2 {
@@ -159,12 +167,10 @@ impl<const L: usize> RecordStats<L> {
             let (t1, t2) = (&mut self.total1[..c], &mut self.total2[..c]);
             let (p1, p2) = (&mut self.period1[..c], &mut self.period2[..c]);
             for k in 0..c {
-                for l in 0..L {
-                    t1[k][l] += p1[k][l];
-                    t2[k][l] += p2[k][l];
-                    p1[k][l] = -0.0;
-                    p2[k][l] = -0.0;
-                }
+                let (a1, a2, q1, q2) = (t1[k], t2[k], p1[k], p2[k]);
+                t1[k] = std::array::from_fn(|l| a1[l] + q1[l]);
+                t2[k] = std::array::from_fn(|l| a2[l] + q2[l]);
+                (p1[k], p2[k]) = ([-0.0; L], [-0.0; L]);
             }
         }
     }

@@ -259,7 +259,7 @@ impl<const L: usize, const N: usize> Recorder<L, N> for SummaryRecorder<L> {
         points: &[MeshPoint<L, S>],
         error_acceleration: &[Lane<L>],
     ) {
-        let w = |v: &Lane<L>| Wide(*v);
+        let w = |v: &Lane<L>| Wide::<L>::new(*v);
         let ports = topology.meshes();
         let nt = topology.translations();
         let m = ports.len();

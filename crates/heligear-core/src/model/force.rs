@@ -9,7 +9,7 @@
 //! F_n = sum_m k_m f(delta_n - o_m) + c_m delta_n'
 //! ```
 
-use super::wide::{Mask, Wide};
+use super::wide::{Isa, Mask, Portable, Wide};
 use crate::excitation::MeshInputs;
 
 /// Backlash dead zone with half backlash `b >= 0`: `d - b` above `b`, zero in
@@ -22,12 +22,12 @@ use crate::excitation::MeshInputs;
 /// step); a NaN deflection stays NaN.
 #[inline(always)]
 pub fn backlash(d: f64, b: f64) -> f64 {
-    backlash_lanes(Wide([d]), Wide([b])).0[0]
+    backlash_lanes::<1, Portable>(Wide::new([d]), Wide::new([b])).0[0]
 }
 
 /// [`backlash`] of `L` lanes.
 #[inline(always)]
-pub fn backlash_lanes<const L: usize>(d: Wide<L>, b: Wide<L>) -> Wide<L> {
+pub fn backlash_lanes<const L: usize, I: Isa>(d: Wide<L, I>, b: Wide<L, I>) -> Wide<L, I> {
     let lower = Wide::select((-b).gt(d), -b, d);
     let clamped = Wide::select(b.lt(lower), b, lower);
     d - clamped
@@ -100,30 +100,30 @@ pub fn mesh_forces_with<const S: usize, const SCOPED: bool>(
     deflection: f64,
     rate: f64,
 ) -> (f64, bool) {
-    let (f, contact) = mesh_forces_lanes::<1, S, SCOPED>(
-        Wide([c.half_backlash]),
-        Wide([c.damping]),
-        Wide([c.separation_damping]),
-        &stiffness.map(|k| Wide([k])),
-        &opening.map(|o| Wide([o])),
-        Wide([deflection]),
-        Wide([rate]),
+    let (f, contact) = mesh_forces_lanes::<1, S, SCOPED, Portable>(
+        Wide::new([c.half_backlash]),
+        Wide::new([c.damping]),
+        Wide::new([c.separation_damping]),
+        &stiffness.map(|k| Wide::new([k])),
+        &opening.map(|o| Wide::new([o])),
+        Wide::new([deflection]),
+        Wide::new([rate]),
     );
-    (f.0[0], contact[0])
+    (f.0[0], contact.lane(0))
 }
 
 /// [`mesh_forces_with`] of `L` lanes at once: the one formula of the mesh
 /// force, which the scalar paths call with one lane.
 #[inline(always)]
-pub fn mesh_forces_lanes<const L: usize, const S: usize, const SCOPED: bool>(
-    half_backlash: Wide<L>,
-    damping: Wide<L>,
-    separation_damping: Wide<L>,
-    stiffness: &[Wide<L>; S],
-    opening: &[Wide<L>; S],
-    deflection: Wide<L>,
-    rate: Wide<L>,
-) -> (Wide<L>, Mask<L>) {
+pub fn mesh_forces_lanes<const L: usize, const S: usize, const SCOPED: bool, I: Isa>(
+    half_backlash: Wide<L, I>,
+    damping: Wide<L, I>,
+    separation_damping: Wide<L, I>,
+    stiffness: &[Wide<L, I>; S],
+    opening: &[Wide<L, I>; S],
+    deflection: Wide<L, I>,
+    rate: Wide<L, I>,
+) -> (Wide<L, I>, Mask<L, I>) {
     let b = half_backlash;
     let mut f = if S == 1 {
         stiffness[0] * backlash_lanes(deflection, b)
@@ -147,14 +147,14 @@ pub fn mesh_forces_lanes<const L: usize, const S: usize, const SCOPED: bool>(
 /// Acceleration of a support coordinate `q` (velocity `v`) under the
 /// generalized mesh force `applied`: `(applied - c v - k q) / m`.
 #[inline(always)]
-pub fn support_acceleration<const L: usize>(
-    applied: Wide<L>,
-    damping: Wide<L>,
-    stiffness: Wide<L>,
-    q: Wide<L>,
-    v: Wide<L>,
-    inverse_mass: Wide<L>,
-) -> Wide<L> {
+pub fn support_acceleration<const L: usize, I: Isa>(
+    applied: Wide<L, I>,
+    damping: Wide<L, I>,
+    stiffness: Wide<L, I>,
+    q: Wide<L, I>,
+    v: Wide<L, I>,
+    inverse_mass: Wide<L, I>,
+) -> Wide<L, I> {
     (applied - damping * v - stiffness * q) * inverse_mass
 }
 

@@ -25,7 +25,7 @@
 
 pub use super::force::MeshCoefficients;
 use super::force::{mesh_forces_lanes, support_acceleration};
-use super::wide::Wide;
+use super::wide::{Isa, Portable, Wide};
 use crate::system::rotation::{Element, Reduction};
 use crate::system::{CoordinateKind, Direction, System};
 
@@ -389,6 +389,7 @@ pub fn accelerations<
     const S: usize,
     const SCOPED: bool,
     const RECORD: bool,
+    I: Isa,
 >(
     topology: &T,
     law: &LaneLaw<L, N>,
@@ -402,10 +403,10 @@ pub fn accelerations<
     let n = topology.coordinates();
     let ports = topology.meshes();
     let mesh_law = &law.meshes[..ports.len()];
-    let w = |x: &Lane<L>| Wide(*x);
-    let mut applied = [Wide::<L>::splat(-0.0); N];
+    let w = |x: &Lane<L>| Wide::<L, I>::new(*x);
+    let mut applied = [Wide::<L, I>::splat(-0.0); N];
     // The rotation's generalized forces, Q - f, from Q.
-    let mut g: [Wide<L>; N] = law.load.map(Wide);
+    let mut g: [Wide<L, I>; N] = law.load.map(Wide::new);
     for (e, (p, c)) in ports.iter().zip(mesh_law).enumerate() {
         let (point, opening) = (&points[e], &openings[e]);
         let (cos_b, sin_b) = (w(&c.cos_b), w(&c.sin_b));
@@ -433,12 +434,12 @@ pub fn accelerations<
             cos_b,
             sin_b,
         );
-        let (force, contact) = mesh_forces_lanes::<L, S, SCOPED>(
+        let (force, contact) = mesh_forces_lanes::<L, S, SCOPED, I>(
             w(&c.half_backlash),
             w(&c.damping),
             w(&c.separation_damping),
-            &point.stiffness.map(Wide),
-            &opening.map(Wide),
+            &point.stiffness.map(Wide::new),
+            &opening.map(Wide::new),
             d,
             rate,
         );
@@ -474,7 +475,7 @@ pub fn accelerations<
     }
     let k = n - nt;
     for r in 0..k {
-        let mut sum = Wide::<L>::splat(-0.0);
+        let mut sum = Wide::<L, I>::splat(-0.0);
         for c in 0..k {
             sum += w(&law.minv[r * k + c]) * g[nt + c];
         }
@@ -489,12 +490,12 @@ pub fn accelerations<
 /// velocities and `e'`). It is linear, so the coordinates' unit values give
 /// its exact gradient.
 #[inline(always)]
-pub fn deflection<const L: usize>(
-    q: [Wide<L>; 5],
-    error: Wide<L>,
-    cos_b: Wide<L>,
-    sin_b: Wide<L>,
-) -> Wide<L> {
+pub fn deflection<const L: usize, I: Isa>(
+    q: [Wide<L, I>; 5],
+    error: Wide<L, I>,
+    cos_b: Wide<L, I>,
+    sin_b: Wide<L, I>,
+) -> Wide<L, I> {
     let [x, ya, yb, za, zb] = q;
     (x - ya + yb - error) * cos_b + (za - zb) * sin_b
 }
@@ -502,11 +503,11 @@ pub fn deflection<const L: usize>(
 /// [`deflection`] of one case.
 #[inline(always)]
 pub fn deflection_of(q: [f64; 5], error: f64, cos_b: f64, sin_b: f64) -> f64 {
-    deflection(
-        q.map(|x| Wide([x])),
-        Wide([error]),
-        Wide([cos_b]),
-        Wide([sin_b]),
+    deflection::<1, Portable>(
+        q.map(|x| Wide::new([x])),
+        Wide::new([error]),
+        Wide::new([cos_b]),
+        Wide::new([sin_b]),
     )
     .0[0]
 }

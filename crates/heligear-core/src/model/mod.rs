@@ -330,7 +330,7 @@ impl Model {
         let v: [[f64; 1]; MAX_COORDINATES] =
             std::array::from_fn(|i| [if i < n { y[n + i] } else { 0.0 }]);
         let mut meshes = MeshStates::default();
-        let a = law::accelerations::<_, 1, MAX_COORDINATES, S, true, true>(
+        let a = law::accelerations::<_, 1, MAX_COORDINATES, S, true, true, wide::Portable>(
             &self.topology,
             &law,
             points,

@@ -3,18 +3,23 @@
 //!
 //! The state of a batch is `[[[f64; L]; N]; 2]` (positions and velocities,
 //! coordinate-major, lane-minor), so that every operation of the
-//! right-hand side is a loop over lanes that the compiler turns into vector
-//! instructions. Each lane evaluates the one force law of
-//! [`crate::model::law`], in the same order and without fused
-//! multiply-adds, and vector instructions round each lane as scalar ones
-//! do, so every lane is bit-identical to the one-case path (tests in
-//! `tests/batch.rs`).
+//! right-hand side is one operation on all the lanes. Each lane evaluates
+//! the one force law of [`crate::model::law`], in the same order and
+//! without fused multiply-adds, and vector instructions round each lane as
+//! scalar ones do, so every lane is bit-identical to the one-case path
+//! (tests in `tests/batch.rs`). The kernel's copies compiled for AVX2 and
+//! AVX-512 evaluate the law on explicit 256- and 512-bit vectors
+//! ([`crate::model::wide::Isa`]); the portable copy leaves the vectors to
+//! the compiler.
 
 // Lane loops index several arrays with the same lane `l`; that is the form
 // the vectoriser reads best, so the range loops stay.
 #![allow(clippy::needless_range_loop)]
 
 use crate::model::law::{self, LaneLaw, MeshPoint, MeshStates, PairTopology, Topology};
+#[cfg(target_arch = "x86_64")]
+use crate::model::wide::{Avx2, Avx512};
+use crate::model::wide::{Isa, Portable};
 use crate::model::Model;
 
 /// Lanes of the narrow kernel: four `f64` fill one 256-bit vector. A sweep
@@ -277,7 +282,7 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
     /// the first mesh period, for benchmarks.
     pub fn accelerations(&self, j: usize, y: &LaneState<L, N>) -> [Lane<L>; N] {
         let mut meshes = MeshStates::default();
-        self.rhs::<true, false>(self.points(j), self.period_openings(0), y, &mut meshes)
+        self.rhs::<true, false, Portable>(self.points(j), self.period_openings(0), y, &mut meshes)
     }
 
     /// The meshes' excitation at grid point `j`.
@@ -314,14 +319,14 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
     /// `RECORD` the mesh states, into `meshes`): the force law of
     /// [`law::accelerations`].
     #[inline(always)]
-    fn rhs<const SCOPED: bool, const RECORD: bool>(
+    fn rhs<const SCOPED: bool, const RECORD: bool, I: Isa>(
         &self,
         g: &[MeshPoint<L, S>],
         o: &[[Lane<L>; S]],
         y: &LaneState<L, N>,
         meshes: &mut MeshStates<L, N>,
     ) -> [Lane<L>; N] {
-        law::accelerations::<T, L, N, S, SCOPED, RECORD>(
+        law::accelerations::<T, L, N, S, SCOPED, RECORD, I>(
             &self.topology,
             &self.law,
             g,
@@ -336,7 +341,7 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
     /// `2p`, `2p + 1`, `2p + 2`), in place.
     pub fn step(&self, p: usize, y: &mut LaneState<L, N>) {
         let mut meshes = MeshStates::default();
-        self.step_with_mesh::<false>(p, 0, y, &mut meshes);
+        self.step_with_mesh::<false, Portable>(p, 0, y, &mut meshes);
     }
 
     /// RK4 step `p` of mesh period `n` of the cycle, in place, returning the
@@ -346,7 +351,7 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
     /// force, the same pairs: the period's last grid point is never read
     /// for them).
     #[inline(always)]
-    pub(crate) fn step_with_mesh<const RECORD: bool>(
+    pub(crate) fn step_with_mesh<const RECORD: bool, I: Isa>(
         &self,
         p: usize,
         n: usize,
@@ -354,16 +359,16 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
         meshes: &mut MeshStates<L, N>,
     ) -> [Lane<L>; N] {
         if self.scoped {
-            self.step_as::<true, RECORD>(p, n, y, meshes)
+            self.step_as::<true, RECORD, I>(p, n, y, meshes)
         } else {
-            self.step_as::<false, RECORD>(p, n, y, meshes)
+            self.step_as::<false, RECORD, I>(p, n, y, meshes)
         }
     }
 
     /// [`step_with_mesh`](Self::step_with_mesh) with the force law's
     /// damping choice fixed at compile time.
     #[inline(always)]
-    fn step_as<const SCOPED: bool, const RECORD: bool>(
+    fn step_as<const SCOPED: bool, const RECORD: bool, I: Isa>(
         &self,
         p: usize,
         n: usize,
@@ -382,13 +387,13 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
         // velocities of stage 1 are those of y itself. Every entry of the
         // capacity is stepped: those past the system's coordinates are
         // zero and stay zero.
-        let a1 = self.rhs::<SCOPED, RECORD>(g0, o, y, meshes);
+        let a1 = self.rhs::<SCOPED, RECORD, I>(g0, o, y, meshes);
         let y2 = stage_state(y, &y[1], &a1, &self.half);
-        let a2 = self.rhs::<SCOPED, false>(g1, o, &y2, meshes);
+        let a2 = self.rhs::<SCOPED, false, I>(g1, o, &y2, meshes);
         let y3 = stage_state(y, &y2[1], &a2, &self.half);
-        let a3 = self.rhs::<SCOPED, false>(g1, o, &y3, meshes);
+        let a3 = self.rhs::<SCOPED, false, I>(g1, o, &y3, meshes);
         let y4 = stage_state(y, &y3[1], &a3, &self.step);
-        let a4 = self.rhs::<SCOPED, false>(g2, o2, &y4, meshes);
+        let a4 = self.rhs::<SCOPED, false, I>(g2, o2, &y4, meshes);
         for i in 0..N {
             for l in 0..L {
                 // Position entries: k_s = velocity of stage s.
@@ -419,7 +424,7 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
                 return unsafe { self.period_avx2(y) };
             }
         }
-        self.cycle_inline(y)
+        self.cycle_inline::<Portable>(y)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -427,7 +432,7 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     unsafe fn period_avx2(&self, y: &mut LaneState<L, N>) {
-        self.cycle_inline(y)
+        self.cycle_inline::<Avx2>(y)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -435,27 +440,27 @@ impl<const L: usize, const S: usize, const N: usize, T: Topology> Kernel<L, S, N
     /// The CPU must support AVX-512F.
     #[target_feature(enable = "avx512f")]
     unsafe fn period_avx512(&self, y: &mut LaneState<L, N>) {
-        self.cycle_inline(y)
+        self.cycle_inline::<Avx512>(y)
     }
 
     #[inline(always)]
-    fn cycle_inline(&self, y: &mut LaneState<L, N>) {
+    fn cycle_inline<I: Isa>(&self, y: &mut LaneState<L, N>) {
         if S == 1 {
             // One term: the excitation repeats every mesh period. One flat
             // loop keeps the register allocation of the paper's kernel.
-            return self.mesh_period_inline(0, y);
+            return self.mesh_period_inline::<I>(0, y);
         }
         for n in 0..self.cycle {
-            self.mesh_period_inline(n, y);
+            self.mesh_period_inline::<I>(n, y);
         }
     }
 
     /// Integrates mesh period `n` of the excitation's cycle in place.
     #[inline(always)]
-    pub(crate) fn mesh_period_inline(&self, n: usize, y: &mut LaneState<L, N>) {
+    pub(crate) fn mesh_period_inline<I: Isa>(&self, n: usize, y: &mut LaneState<L, N>) {
         let mut meshes = MeshStates::default();
         for p in 0..self.steps_per_mesh_period {
-            self.step_with_mesh::<false>(p, n, y, &mut meshes);
+            self.step_with_mesh::<false, I>(p, n, y, &mut meshes);
         }
     }
 

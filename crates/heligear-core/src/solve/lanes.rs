@@ -17,6 +17,9 @@ use super::{check_state, BatchCase, InitialState, SolverSettings};
 use crate::error::SimulationError;
 use crate::excitation::ExcitationTable;
 use crate::model::law::{MeshPoint, MeshStates, Topology};
+#[cfg(target_arch = "x86_64")]
+use crate::model::wide::{Avx2, Avx512};
+use crate::model::wide::{Isa, Portable};
 use crate::model::Model;
 
 /// What a run keeps of the record.
@@ -109,7 +112,7 @@ pub(crate) fn run_lanes<
             return unsafe { run_lanes_avx2::<L, S, N, T, R>(cases, topology) };
         }
     }
-    run_lanes_impl::<L, S, N, T, R>(cases, topology)
+    run_lanes_impl::<L, S, N, T, R, Portable>(cases, topology)
 }
 
 /// [`run_lanes`] in the portable build only (SSE2 on x86-64), whatever the
@@ -124,7 +127,7 @@ pub(crate) fn run_lanes_portable<
     cases: &[BatchCase<'_>],
     topology: &T,
 ) -> Vec<Result<R::Output, SimulationError>> {
-    run_lanes_impl::<L, S, N, T, R>(cases, topology)
+    run_lanes_impl::<L, S, N, T, R, Portable>(cases, topology)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -141,7 +144,7 @@ unsafe fn run_lanes_avx2<
     cases: &[BatchCase<'_>],
     topology: &T,
 ) -> Vec<Result<R::Output, SimulationError>> {
-    run_lanes_impl::<L, S, N, T, R>(cases, topology)
+    run_lanes_impl::<L, S, N, T, R, Avx2>(cases, topology)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -158,7 +161,7 @@ unsafe fn run_lanes_avx512<
     cases: &[BatchCase<'_>],
     topology: &T,
 ) -> Vec<Result<R::Output, SimulationError>> {
-    run_lanes_impl::<L, S, N, T, R>(cases, topology)
+    run_lanes_impl::<L, S, N, T, R, Avx512>(cases, topology)
 }
 
 #[inline(always)]
@@ -168,6 +171,7 @@ fn run_lanes_impl<
     const N: usize,
     T: Topology + Clone,
     R: Recorder<L, N>,
+    I: Isa,
 >(
     cases: &[BatchCase<'_>],
     topology: &T,
@@ -284,7 +288,7 @@ fn run_lanes_impl<
     }
     let mut step: u64 = 0;
     for period in 0..solver.transient_mesh_periods {
-        kernel.mesh_period_inline(period % cycle, &mut y);
+        kernel.mesh_period_inline::<I>(period % cycle, &mut y);
         step += spp as u64;
         if check(&mut y, period + 1, step, &mut status) {
             return finish_failed(status);
@@ -311,7 +315,7 @@ fn run_lanes_impl<
             } else {
                 [[[0.0; L]; N]; 2]
             };
-            let acc = kernel.step_with_mesh::<true>(p, n, &mut y, &mut mesh);
+            let acc = kernel.step_with_mesh::<true, I>(p, n, &mut y, &mut mesh);
             let g = kernel.points(2 * p);
             let o = kernel.period_openings(n);
             for (e, c) in contact.iter_mut().enumerate() {

@@ -155,7 +155,9 @@ impl<const L: usize, const N: usize> Recorder<L, N> for FullRecorder<L> {
                     crate::system::ChannelSource::Coordinate(i) => acceleration[i][l],
                     crate::system::ChannelSource::Torsional(m) => {
                         let x = ports[m].x;
-                        (Wide([acceleration[x][l]]) - Wide([error_acceleration[m][l]])).0[0]
+                        (Wide::<1>::new([acceleration[x][l]])
+                            - Wide::new([error_acceleration[m][l]]))
+                        .0[0]
                     }
                 });
             }
