@@ -7,10 +7,13 @@
 //! the scalar operation gives. How the lanes are operated on is the
 //! instruction set `I` ([`Isa`]): [`Portable`] writes each operation as a
 //! loop over the lanes and leaves the vectors to the compiler (the one-case
-//! path, SSE2, other architectures); [`Avx2`] and [`Avx512`] operate on
-//! 256- and 512-bit vectors explicitly, in the kernel's copies compiled for
-//! those instruction sets, so that the vector width does not depend on how
-//! the compiler regroups unrolled scalars (`bench/README.md`).
+//! path, SSE2, other architectures); the crate's own `Avx2` and `Avx512`
+//! operate on 256- and 512-bit vectors explicitly, in the kernel's copies
+//! compiled for those instruction sets, so that the vector width does not
+//! depend on how the compiler regroups unrolled scalars
+//! (`bench/README.md`). Those two stay private to the crate: operating on
+//! them is only sound in code compiled for their instruction set and run
+//! on a CPU that has it, which the kernel checks at run time.
 
 // Lane loops index several arrays with the same lane `l`: the form the
 // vectoriser reads best.
@@ -81,22 +84,18 @@ impl Isa for Portable {}
 /// 256-bit vectors of four lanes, for the kernel's AVX2 copies: a width of
 /// a multiple of four lanes runs on `ymm` registers, any other width as
 /// [`Portable`]. Only code compiled with AVX2 enabled (and run on a CPU
-/// that has it) may operate on it.
+/// that has it) may operate on it, so it is private to the crate.
+#[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Avx2;
+pub(crate) struct Avx2;
 
 /// 512-bit vectors of eight lanes, for the kernel's AVX-512 copies: a
 /// width of a multiple of eight lanes runs on `zmm` registers, any other
 /// as [`Avx2`]. Only code compiled with AVX-512F enabled (and run on a CPU
-/// that has it) may operate on it.
+/// that has it) may operate on it, so it is private to the crate.
+#[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Avx512;
-
-#[cfg(not(target_arch = "x86_64"))]
-impl Isa for Avx2 {}
-
-#[cfg(not(target_arch = "x86_64"))]
-impl Isa for Avx512 {}
+pub(crate) struct Avx512;
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
